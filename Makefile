@@ -1,0 +1,39 @@
+# Set-up and pipeline stages. `make run` and `make test` are all a fresh machine needs.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+CONFIG ?= pipelines/paper.toml
+STAMP  := $(VENV)/.installed
+
+.PHONY: run test test-all bench lint networks demos offline online eval report clean
+
+# The virtual environment is rebuilt whenever pyproject.toml changes.
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $@
+
+run: demos
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+test-all: $(STAMP)
+	$(BIN)/python -m pytest -q -m ''
+
+bench: $(STAMP)
+	$(BIN)/python -m bench
+
+lint: $(STAMP)
+	$(BIN)/ruff check aif_sumo tests bench
+
+# Rebuild the bundled networks from their plain node and edge files.
+networks: $(STAMP)
+	cd sumo_scenarios/networks && for c in *.netccfg; do ../../$(BIN)/netconvert -c $$c; done
+
+demos offline online eval report: $(STAMP)
+	$(BIN)/aif-sumo $@ --config $(CONFIG)
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

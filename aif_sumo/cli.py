@@ -1,0 +1,52 @@
+"""The `aif-sumo` command: parse, load the config, run a stage, report in one line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from aif_sumo.config import load_config
+from aif_sumo.errors import InputError, SimulationError
+
+
+def _demos(config) -> int:
+    from aif_sumo.stages import demos
+
+    summary = demos.run(config)
+    required = config.demos.min_overtake_share
+    print(f"demos: the expert overtook in {summary.overtake_share:.1%} of {summary.demos} "
+          f"demonstrations (required: {required:.0%}); written to {summary.path}")
+    if summary.overtake_share < required:
+        print(f"aif-sumo: error: the expert overtook in fewer than {required:.0%} of the "
+              "demonstrations ([demos] min_overtake_share); check the scenarios' aif.start ranges",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+STAGES = {"demos": _demos}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="aif-sumo", description=__doc__)
+    sub = parser.add_subparsers(dest="stage", required=True)
+    for name, fn in STAGES.items():
+        p = sub.add_parser(name, help=(fn.__doc__ or "").strip() or f"run the {name} stage")
+        p.add_argument("--config", required=True, help="pipelines/<name>.toml")
+    args = parser.parse_args(argv)
+    try:
+        config = load_config(args.config)
+        return STAGES[args.stage](config)
+    except InputError as e:
+        print(f"aif-sumo: error: {e}", file=sys.stderr)
+        return 2
+    except SimulationError as e:
+        print(f"aif-sumo: SUMO error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("aif-sumo: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,127 @@
+"""Typed, validated pipeline configuration loaded from TOML.
+
+Each TOML table maps to one frozen dataclass below; every field carries its allowed range in
+its metadata, and `load_config` rejects an unknown key, a wrong type or an out-of-range value
+with one line naming the file and the key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from aif_sumo.errors import InputError
+
+FAMILIES = ("single_left", "single_right", "single_both", "multi_left", "multi_right", "multi_both")
+
+
+def _range(lo=None, hi=None, *, choices=None, length=None):
+    return {"lo": lo, "hi": hi, "choices": choices, "length": length}
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    name: str = field(default="smoke", metadata=_range())
+    seed: int = field(default=0, metadata=_range(0, 2**31 - 1))
+    scenarios_dir: str = field(default="sumo_scenarios", metadata=_range())
+    results_dir: str = field(default="results", metadata=_range())
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    # Eq. 1: v ~ N(0, R); R is diagonal over the road frame (s, d).
+    R_m2: tuple[float, ...] = field(default=(0.01, 0.01), metadata=_range(0.0, 100.0, length=2))
+
+
+@dataclass(frozen=True)
+class DemosConfig:
+    scenarios: tuple[str, ...] = field(
+        default=("single_left", "multi_left"), metadata=_range(choices=FAMILIES)
+    )
+    per_scenario: int = field(default=5, metadata=_range(1, 100_000))
+    min_overtake_share: float = field(default=0.95, metadata=_range(0.0, 1.0))
+
+
+@dataclass(frozen=True)
+class Config:
+    run: RunConfig = RunConfig()
+    sensor: SensorConfig = SensorConfig()
+    demos: DemosConfig = DemosConfig()
+    path: str = ""
+
+    @property
+    def run_dir(self) -> Path:
+        return Path(self.run.results_dir) / self.run.name
+
+    def section_hash(self, *sections: str) -> str:
+        """A stable hash of the named tables, for manifests and Parquet metadata."""
+        data = {s: dataclasses.asdict(getattr(self, s)) for s in sections}
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def load_config(path: str | Path) -> Config:
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: config file not found") from None
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"{path}: not valid TOML ({e})") from None
+    sections = {f.name: f.type for f in dataclasses.fields(Config) if f.name != "path"}
+    built = {}
+    for name, table in raw.items():
+        if name not in sections:
+            raise InputError(
+                f"{path}: unknown table [{name}] (expected one of: {', '.join(sections)})"
+            )
+        if not isinstance(table, dict):
+            raise InputError(f"{path}: [{name}] must be a table")
+        built[name] = _build(path, name, _SECTION_TYPES[name], table)
+    return Config(**built, path=str(path))
+
+
+_SECTION_TYPES = {"run": RunConfig, "sensor": SensorConfig, "demos": DemosConfig}
+
+
+def _build(path: Path, section: str, cls: type, table: dict):
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    values = {}
+    for key, value in table.items():
+        if key not in fields:
+            raise InputError(
+                f"{path}: unknown key [{section}] {key} (expected one of: {', '.join(fields)})"
+            )
+        values[key] = _check(f"{path}: [{section}] {key}", value, hints[key], fields[key].metadata)
+    return cls(**values)
+
+
+def _check(where: str, value, hint, rules):
+    origin = typing.get_origin(hint)
+    if origin is tuple:
+        (item,) = {a for a in typing.get_args(hint) if a is not Ellipsis}
+        if not isinstance(value, list):
+            raise InputError(f"{where} = {value!r}: expected a list of {item.__name__}")
+        if rules["length"] is not None and len(value) != rules["length"]:
+            raise InputError(f"{where} = {value!r}: expected {rules['length']} values")
+        if not value:
+            raise InputError(f"{where} = []: expected at least one value")
+        return tuple(_check(where, v, item, rules) for v in value)
+    if isinstance(hint, types.UnionType):
+        raise TypeError(f"unsupported config type {hint}")
+    if hint is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if not isinstance(value, hint) or isinstance(value, bool) and hint is not bool:
+        raise InputError(f"{where} = {value!r}: expected {hint.__name__}")
+    lo, hi, choices = rules["lo"], rules["hi"], rules["choices"]
+    if choices is not None and value not in choices:
+        raise InputError(f"{where} = {value!r}: expected one of {', '.join(choices)}")
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        raise InputError(f"{where} = {value!r}: expected a value in [{lo}, {hi}]")
+    return value

@@ -1,0 +1,65 @@
+"""One episode: a driver and the simulation in a loop until an outcome."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from aif_sumo.scenario import Scenario, VehicleStart
+from aif_sumo.sim import Collision, Simulation, VehicleState
+
+OUTCOMES = ("overtake", "collision", "off_road", "timeout")
+
+# A driver maps the road-frame states to the learner's target velocity (speed_s, speed_d).
+Driver = Callable[[dict[str, VehicleState]], tuple[float, float]]
+
+
+@dataclass
+class Episode:
+    outcome: str
+    duration_s: float
+    collisions: list[Collision] = field(default_factory=list)
+    # steps[k]: time since the start [s] and the road-frame state of every vehicle after step k
+    steps: list[tuple[float, dict[str, VehicleState]]] = field(default_factory=list)
+
+
+def judge(scenario: Scenario, states: dict[str, VehicleState], collisions: list[Collision],
+          off_road: bool, time_s: float) -> str | None:
+    """The episode's outcome after this step, or None while it goes on.
+
+    Overtake: the learner car's rear is `success_margin_m` ahead of every object's front,
+    on the road and without a collision. Running out of road counts as a timeout.
+    """
+    if collisions:
+        return "collision"
+    if off_road:
+        return "off_road"
+    if any(v.id not in states for v in scenario.vehicles):
+        return "timeout"
+    me = states[scenario.learner.id]
+    rear = me.s - me.length / 2
+    if all(rear - (states[o.id].s + states[o.id].length / 2) >= scenario.success_margin_m
+           for o in scenario.objects):
+        return "overtake"
+    if time_s >= scenario.time_limit_s:
+        return "timeout"
+    return None
+
+
+def run_episode(sim: Simulation, starts: list[VehicleStart], driver: Driver | None = None) -> Episode:
+    """Run one episode from `starts`; `driver=None` leaves the learner car to SUMO (the expert)."""
+    sim.reset(starts)
+    scenario = sim.scenario
+    start_s = sim.time_s
+    steps = []
+    while True:
+        states = sim.states()
+        time_s = sim.time_s - start_s
+        steps.append((time_s, states))
+        collisions = sim.collisions(states)
+        outcome = judge(scenario, states, collisions, sim.learner_off_road, time_s)
+        if outcome is not None:
+            return Episode(outcome, time_s, collisions, steps)
+        if driver is not None:
+            sim.drive_learner(*driver(states))
+        sim.step()

@@ -1,0 +1,268 @@
+"""A scenario is a plain SUMO configuration whose vehicles carry roles as `<param>`s.
+
+Roles (`aif.role`) sit on a vehicle or on its vType:
+- `expert`: the vType the demonstrator drives (SUMO's own SL2015 driver);
+- `learner`: the ego vehicle, driven by the expert in demos and by an agent online;
+- `object`: a slower dynamic vehicle to overtake (one or more).
+
+Everything per scenario is a `<param>` too, never Python: on the learner vehicle
+`aif.success_margin_m` and `aif.time_limit_s`; on each role vehicle its start ranges
+`aif.start.*` (see `sample_start`).
+"""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+
+from aif_sumo.errors import InputError
+
+ROLES = ("expert", "learner", "object")
+SPLITS = ("train", "test")
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    id: str
+    type: str
+    route: str
+    depart_lane: int
+    role: str
+    params: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class VehicleStart:
+    """One vehicle's state at the start of an episode."""
+
+    id: str
+    type: str
+    route: str
+    lane: int
+    pos_m: float  # front bumper along the route's first edge, as SUMO's departPos
+    speed_mps: float
+    lat_alignment: str | None = None  # SUMO latAlignment the vehicle drifts towards
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    sumocfg: Path
+    net_file: Path
+    route_edges: dict[str, tuple[str, ...]]
+    expert_type: str
+    learner: VehicleSpec
+    objects: tuple[VehicleSpec, ...]
+    success_margin_m: float
+    time_limit_s: float
+    step_length_s: float
+
+    @property
+    def vehicles(self) -> tuple[VehicleSpec, ...]:
+        return (self.learner, *self.objects)
+
+    def sample_start(self, rng: np.random.Generator, driver: str = "learner") -> list[VehicleStart]:
+        """Draw an episode's start state from the ranges the scenario declares.
+
+        The learner's `aif.start.pos_m` and `aif.start.speed_mps` are ranges "lo hi"; each
+        object's `aif.start.gap_m` is its distance ahead of the vehicle listed before it, and
+        an optional `aif.start.lat_alignment` lists SUMO alignments to pick one from.
+        `driver` is "expert" (the learner car gets the expert vType) or "learner".
+        """
+        ego_type = self.expert_type if driver == "expert" else self.learner.type
+        pos = _uniform(rng, self, self.learner, "aif.start.pos_m")
+        starts = [self._start(rng, self.learner, ego_type, pos)]
+        for obj in self.objects:
+            pos += _uniform(rng, self, obj, "aif.start.gap_m")
+            starts.append(self._start(rng, obj, obj.type, pos))
+        return starts
+
+    def _start(self, rng, spec: VehicleSpec, vtype: str, pos_m: float) -> VehicleStart:
+        align = spec.params.get("aif.start.lat_alignment")
+        return VehicleStart(
+            id=spec.id,
+            type=vtype,
+            route=spec.route,
+            lane=spec.depart_lane,
+            pos_m=float(pos_m),
+            speed_mps=_uniform(rng, self, spec, "aif.start.speed_mps"),
+            lat_alignment=str(rng.choice(align.split())) if align else None,
+        )
+
+
+def episode_seeds(split: str, count: int) -> list[int]:
+    """Seeds of the first `count` episodes of a split: train seeds are even, test seeds odd,
+    so the two streams never overlap."""
+    if split not in SPLITS:
+        raise ValueError(f"split must be one of {SPLITS}, not {split!r}")
+    offset = SPLITS.index(split)
+    return [2 * i + offset for i in range(count)]
+
+
+def episode_rng(run_seed: int, scenario: str, seed: int) -> np.random.Generator:
+    """The one generator of an episode, from the run seed, the scenario and the episode seed."""
+    return np.random.default_rng([run_seed, zlib.crc32(scenario.encode()), seed])
+
+
+def find_scenario(scenarios_dir: str | Path, name: str) -> Scenario:
+    """The scenario `name` in `scenarios_dir`: `<dir>/<name>/<name>.sumocfg`."""
+    path = Path(scenarios_dir) / name / f"{name}.sumocfg"
+    if not path.is_file():
+        known = sorted(p.parent.name for p in Path(scenarios_dir).glob("*/*.sumocfg"))
+        raise InputError(
+            f"{path}: no scenario {name!r} in {scenarios_dir} (found: {', '.join(known) or 'none'})"
+        )
+    return load_scenario(path)
+
+
+def load_scenario(sumocfg: str | Path) -> Scenario:
+    sumocfg = Path(sumocfg)
+    cfg = _parse(sumocfg)
+    inputs = cfg.find("input")
+    net_file = _input_files(sumocfg, inputs, "net-file")
+    route_files = _input_files(sumocfg, inputs, "route-files")
+    if len(net_file) != 1:
+        raise InputError(f"{sumocfg}: expected one <net-file>, found {len(net_file)}")
+    if not route_files:
+        raise InputError(f"{sumocfg}: expected <route-files> naming the role vehicles")
+
+    vtypes: dict[str, dict[str, str]] = {}
+    routes: dict[str, tuple[str, ...]] = {}
+    vehicles: list[tuple[Path, ElementTree.Element]] = []
+    for path in route_files:
+        root = _parse(path)
+        for el in root.iter("vType"):
+            vtypes[el.get("id")] = _params(el)
+        for el in root.iter("route"):
+            if el.get("id"):
+                routes[el.get("id")] = tuple(el.get("edges", "").split())
+        vehicles += [(path, el) for el in root.iter("vehicle")]
+
+    specs = [_vehicle_spec(path, el, vtypes, routes) for path, el in vehicles]
+    experts = [t for t, params in vtypes.items() if params.get("aif.role") == "expert"]
+    learners = [v for v in specs if v.role == "learner"]
+    objects = tuple(v for v in specs if v.role == "object")
+    files = ", ".join(str(p) for p in route_files)
+    if len(experts) != 1:
+        raise InputError(
+            f"{files}: expected one vType with <param key=\"aif.role\" value=\"expert\"/>, "
+            f"found {len(experts)}"
+        )
+    if len(learners) != 1:
+        raise InputError(
+            f"{files}: expected one vehicle with role 'learner' (aif.role), found {len(learners)}"
+        )
+    if not objects:
+        raise InputError(f"{files}: expected at least one vehicle with role 'object' (aif.role)")
+    learner = learners[0]
+    scenario = Scenario(
+        name=sumocfg.stem,
+        sumocfg=sumocfg,
+        net_file=net_file[0],
+        route_edges=routes,
+        expert_type=experts[0],
+        learner=learner,
+        objects=objects,
+        success_margin_m=_number(files, learner, "aif.success_margin_m", lo=0.0),
+        time_limit_s=_number(files, learner, "aif.time_limit_s", lo=1e-9),
+        step_length_s=_option(sumocfg, cfg, "time/step-length", default=1.0),
+    )
+    if _option(sumocfg, cfg, "processing/lateral-resolution", default=0.0) <= 0:
+        raise InputError(
+            f"{sumocfg}: the sublane model must be on: set <processing><lateral-resolution "
+            f'value="0.8"/></processing>'
+        )
+    for spec in scenario.vehicles:  # fail now, not in the middle of a run
+        _range_param(scenario, spec, "aif.start.speed_mps")
+        _range_param(scenario, spec, "aif.start.pos_m" if spec is learner else "aif.start.gap_m")
+    return scenario
+
+
+def _parse(path: Path) -> ElementTree.Element:
+    try:
+        return ElementTree.parse(path).getroot()
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except ElementTree.ParseError as e:
+        line, column = e.position
+        raise InputError(f"{path}:{line}:{column}: malformed XML ({e.msg})") from None
+
+
+def _input_files(sumocfg: Path, inputs, key: str) -> list[Path]:
+    el = inputs.find(key) if inputs is not None else None
+    if el is None:
+        return []
+    paths = [sumocfg.parent / name.strip() for name in el.get("value", "").split(",")]
+    for p in paths:
+        if not p.is_file():
+            raise InputError(f"{sumocfg}: <{key}> names {p}, which does not exist")
+    return paths
+
+
+def _option(sumocfg: Path, cfg, key: str, default: float) -> float:
+    el = cfg.find(key)
+    if el is None:
+        return default
+    try:
+        return float(el.get("value"))
+    except (TypeError, ValueError):
+        raise InputError(f"{sumocfg}: <{key}> value={el.get('value')!r}; expected a number") from None
+
+
+def _params(el) -> dict[str, str]:
+    return {p.get("key"): p.get("value", "") for p in el.findall("param")}
+
+
+def _vehicle_spec(path: Path, el, vtypes, routes) -> VehicleSpec:
+    vid, vtype = el.get("id"), el.get("type", "DEFAULT_VEHTYPE")
+    params = {**vtypes.get(vtype, {}), **_params(el)}
+    route = el.get("route")
+    inline = el.find("route")
+    if route is None and inline is not None:
+        route = f"!{vid}"  # SUMO's own id for an inline route
+        routes[route] = tuple(inline.get("edges", "").split())
+    role = params.get("aif.role")
+    if role is not None and role not in ROLES:
+        raise InputError(f"{path}: vehicle {vid!r} has aif.role={role!r}; expected {ROLES}")
+    if role in ("learner", "object") and route not in routes:
+        raise InputError(f"{path}: vehicle {vid!r} needs a route defined in the route files")
+    lane = el.get("departLane", "0")
+    if not lane.isdigit():
+        raise InputError(f"{path}: vehicle {vid!r} departLane={lane!r}; expected a lane index")
+    return VehicleSpec(vid, vtype, route or "", int(lane), role or "", params)
+
+
+def _number(where: str, spec: VehicleSpec, key: str, lo: float) -> float:
+    raw = spec.params.get(key)
+    try:
+        value = float(raw)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"{where}: vehicle {spec.id!r} needs <param key=\"{key}\"> with a number, got {raw!r}"
+        ) from None
+    if value < lo:
+        raise InputError(f"{where}: vehicle {spec.id!r} {key}={value}; expected >= {lo}")
+    return value
+
+
+def _range_param(scenario: Scenario, spec: VehicleSpec, key: str) -> tuple[float, float]:
+    raw = spec.params.get(key, "")
+    try:
+        lo, hi = (float(x) for x in raw.split())
+    except ValueError:
+        raise InputError(
+            f"{scenario.sumocfg}: vehicle {spec.id!r} needs <param key=\"{key}\" value=\"LO HI\">, "
+            f"got {raw!r}"
+        ) from None
+    if not 0 <= lo <= hi:
+        raise InputError(f"{scenario.sumocfg}: vehicle {spec.id!r} {key}={raw!r}; expected 0 <= LO <= HI")
+    return lo, hi
+
+
+def _uniform(rng: np.random.Generator, scenario: Scenario, spec: VehicleSpec, key: str) -> float:
+    lo, hi = _range_param(scenario, spec, key)
+    return float(rng.uniform(lo, hi))

@@ -1,0 +1,255 @@
+"""One interface over SUMO's two Python APIs.
+
+- libsumo (default): SUMO in this process, fastest; one simulation per process at most.
+- traci: SUMO as a subprocess over a socket; needed for sumo-gui.
+
+Both expose the same domain calls (`api.vehicle.getSpeed`, ...): libsumo as a module, traci as
+a connection object, so everything below this line is backend-agnostic.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from aif_sumo.errors import SimulationError
+from aif_sumo.scenario import Scenario, VehicleStart
+from aif_sumo.sim import collision
+from aif_sumo.sim.frame import RoadFrame
+
+BACKENDS = ("libsumo", "traci")
+
+# libsumo holds one simulation per process and a second start() silently discards the first,
+# so the adapter keeps the process-wide owner and refuses a second one.
+_libsumo_owner: Simulation | None = None
+
+# Collision reporting the adapter relies on, whatever the scenario's sumocfg says:
+# keep colliding vehicles in place (reported, not teleported) and count only real contact.
+_SUMO_OPTIONS = [
+    "--collision.action", "warn",
+    "--collision.mingap-factor", "0",
+    "--no-step-log", "true",
+    "--no-warnings", "true",
+    "--xml-validation", "never",  # the shipped XML is validated by the test suite, not per run
+]
+
+
+def sumo_binary(gui: bool = False) -> str:
+    import sumo
+
+    return str(Path(sumo.SUMO_HOME) / "bin" / ("sumo-gui" if gui else "sumo"))
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """A vehicle in the road frame; s is its centre (SUMO reports the front bumper)."""
+
+    id: str
+    role: str
+    x: float
+    y: float
+    s: float  # [m] along the learner's route
+    d: float  # [m] from the road's right edge, positive to the left
+    speed_s: float  # [m/s]
+    speed_d: float  # [m/s]
+    lane: int
+    length: float
+    width: float
+
+
+class Simulation:
+    """A scenario running in SUMO, reset per episode to a sampled start state.
+
+    Use as a context manager; `reset` places the vehicles, `step` advances one step, and the
+    learner car (when not driven by SUMO's expert) follows `drive_learner`.
+    """
+
+    def __init__(self, scenario: Scenario, backend: str = "libsumo", gui: bool = False,
+                 seed: int = 0):
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, not {backend!r}")
+        if gui and backend != "traci":
+            raise ValueError("sumo-gui needs backend='traci'")
+        self.scenario = scenario
+        self.backend = backend
+        self.step_length_s = scenario.step_length_s
+        self.frame = RoadFrame.from_net(scenario.net_file, scenario.route_edges[scenario.learner.route])
+        self._roles = {v.id: v.role for v in scenario.vehicles}
+        self._dims: dict[str, tuple[float, float]] = {}
+        self._off_road = False
+        self._tmp = Path(tempfile.mkdtemp(prefix="aif_sumo_"))
+        cmd = [sumo_binary(gui), "-c", str(scenario.sumocfg), "--seed", str(seed), *_SUMO_OPTIONS]
+        self._proc = None
+        self.api = self._start_libsumo(cmd) if backend == "libsumo" else self._start_traci(cmd)
+        # The empty scene every episode starts from: loadState is ~3x faster than load().
+        for vid in self.api.vehicle.getIDList() + tuple(self.api.simulation.getLoadedIDList()):
+            if vid in self._roles:
+                self.api.vehicle.remove(vid)
+        self._state_file = str(self._tmp / "empty.xml")
+        self.api.simulation.saveState(self._state_file)
+
+    def _start_libsumo(self, cmd):
+        global _libsumo_owner
+        if _libsumo_owner is not None:
+            raise SimulationError(
+                f"a libsumo simulation of {_libsumo_owner.scenario.name!r} is already running in "
+                "this process: close it first, or use backend='traci' for a second one"
+            )
+        import libsumo
+
+        try:
+            libsumo.start(cmd)
+        except libsumo.TraCIException as e:
+            raise SimulationError(f"{self.scenario.sumocfg}: SUMO did not start ({e})") from None
+        _libsumo_owner = self
+        return libsumo
+
+    def _start_traci(self, cmd):
+        import sumolib
+        import traci
+
+        port = sumolib.miscutils.getFreeSocketPort()
+        # Starting sumo ourselves and connecting with a short retry avoids traci.start's
+        # fixed one-second wait.
+        self._proc = subprocess.Popen([*cmd, "--remote-port", str(port)],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        label = f"aif_sumo_{port}"
+        try:
+            traci.connect(port, numRetries=200, proc=self._proc, waitBetweenRetries=0.02,
+                          label=label)
+        except traci.exceptions.FatalTraCIError as e:
+            err = self._proc.stderr.read().decode(errors="replace").strip()
+            raise SimulationError(f"{self.scenario.sumocfg}: SUMO did not start ({err or e})") from None
+        return traci.getConnection(label)
+
+    # --- episode -------------------------------------------------------------------------
+
+    def reset(self, starts: list[VehicleStart]) -> None:
+        """Start a new episode with the vehicles placed as `starts` says."""
+        api = self.api
+        api.simulation.loadState(self._state_file)
+        api.simulation.clearPending()  # a failed insertion must not haunt the next episode
+        # Inserted at rest, so SUMO's insertion checks cannot refuse a close start, then given
+        # their speed for the first step.
+        for v in starts:
+            api.vehicle.add(v.id, v.route, typeID=v.type, depart="now", departLane=str(v.lane),
+                            departPos=f"{v.pos_m:.3f}", departSpeed="0")
+        api.simulationStep()
+        present = set(api.vehicle.getIDList())
+        missing = [v.id for v in starts if v.id not in present]
+        if missing:
+            raise SimulationError(
+                f"{self.scenario.name}: SUMO could not insert {', '.join(missing)} at the sampled "
+                "start (check the aif.start.* ranges)"
+            )
+        for v in starts:
+            api.vehicle.setPreviousSpeed(v.id, v.speed_mps)
+            self._dims[v.id] = (api.vehicle.getLength(v.id), api.vehicle.getWidth(v.id))
+            if self._roles[v.id] == "object":
+                api.vehicle.setMaxSpeed(v.id, v.speed_mps)  # objects keep their sampled speed
+            if v.lat_alignment:
+                api.vehicle.setLateralAlignment(v.id, v.lat_alignment)
+        learner = self.scenario.learner.id
+        if next(v.type for v in starts if v.id == learner) != self.scenario.expert_type:
+            # The learner is ours: no SUMO safety checks, so that collisions really happen.
+            api.vehicle.setSpeedMode(learner, 0)
+            api.vehicle.setLaneChangeMode(learner, 0)
+        self._off_road = False
+
+    @property
+    def time_s(self) -> float:
+        return self.api.simulation.getTime()
+
+    def step(self) -> None:
+        try:
+            self.api.simulationStep()
+        except Exception as e:  # libsumo.TraCIException | traci.TraCIException
+            raise SimulationError(f"{self.scenario.name}: SUMO step failed ({e})") from None
+
+    def states(self) -> dict[str, VehicleState]:
+        """Road-frame state of every role vehicle still in the simulation."""
+        vehicle = self.api.vehicle
+        out = {}
+        for vid in vehicle.getIDList():
+            role = self._roles.get(vid)
+            if role is None:
+                continue
+            length, width = self._dims[vid]
+            edge = vehicle.getRoadID(vid)
+            lane = vehicle.getLaneIndex(vid)
+            try:
+                s, d = self.frame.to_road(edge, lane, vehicle.getLanePosition(vid),
+                                          vehicle.getLateralLanePosition(vid))
+            except KeyError:
+                raise SimulationError(
+                    f"{self.scenario.name}: vehicle {vid!r} is on {edge!r}, off the learner's route"
+                ) from None
+            x, y = vehicle.getPosition(vid)
+            out[vid] = VehicleState(vid, role, x, y, s - length / 2, d, vehicle.getSpeed(vid),
+                                    vehicle.getLateralSpeed(vid), lane, length, width)
+        return out
+
+    def drive_learner(self, speed_s: float, speed_d: float) -> None:
+        """Ask the learner car for a road-frame velocity [m/s] over the next step.
+
+        Longitudinal speed is floored at 0 (SUMO cars do not reverse); a lateral move that
+        would put the car's footprint past the road's edge marks it as off the road.
+        """
+        vid = self.scenario.learner.id
+        vehicle = self.api.vehicle
+        dd = speed_d * self.step_length_s
+        state = self.states()[vid]
+        edge = vehicle.getRoadID(vid)
+        half = state.width / 2
+        if state.d + dd - half < 0 or state.d + dd + half > self.frame.road_width_m(edge):
+            self._off_road = True
+        vehicle.setSpeed(vid, max(speed_s, 0.0))
+        vehicle.changeSublane(vid, dd)
+
+    @property
+    def learner_off_road(self) -> bool:
+        return self._off_road
+
+    def collisions(self, states: dict[str, VehicleState] | None = None) -> list[collision.Collision]:
+        """Collisions of the learner car this step: SUMO's reports and footprint overlaps,
+        one per pair (SUMO's report wins)."""
+        learner = self.scenario.learner.id
+        found = {}
+        for c in self.api.simulation.getCollisions():
+            if learner in (c.collider, c.victim):
+                other = c.victim if c.collider == learner else c.collider
+                found.setdefault(other, collision.from_sumo(c.collider, c.victim, c.type))
+        states = states if states is not None else self.states()
+        me = states.get(learner)
+        if me is not None:
+            for other, o in states.items():
+                if other == learner or other in found:
+                    continue
+                kind = collision.footprint_kind(me.s - o.s, me.d - o.d, (me.length + o.length) / 2,
+                                                (me.width + o.width) / 2)
+                if kind:
+                    found[other] = collision.Collision(learner, other, kind, "footprint")
+        return list(found.values())
+
+    def close(self) -> None:
+        global _libsumo_owner
+        if self.api is None:
+            return
+        try:
+            self.api.close()
+        finally:
+            self.api = None
+            if _libsumo_owner is self:
+                _libsumo_owner = None
+            if self._proc is not None:
+                self._proc.wait(timeout=10)
+            shutil.rmtree(self._tmp, ignore_errors=True)
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

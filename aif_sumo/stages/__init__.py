@@ -1,0 +1,1 @@
+"""Pipeline stages: thin commands over the library, each writing under results/<run>/<stage>/."""

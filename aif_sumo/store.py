@@ -1,0 +1,62 @@
+"""Parquet files written atomically, with the run's provenance in their metadata."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from importlib import metadata
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from aif_sumo.errors import InputError
+
+_PACKAGES = ("aif_sumo", "eclipse-sumo", "libsumo", "numpy", "pyarrow")
+
+
+def versions() -> dict[str, str]:
+    return {p: metadata.version(p) for p in _PACKAGES}
+
+
+def atomic_path(path: Path):
+    """A temporary name beside `path`; `commit` renames it into place (after fsync)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    return Path(tmp)
+
+
+def commit(tmp: Path, path: Path) -> None:
+    with open(tmp, "rb") as f:
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def write_table(path: Path, table: pa.Table, meta: dict[str, object]) -> None:
+    """Write `table` to `path` (zstd) with `meta` as JSON key/value metadata, atomically."""
+    table = table.replace_schema_metadata(
+        {**(table.schema.metadata or {}),
+         b"aif_sumo": json.dumps({**meta, "versions": versions()}, sort_keys=True).encode()}
+    )
+    tmp = atomic_path(path)
+    try:
+        pq.write_table(table, tmp, compression="zstd")
+        commit(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def read_table(path: Path, columns: list[str], stage: str) -> pa.Table:
+    """Read a stage's output, or say clearly which stage to run when it is missing or broken."""
+    if not path.is_file():
+        raise InputError(f"{path}: not found; run `aif-sumo {stage}` first")
+    try:
+        table = pq.read_table(path)
+    except (pa.ArrowInvalid, OSError) as e:
+        raise InputError(f"{path}: not a readable Parquet file ({e}); rerun `aif-sumo {stage}`") from None
+    missing = [c for c in columns if c not in table.column_names]
+    if missing:
+        raise InputError(f"{path}: missing columns {', '.join(missing)}; rerun `aif-sumo {stage}`")
+    return table
