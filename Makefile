@@ -17,6 +17,7 @@ $(STAMP): pyproject.toml
 run: demos
 
 test: $(STAMP)
+	$(BIN)/ruff check aif_sumo tests bench
 	$(BIN)/python -m pytest -q
 
 test-all: $(STAMP)

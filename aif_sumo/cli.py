@@ -14,12 +14,16 @@ def _demos(config) -> int:
 
     summary = demos.run(config)
     required = config.demos.min_overtake_share
-    print(f"demos: the expert overtook in {summary.overtake_share:.1%} of {summary.demos} "
-          f"demonstrations (required: {required:.0%}); written to {summary.path}")
+    print(
+        f"demos: the expert overtook in {summary.overtake_share:.1%} of {summary.demos} "
+        f"demonstrations (required: {required:.0%}); written to {summary.path}"
+    )
     if summary.overtake_share < required:
-        print(f"aif-sumo: error: the expert overtook in fewer than {required:.0%} of the "
-              "demonstrations ([demos] min_overtake_share); check the scenarios' aif.start ranges",
-              file=sys.stderr)
+        print(
+            f"aif-sumo: error: the expert overtook in fewer than {required:.0%} of the "
+            "demonstrations ([demos] min_overtake_share); check the scenarios' aif.start ranges",
+            file=sys.stderr,
+        )
         return 1
     return 0
 

@@ -41,9 +41,8 @@ class SensorConfig:
 
 @dataclass(frozen=True)
 class DemosConfig:
-    scenarios: tuple[str, ...] = field(
-        default=("single_left", "multi_left"), metadata=_range(choices=FAMILIES)
-    )
+    # names of folders in [run] scenarios_dir; the paper's expert overtakes on the left only
+    scenarios: tuple[str, ...] = field(default=("single_left", "multi_left"), metadata=_range())
     per_scenario: int = field(default=5, metadata=_range(1, 100_000))
     min_overtake_share: float = field(default=0.95, metadata=_range(0.0, 1.0))
 

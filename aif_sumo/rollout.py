@@ -23,8 +23,13 @@ class Episode:
     steps: list[tuple[float, dict[str, VehicleState]]] = field(default_factory=list)
 
 
-def judge(scenario: Scenario, states: dict[str, VehicleState], collisions: list[Collision],
-          off_road: bool, time_s: float) -> str | None:
+def judge(
+    scenario: Scenario,
+    states: dict[str, VehicleState],
+    collisions: list[Collision],
+    off_road: bool,
+    time_s: float,
+) -> str | None:
     """The episode's outcome after this step, or None while it goes on.
 
     Overtake: the learner car's rear is `success_margin_m` ahead of every object's front,
@@ -38,15 +43,19 @@ def judge(scenario: Scenario, states: dict[str, VehicleState], collisions: list[
         return "timeout"
     me = states[scenario.learner.id]
     rear = me.s - me.length / 2
-    if all(rear - (states[o.id].s + states[o.id].length / 2) >= scenario.success_margin_m
-           for o in scenario.objects):
+    if all(
+        rear - (states[o.id].s + states[o.id].length / 2) >= scenario.success_margin_m
+        for o in scenario.objects
+    ):
         return "overtake"
     if time_s >= scenario.time_limit_s:
         return "timeout"
     return None
 
 
-def run_episode(sim: Simulation, starts: list[VehicleStart], driver: Driver | None = None) -> Episode:
+def run_episode(
+    sim: Simulation, starts: list[VehicleStart], driver: Driver | None = None
+) -> Episode:
     """Run one episode from `starts`; `driver=None` leaves the learner car to SUMO (the expert)."""
     sim.reset(starts)
     scenario = sim.scenario

@@ -149,7 +149,7 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
     files = ", ".join(str(p) for p in route_files)
     if len(experts) != 1:
         raise InputError(
-            f"{files}: expected one vType with <param key=\"aif.role\" value=\"expert\"/>, "
+            f'{files}: expected one vType with <param key="aif.role" value="expert"/>, '
             f"found {len(experts)}"
         )
     if len(learners) != 1:
@@ -210,7 +210,9 @@ def _option(sumocfg: Path, cfg, key: str, default: float) -> float:
     try:
         return float(el.get("value"))
     except (TypeError, ValueError):
-        raise InputError(f"{sumocfg}: <{key}> value={el.get('value')!r}; expected a number") from None
+        raise InputError(
+            f"{sumocfg}: <{key}> value={el.get('value')!r}; expected a number"
+        ) from None
 
 
 def _params(el) -> dict[str, str]:
@@ -242,7 +244,7 @@ def _number(where: str, spec: VehicleSpec, key: str, lo: float) -> float:
         value = float(raw)
     except (TypeError, ValueError):
         raise InputError(
-            f"{where}: vehicle {spec.id!r} needs <param key=\"{key}\"> with a number, got {raw!r}"
+            f'{where}: vehicle {spec.id!r} needs <param key="{key}"> with a number, got {raw!r}'
         ) from None
     if value < lo:
         raise InputError(f"{where}: vehicle {spec.id!r} {key}={value}; expected >= {lo}")
@@ -255,11 +257,13 @@ def _range_param(scenario: Scenario, spec: VehicleSpec, key: str) -> tuple[float
         lo, hi = (float(x) for x in raw.split())
     except ValueError:
         raise InputError(
-            f"{scenario.sumocfg}: vehicle {spec.id!r} needs <param key=\"{key}\" value=\"LO HI\">, "
+            f'{scenario.sumocfg}: vehicle {spec.id!r} needs <param key="{key}" value="LO HI">, '
             f"got {raw!r}"
         ) from None
     if not 0 <= lo <= hi:
-        raise InputError(f"{scenario.sumocfg}: vehicle {spec.id!r} {key}={raw!r}; expected 0 <= LO <= HI")
+        raise InputError(
+            f"{scenario.sumocfg}: vehicle {spec.id!r} {key}={raw!r}; expected 0 <= LO <= HI"
+        )
     return lo, hi
 
 

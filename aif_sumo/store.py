@@ -37,8 +37,10 @@ def commit(tmp: Path, path: Path) -> None:
 def write_table(path: Path, table: pa.Table, meta: dict[str, object]) -> None:
     """Write `table` to `path` (zstd) with `meta` as JSON key/value metadata, atomically."""
     table = table.replace_schema_metadata(
-        {**(table.schema.metadata or {}),
-         b"aif_sumo": json.dumps({**meta, "versions": versions()}, sort_keys=True).encode()}
+        {
+            **(table.schema.metadata or {}),
+            b"aif_sumo": json.dumps({**meta, "versions": versions()}, sort_keys=True).encode(),
+        }
     )
     tmp = atomic_path(path)
     try:
@@ -55,7 +57,9 @@ def read_table(path: Path, columns: list[str], stage: str) -> pa.Table:
     try:
         table = pq.read_table(path)
     except (pa.ArrowInvalid, OSError) as e:
-        raise InputError(f"{path}: not a readable Parquet file ({e}); rerun `aif-sumo {stage}`") from None
+        raise InputError(
+            f"{path}: not a readable Parquet file ({e}); rerun `aif-sumo {stage}`"
+        ) from None
     missing = [c for c in columns if c not in table.column_names]
     if missing:
         raise InputError(f"{path}: missing columns {', '.join(missing)}; rerun `aif-sumo {stage}`")

@@ -12,6 +12,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,11 +30,16 @@ _libsumo_owner: Simulation | None = None
 # Collision reporting the adapter relies on, whatever the scenario's sumocfg says:
 # keep colliding vehicles in place (reported, not teleported) and count only real contact.
 _SUMO_OPTIONS = [
-    "--collision.action", "warn",
-    "--collision.mingap-factor", "0",
-    "--no-step-log", "true",
-    "--no-warnings", "true",
-    "--xml-validation", "never",  # the shipped XML is validated by the test suite, not per run
+    "--collision.action",
+    "warn",
+    "--collision.mingap-factor",
+    "0",
+    "--no-step-log",
+    "true",
+    "--no-warnings",
+    "true",
+    "--xml-validation",
+    "never",  # the shipped XML is validated by the test suite, not per run
 ]
 
 
@@ -67,8 +73,9 @@ class Simulation:
     learner car (when not driven by SUMO's expert) follows `drive_learner`.
     """
 
-    def __init__(self, scenario: Scenario, backend: str = "libsumo", gui: bool = False,
-                 seed: int = 0):
+    def __init__(
+        self, scenario: Scenario, backend: str = "libsumo", gui: bool = False, seed: int = 0
+    ):
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, not {backend!r}")
         if gui and backend != "traci":
@@ -76,15 +83,23 @@ class Simulation:
         self.scenario = scenario
         self.backend = backend
         self.step_length_s = scenario.step_length_s
-        self.frame = RoadFrame.from_net(scenario.net_file, scenario.route_edges[scenario.learner.route])
+        self.frame = RoadFrame.from_net(
+            scenario.net_file, scenario.route_edges[scenario.learner.route]
+        )
         self._roles = {v.id: v.role for v in scenario.vehicles}
         self._dims: dict[str, tuple[float, float]] = {}
         self._off_road = False
         self._tmp = Path(tempfile.mkdtemp(prefix="aif_sumo_"))
         cmd = [sumo_binary(gui), "-c", str(scenario.sumocfg), "--seed", str(seed), *_SUMO_OPTIONS]
+        self.command = cmd
         self._proc = None
-        self.api = self._start_libsumo(cmd) if backend == "libsumo" else self._start_traci(cmd)
-        # The empty scene every episode starts from: loadState is ~3x faster than load().
+        try:
+            self.api = self._start_libsumo(cmd) if backend == "libsumo" else self._start_traci(cmd)
+        except BaseException:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            raise
+        # The empty scene every episode starts from: loadState is ~3x faster than load() or
+        # close() + start() (`make bench` measures all three).
         for vid in self.api.vehicle.getIDList() + tuple(self.api.simulation.getLoadedIDList()):
             if vid in self._roles:
                 self.api.vehicle.remove(vid)
@@ -114,15 +129,30 @@ class Simulation:
         port = sumolib.miscutils.getFreeSocketPort()
         # Starting sumo ourselves and connecting with a short retry avoids traci.start's
         # fixed one-second wait.
-        self._proc = subprocess.Popen([*cmd, "--remote-port", str(port)],
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        log = self._tmp / "sumo.log"  # a file, not a pipe: a full pipe would stall SUMO
+        with open(log, "w") as err:
+            self._proc = subprocess.Popen(
+                [*cmd, "--remote-port", str(port)], stdout=subprocess.DEVNULL, stderr=err
+            )
         label = f"aif_sumo_{port}"
-        try:
-            traci.connect(port, numRetries=200, proc=self._proc, waitBetweenRetries=0.02,
-                          label=label)
-        except traci.exceptions.FatalTraCIError as e:
-            err = self._proc.stderr.read().decode(errors="replace").strip()
-            raise SimulationError(f"{self.scenario.sumocfg}: SUMO did not start ({err or e})") from None
+        deadline = time.monotonic() + 30
+        while True:
+            try:  # one attempt per call: traci's own retry loop prints to stdout
+                traci.connect(port, numRetries=0, proc=self._proc, label=label)
+                break
+            except Exception as e:  # libsumo, once imported, swaps traci's exception classes
+                if self._proc.poll() is not None or time.monotonic() > deadline:
+                    self._proc.kill()
+                    self._proc.wait()
+                    err = [
+                        line
+                        for line in log.read_text(errors="replace").splitlines()
+                        if line.startswith("Error")
+                    ][:1]
+                    raise SimulationError(
+                        f"{self.scenario.sumocfg}: SUMO did not start ({''.join(err) or e})"
+                    ) from None
+                time.sleep(0.01)
         return traci.getConnection(label)
 
     # --- episode -------------------------------------------------------------------------
@@ -135,8 +165,15 @@ class Simulation:
         # Inserted at rest, so SUMO's insertion checks cannot refuse a close start, then given
         # their speed for the first step.
         for v in starts:
-            api.vehicle.add(v.id, v.route, typeID=v.type, depart="now", departLane=str(v.lane),
-                            departPos=f"{v.pos_m:.3f}", departSpeed="0")
+            api.vehicle.add(
+                v.id,
+                v.route,
+                typeID=v.type,
+                depart="now",
+                departLane=str(v.lane),
+                departPos=f"{v.pos_m:.3f}",
+                departSpeed="0",
+            )
         api.simulationStep()
         present = set(api.vehicle.getIDList())
         missing = [v.id for v in starts if v.id not in present]
@@ -181,15 +218,27 @@ class Simulation:
             edge = vehicle.getRoadID(vid)
             lane = vehicle.getLaneIndex(vid)
             try:
-                s, d = self.frame.to_road(edge, lane, vehicle.getLanePosition(vid),
-                                          vehicle.getLateralLanePosition(vid))
+                s, d = self.frame.to_road(
+                    edge, lane, vehicle.getLanePosition(vid), vehicle.getLateralLanePosition(vid)
+                )
             except KeyError:
                 raise SimulationError(
                     f"{self.scenario.name}: vehicle {vid!r} is on {edge!r}, off the learner's route"
                 ) from None
             x, y = vehicle.getPosition(vid)
-            out[vid] = VehicleState(vid, role, x, y, s - length / 2, d, vehicle.getSpeed(vid),
-                                    vehicle.getLateralSpeed(vid), lane, length, width)
+            out[vid] = VehicleState(
+                vid,
+                role,
+                x,
+                y,
+                s - length / 2,
+                d,
+                vehicle.getSpeed(vid),
+                vehicle.getLateralSpeed(vid),
+                lane,
+                length,
+                width,
+            )
         return out
 
     def drive_learner(self, speed_s: float, speed_d: float) -> None:
@@ -213,7 +262,9 @@ class Simulation:
     def learner_off_road(self) -> bool:
         return self._off_road
 
-    def collisions(self, states: dict[str, VehicleState] | None = None) -> list[collision.Collision]:
+    def collisions(
+        self, states: dict[str, VehicleState] | None = None
+    ) -> list[collision.Collision]:
         """Collisions of the learner car this step: SUMO's reports and footprint overlaps,
         one per pair (SUMO's report wins)."""
         learner = self.scenario.learner.id
@@ -228,8 +279,9 @@ class Simulation:
             for other, o in states.items():
                 if other == learner or other in found:
                     continue
-                kind = collision.footprint_kind(me.s - o.s, me.d - o.d, (me.length + o.length) / 2,
-                                                (me.width + o.width) / 2)
+                kind = collision.footprint_kind(
+                    me.s - o.s, me.d - o.d, (me.length + o.length) / 2, (me.width + o.width) / 2
+                )
                 if kind:
                     found[other] = collision.Collision(learner, other, kind, "footprint")
         return list(found.values())

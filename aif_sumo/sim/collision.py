@@ -16,9 +16,7 @@ class Collision:
     source: str  # "sumo" | "footprint"
 
 
-def footprint_kind(
-    ds_m: float, dd_m: float, length_m: float, width_m: float
-) -> str | None:
+def footprint_kind(ds_m: float, dd_m: float, length_m: float, width_m: float) -> str | None:
     """The kind of contact between two road-aligned rectangles, or None if they are apart.
 
     ds_m, dd_m: centre-to-centre offsets along and across the road; length_m, width_m: the sums

@@ -1,0 +1,132 @@
+import dataclasses
+
+import pytest
+
+from aif_sumo.errors import SimulationError
+from aif_sumo.rollout import run_episode
+from aif_sumo.scenario import VehicleStart, episode_rng, find_scenario, load_scenario
+from aif_sumo.sim import Simulation
+from aif_sumo.sim.collision import footprint_kind
+
+from ..conftest import DATA, SCENARIOS
+
+CRASH = DATA / "crash" / "crash.sumocfg"
+
+
+@pytest.fixture
+def crash():
+    return load_scenario(CRASH)
+
+
+def _start(vid, vtype, lane, pos_m, speed_mps):
+    return VehicleStart(vid, vtype, "ahead", lane, pos_m, speed_mps)
+
+
+def test_default_backend_really_is_libsumo(crash):
+    # traci falls back to its socket client silently when libsumo fails to import.
+    with Simulation(crash) as sim:
+        assert sim.backend == "libsumo"
+        assert sim.api.__name__ == "libsumo"
+
+
+def test_a_second_libsumo_simulation_is_refused(crash):
+    with Simulation(crash) as first:
+        with pytest.raises(SimulationError, match="already running in this process"):
+            Simulation(crash)
+        first.step()  # the first one is untouched
+        assert first.time_s == pytest.approx(0.2)
+    with Simulation(crash):  # and once closed, a new one may start
+        pass
+
+
+def test_rear_end_is_detected(crash):
+    with Simulation(crash) as sim:
+        sim.reset([_start("ego", "learner", 0, 20, 15), _start("obj0", "object", 0, 50, 5)])
+        found = []
+        for _ in range(40):
+            sim.drive_learner(15.0, 0.0)
+            sim.step()
+            found = sim.collisions()
+            if found:
+                break
+        assert [(c.a, c.b, c.kind) for c in found] == [("ego", "obj0", "rear-end")]
+        assert found[0].source == "sumo"
+
+
+def test_side_swipe_is_detected(crash):
+    with Simulation(crash) as sim:
+        sim.reset([_start("ego", "learner", 1, 40, 7), _start("obj0", "object", 0, 40, 7)])
+        found = []
+        for _ in range(20):
+            sim.drive_learner(7.0, -1.5)  # straight into the object's side
+            sim.step()
+            found = sim.collisions()
+            if found:
+                break
+        assert [(c.a, c.b, c.kind) for c in found] == [("ego", "obj0", "side-swipe")]
+        assert not sim.learner_off_road
+
+
+def test_footprint_overlap_is_classified_by_the_shallower_penetration():
+    # 4.5 m long, 1.8 m wide cars: half-sums 4.5 and 1.8
+    assert footprint_kind(4.0, 0.0, 4.5, 1.8) == "rear-end"
+    assert footprint_kind(1.0, 1.6, 4.5, 1.8) == "side-swipe"
+    assert footprint_kind(4.6, 0.0, 4.5, 1.8) is None
+    assert footprint_kind(0.0, 1.9, 4.5, 1.8) is None
+
+
+def test_steering_off_the_road_ends_the_episode(crash):
+    with Simulation(crash) as sim:
+        starts = [_start("ego", "learner", 1, 20, 10), _start("obj0", "object", 0, 200, 5)]
+        episode = run_episode(sim, starts, driver=lambda states: (10.0, 2.0))
+        assert episode.outcome == "off_road"
+        assert episode.duration_s < 3
+
+
+def test_learner_follows_the_road_frame_velocity(crash):
+    with Simulation(crash) as sim:
+        sim.reset([_start("ego", "learner", 0, 20, 10), _start("obj0", "object", 1, 200, 5)])
+        before = sim.states()["ego"]
+        for _ in range(5):
+            sim.drive_learner(12.0, 1.0)
+            sim.step()
+        after = sim.states()["ego"]
+        assert after.speed_s == pytest.approx(12.0)
+        assert after.d - before.d == pytest.approx(5 * 0.2 * 1.0, abs=1e-6)
+        assert after.s - before.s == pytest.approx(5 * 0.2 * 12.0, abs=1e-6)
+
+
+def test_road_frame_state_of_every_vehicle(crash):
+    with Simulation(crash) as sim:
+        sim.reset([_start("ego", "learner", 0, 20, 10), _start("obj0", "object", 1, 60, 5)])
+        states = sim.states()
+        ego, obj = states["ego"], states["obj0"]
+        # s is the centre (front bumper 20 m, length 4.5 m); d from the right edge, lanes 3.2 m
+        assert (ego.s, ego.d, ego.lane) == pytest.approx((17.75, 1.6, 0))
+        assert (obj.s, obj.d, obj.lane) == pytest.approx((57.75, 4.8, 1))
+        assert (ego.speed_s, obj.speed_s) == pytest.approx((10, 5))
+        assert (ego.role, obj.role) == ("learner", "object")
+
+
+def _rows(backend, scenario, seed):
+    with Simulation(scenario, backend=backend) as sim:
+        starts = scenario.sample_start(episode_rng(0, scenario.name, seed), driver="expert")
+        episode = run_episode(sim, starts)
+    return episode.outcome, [
+        (t, [dataclasses.astuple(v) for v in states.values()]) for t, states in episode.steps
+    ]
+
+
+def test_traci_backend_gives_the_same_episode_as_libsumo():
+    scenario = find_scenario(SCENARIOS, "single_left")
+    with Simulation(scenario, backend="traci") as sim:
+        assert sim.api.__class__.__name__ == "Connection"
+    fast, slow = _rows("libsumo", scenario, 2), _rows("traci", scenario, 2)
+    assert fast[0] == "overtake"
+    assert fast == slow
+
+
+def test_traci_reports_a_sumo_that_cannot_start(tmp_path):
+    scenario = dataclasses.replace(load_scenario(CRASH), sumocfg=tmp_path / "gone.sumocfg")
+    with pytest.raises(SimulationError, match="gone.sumocfg: SUMO did not start"):
+        Simulation(scenario, backend="traci")
