@@ -12,7 +12,6 @@ Everything per scenario is a `<param>` too, never Python: on the learner vehicle
 
 from __future__ import annotations
 
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.etree import ElementTree
@@ -22,7 +21,6 @@ import numpy as np
 from aif_sumo.errors import InputError
 
 ROLES = ("expert", "learner", "object")
-SPLITS = ("train", "test")
 
 
 @dataclass(frozen=True)
@@ -92,20 +90,6 @@ class Scenario:
             speed_mps=_uniform(rng, self, spec, "aif.start.speed_mps"),
             lat_alignment=str(rng.choice(align.split())) if align else None,
         )
-
-
-def episode_seeds(split: str, count: int) -> list[int]:
-    """Seeds of the first `count` episodes of a split: train seeds are even, test seeds odd,
-    so the two streams never overlap."""
-    if split not in SPLITS:
-        raise ValueError(f"split must be one of {SPLITS}, not {split!r}")
-    offset = SPLITS.index(split)
-    return [2 * i + offset for i in range(count)]
-
-
-def episode_rng(run_seed: int, scenario: str, seed: int) -> np.random.Generator:
-    """The one generator of an episode, from the run seed, the scenario and the episode seed."""
-    return np.random.default_rng([run_seed, zlib.crc32(scenario.encode()), seed])
 
 
 def find_scenario(scenarios_dir: str | Path, name: str) -> Scenario:

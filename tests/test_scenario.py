@@ -6,7 +6,8 @@ import pytest
 
 from aif_sumo.config import FAMILIES
 from aif_sumo.errors import InputError
-from aif_sumo.scenario import episode_rng, episode_seeds, find_scenario, load_scenario
+from aif_sumo.scenario import find_scenario, load_scenario
+from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import sumo_binary
 
 from .conftest import DATA, SCENARIOS

@@ -11,7 +11,8 @@ from tqdm import tqdm
 
 from aif_sumo import expert, store
 from aif_sumo.config import Config
-from aif_sumo.scenario import episode_rng, episode_seeds, find_scenario
+from aif_sumo.scenario import find_scenario
+from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import Simulation
 
 DEMO_SCHEMA = pa.schema(

@@ -4,7 +4,8 @@ import pytest
 
 from aif_sumo.errors import SimulationError
 from aif_sumo.rollout import run_episode
-from aif_sumo.scenario import VehicleStart, episode_rng, find_scenario, load_scenario
+from aif_sumo.scenario import VehicleStart, find_scenario, load_scenario
+from aif_sumo.seeds import episode_rng
 from aif_sumo.sim import Simulation
 from aif_sumo.sim.collision import footprint_kind
 

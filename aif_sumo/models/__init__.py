@@ -1,0 +1,1 @@
+"""The offline models of the paper's §2.1, one module each."""

@@ -1,0 +1,57 @@
+"""Null Force Filter (paper §2.1, Eq. 2): a Kalman filter that assumes the agent is at rest.
+
+The state is the generalized state X̃ = [x, ẋ] (x in the road frame, d = 2), the dynamics
+A = [[I, 0], [0, 0]] predict "no motion", and H = [I 0] observes the position (Eq. 1). Because
+the filter expects no motion, its innovation Z − H X̃ is the displacement over one step, so
+innovation / dt is the agent's velocity: the generalized error the vocabularies are built on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy import kalman
+
+D = 2  # road frame (s, d)
+A = np.block([[np.eye(D), np.zeros((D, D))], [np.zeros((D, D)), np.zeros((D, D))]])
+H = np.hstack([np.eye(D), np.zeros((D, D))])
+
+
+@dataclass(frozen=True)
+class NFFResult:
+    position: np.ndarray  # (T, 2) filtered position [m]
+    innovation: np.ndarray  # (T, 2) Z_k − H X̃_k|k−1 [m]: the generalized error
+    velocity: np.ndarray  # (T, 2) innovation / dt [m/s]
+
+    @property
+    def generalized_state(self) -> np.ndarray:
+        """(T, 4): [filtered position, innovation / dt]."""
+        return np.hstack([self.position, self.velocity])
+
+
+def null_force_filter(z: np.ndarray, dt_s: float, R_m2, Q_m2) -> NFFResult:
+    """Filter one agent's observations `z: (T, 2)` taken every `dt_s` seconds.
+
+    R_m2: (2,) sensor noise variances; Q_m2: (2,) process noise variances of the position,
+    which must be large enough to let a moving agent through a filter that expects rest.
+    The first step has no earlier observation to differ from, so it takes the second step's
+    velocity.
+    """
+    z = np.asarray(z, dtype=float)
+    R = np.diag(R_m2)
+    Q = np.diag([*Q_m2, 0.0, 0.0])
+    x = np.concatenate([z[0], np.zeros(D)])
+    P = np.diag([*R_m2, 0.0, 0.0])
+    position = np.empty_like(z)
+    innovation = np.zeros_like(z)
+    position[0] = z[0]
+    for k in range(1, len(z)):
+        x, P = kalman.predict(x, P, F=A, Q=Q)
+        x, P, y, *_ = kalman.update(x, P, z[k], R, H=H, return_all=True)
+        position[k] = x[:D]
+        innovation[k] = y
+    velocity = innovation / dt_s
+    if len(z) > 1:
+        velocity[0] = velocity[1]
+    return NFFResult(position, innovation, velocity)
