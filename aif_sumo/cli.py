@@ -28,7 +28,18 @@ def _demos(config) -> int:
     return 0
 
 
-STAGES = {"demos": _demos}
+def _offline(config) -> int:
+    from aif_sumo.stages import offline
+
+    summary = offline.run(config)
+    for name, model in summary.models.items():
+        sizes = ", ".join(f"{len(v)} {agent} clusters" for agent, v in model.vocabularies.items())
+        print(f"offline: {name}: {sizes}, {len(model.configurations)} configurations")
+    print(f"offline: written to {summary.path}")
+    return 0
+
+
+STAGES = {"demos": _demos, "offline": _offline}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -48,10 +48,33 @@ class DemosConfig:
 
 
 @dataclass(frozen=True)
+class OfflineConfig:
+    # NFF process noise of the position [m^2]: large, since the filter assumes rest (Eq. 2)
+    nff_Q_m2: tuple[float, ...] = field(default=(1.0, 1.0), metadata=_range(1e-9, 1e6, length=2))
+    # what one unit of difference is in each clustering feature: d [m], speed_s, speed_d [m/s]
+    cluster_scale: tuple[float, ...] = field(
+        default=(0.8, 1.0, 0.4), metadata=_range(1e-6, 1e6, length=3)
+    )
+    # GNG-U (Fritzke 1997), one vocabulary per agent; growth stops at gng_min_error (in
+    # squared scaled units) or gng_max_units
+    gng_max_units: int = field(default=12, metadata=_range(2, 200))
+    gng_min_error: float = field(default=1.0, metadata=_range(0.0, 1e9))
+    gng_lambda: int = field(default=100, metadata=_range(1, 1_000_000))
+    gng_eps_b: float = field(default=0.05, metadata=_range(0.0, 1.0))
+    gng_eps_n: float = field(default=0.006, metadata=_range(0.0, 1.0))
+    gng_max_age: int = field(default=50, metadata=_range(1, 1_000_000_000))
+    gng_alpha: float = field(default=0.5, metadata=_range(0.0, 1.0))
+    gng_beta: float = field(default=0.005, metadata=_range(0.0, 1.0))
+    gng_k: float = field(default=3.0, metadata=_range(0.0, 1e9))
+    gng_epochs: int = field(default=3, metadata=_range(1, 10_000))
+
+
+@dataclass(frozen=True)
 class Config:
     run: RunConfig = RunConfig()
     sensor: SensorConfig = SensorConfig()
     demos: DemosConfig = DemosConfig()
+    offline: OfflineConfig = OfflineConfig()
     path: str = ""
 
     @property
@@ -72,7 +95,7 @@ def load_config(path: str | Path) -> Config:
         raise InputError(f"{path}: config file not found") from None
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"{path}: not valid TOML ({e})") from None
-    sections = {f.name: f.type for f in dataclasses.fields(Config) if f.name != "path"}
+    sections = {f.name: type(f.default) for f in dataclasses.fields(Config) if f.name != "path"}
     built = {}
     for name, table in raw.items():
         if name not in sections:
@@ -81,11 +104,8 @@ def load_config(path: str | Path) -> Config:
             )
         if not isinstance(table, dict):
             raise InputError(f"{path}: [{name}] must be a table")
-        built[name] = _build(path, name, _SECTION_TYPES[name], table)
+        built[name] = _build(path, name, sections[name], table)
     return Config(**built, path=str(path))
-
-
-_SECTION_TYPES = {"run": RunConfig, "sensor": SensorConfig, "demos": DemosConfig}
 
 
 def _build(path: Path, section: str, cls: type, table: dict):

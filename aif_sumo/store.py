@@ -34,6 +34,16 @@ def commit(tmp: Path, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def write_text(path: Path, text: str) -> None:
+    """Write `text` to `path` atomically."""
+    tmp = atomic_path(path)
+    try:
+        tmp.write_text(text)
+        commit(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def write_table(path: Path, table: pa.Table, meta: dict[str, object]) -> None:
     """Write `table` to `path` (zstd) with `meta` as JSON key/value metadata, atomically."""
     table = table.replace_schema_metadata(

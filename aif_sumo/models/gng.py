@@ -5,6 +5,9 @@ towards each sample, edges age and die, a unit is inserted every λ samples wher
 accumulated error is largest, and a unit whose utility (how much the error would grow without
 it) is tiny against the largest error is removed, so units left behind in an empty region
 do not stay. Seeded by a `numpy.random.Generator`; no global random state.
+
+Utility removal is checked every λ samples, just before an insertion, and growth can stop
+at a resolution (`min_error`) rather than only at `max_units`.
 """
 
 from __future__ import annotations
@@ -22,9 +25,12 @@ class GNGUParams:
     eps_n: float = 0.006  # neighbours' step
     max_age: int = 50  # edges older than this are removed
     alpha: float = 0.5  # error decrease of the two units that get a new neighbour
-    beta: float = 0.0005  # error and utility decay per sample
+    beta: float = 0.005  # error and utility decay per sample
     k: float = 3.0  # remove the least useful unit i when max(error) / utility_i > k
     epochs: int = 5
+    # Our addition: growth stops while the mean squared distance of the last λ samples to
+    # their winner is below this (the resolution asked for); 0 grows up to max_units.
+    min_error: float = 0.0
 
 
 class GNGU:
@@ -41,6 +47,7 @@ class GNGU:
         self.age = np.full((n, n), -1, dtype=np.int64)  # -1: no edge
         self.samples_seen = 0
         self.utility_removals = 0
+        self._recent_error = 0.0  # squared winner distances since the last insertion check
 
     @property
     def units(self) -> np.ndarray:
@@ -84,6 +91,7 @@ class GNGU:
         self.age[s1, neighbours] += 1
         self.age[neighbours, s1] += 1
         self.error[s1] += d2[s1]
+        self._recent_error += d2[s1]
         self.utility[s1] += d2[s2] - d2[s1]
         self.w[s1] += p.eps_b * (x - self.w[s1])
         self.w[neighbours] += p.eps_n * (x - self.w[neighbours])
@@ -92,7 +100,9 @@ class GNGU:
         self.samples_seen += 1
         if self.samples_seen % p.lambda_ == 0:
             self._remove_useless()
-            self._insert()
+            if self._recent_error / p.lambda_ > p.min_error:
+                self._insert()
+            self._recent_error = 0.0
         self.error *= 1 - p.beta
         self.utility *= 1 - p.beta
 
@@ -138,8 +148,9 @@ class GNGU:
         f = neighbours[self.error[neighbours].argmax()]
         self.error[q] *= 1 - self.params.alpha
         self.error[f] *= 1 - self.params.alpha
-        r = self._add((self.w[q] + self.w[f]) / 2, self.error[q],
-                      (self.utility[q] + self.utility[f]) / 2)
+        r = self._add(
+            (self.w[q] + self.w[f]) / 2, self.error[q], (self.utility[q] + self.utility[f]) / 2
+        )
         self.age[q, f] = self.age[f, q] = -1
         self._connect(q, r)
         self._connect(r, f)

@@ -1,6 +1,7 @@
 import dataclasses
 import json
 
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
@@ -72,11 +73,12 @@ def test_the_expert_overtakes_on_the_left(smoke):
     assert set(outcomes.column("outcome").to_pylist()) == {"overtake"}
 
 
-def test_observations_carry_sensor_noise_of_the_configured_size(smoke):
+def test_observations_carry_sensor_noise_of_the_configured_size(smoke, tmp_path):
     df = smoke[1].to_pandas()
     noise = df[["z_s", "z_d"]].to_numpy() - df[["s", "d"]].to_numpy()
-    assert noise.std(axis=0) == pytest.approx([0.1, 0.1], rel=0.2)  # R = 0.01 m^2
-    assert abs(noise.mean()) < 0.02
+    R = _config(tmp_path).sensor.R_m2
+    assert noise.std(axis=0) == pytest.approx(np.sqrt(R), rel=0.15)
+    assert abs(noise.mean()) < 0.1 * np.sqrt(R[0])
 
 
 def test_same_seed_same_rows_other_seed_other_rows(smoke, tmp_path):

@@ -1,0 +1,54 @@
+"""The First-Person model (paper §2.1): configurations seen from the learner's seat.
+
+Each configuration D_m is expressed as the generalized relative distance between the expert
+and each object, X̃ = [x^O − x^E, ẋ^O − ẋ^E] (stacked over objects), with its mean and
+covariance, and carries the expert's action in it (its mean velocity): the A^E that
+exploitation imitates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FirstPersonModel:
+    """rel_mean: (M, 4·n_objects); rel_cov: (M, 4n, 4n); action: (M, 2) expert velocity
+    [speed_s, speed_d] in m/s; count: (M,) steps seen in each configuration."""
+
+    rel_mean: np.ndarray
+    rel_cov: np.ndarray
+    action: np.ndarray
+    count: np.ndarray
+
+
+def relative_state(ego_gs: np.ndarray, object_gs: list[np.ndarray]) -> np.ndarray:
+    """(T, 4·n): [x^O − x^E, ẋ^O − ẋ^E] for each object, from (T, 4) generalized states."""
+    return np.hstack([o - ego_gs for o in object_gs])
+
+
+def build_first_person(
+    configuration: np.ndarray,
+    relative: np.ndarray,
+    ego_velocity: np.ndarray,
+    M: int,
+    ridge: float = 1e-6,
+) -> FirstPersonModel:
+    """configuration: (N,) per step; relative: (N, 4n); ego_velocity: (N, 2).
+
+    A configuration seen in a single step borrows the covariance of all steps."""
+    dim = relative.shape[1]
+    mean = np.zeros((M, dim))
+    pooled = np.cov(relative, rowvar=False) + ridge * np.eye(dim)
+    cov = np.tile(pooled, (M, 1, 1))
+    action = np.zeros((M, 2))
+    count = np.bincount(configuration, minlength=M)
+    for m in range(M):
+        rows = configuration == m
+        mean[m] = relative[rows].mean(axis=0)
+        action[m] = ego_velocity[rows].mean(axis=0)
+        if rows.sum() > 1:
+            cov[m] = np.cov(relative[rows], rowvar=False) + ridge * np.eye(dim)
+    return FirstPersonModel(mean, cov, action, count)

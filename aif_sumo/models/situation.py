@@ -1,0 +1,279 @@
+"""The situation model (paper §2.1): vocabularies, configurations, transition matrix, Eq. 3.
+
+- A vocabulary S^i clusters one agent's generalized states with GNG-U; each cluster is a
+  Gaussian with generalized mean [μ_Pos, μ_V] and a covariance.
+- A configuration D = [s^E, s^O1, ...] is a tuple of clusters active together.
+- The transition matrix TM[i, j] = P(D_{k+1} = j | D_k = i) counts consecutive pairs (Eq. 4).
+- Eq. 3: X̃_k = A X̃_{k−1} + B μ_V(s_k) + w_k, with A = [[I, 0], [0, 0]], B = [[I dt], [I]].
+
+`SituationModel` gathers them with the First-Person model and is stored as JSON with a
+schema version: `SituationModel.load(path)` is the one way to read it back.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from aif_sumo.errors import InputError
+from aif_sumo.models.first_person import FirstPersonModel
+from aif_sumo.models.gng import GNGU, GNGUParams
+
+SCHEMA = "aif_sumo.situation_model"
+SCHEMA_VERSION = 1
+
+# Clusters are found over lateral position and velocity, not s: where along the road a
+# manoeuvre happens carries no meaning, since every episode starts somewhere else.
+CLUSTER_FEATURES = (1, 2, 3)  # indices into the generalized state [s, d, speed_s, speed_d]
+GS_NAMES = ("s", "d", "speed_s", "speed_d")
+
+
+@dataclass(frozen=True)
+class Vocabulary:
+    """S^i: one agent's clusters. mean: (L, 4) [μ_Pos, μ_V]; cov: (L, 4, 4); count: (L,)."""
+
+    agent: str
+    mean: np.ndarray
+    cov: np.ndarray
+    count: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.count)
+
+    @property
+    def mean_velocity(self) -> np.ndarray:
+        """(L, 2) μ_V: the control vector of Eq. 3."""
+        return self.mean[:, 2:]
+
+
+def build_vocabulary(
+    agent: str,
+    gs: np.ndarray,
+    scale: tuple[float, ...],
+    params: GNGUParams,
+    rng: np.random.Generator,
+) -> tuple[Vocabulary, np.ndarray]:
+    """Cluster generalized states `gs: (N, 4)`; returns the vocabulary and (N,) labels.
+
+    `scale` gives, per clustering feature (d [m], speed_s, speed_d [m/s]), the difference that
+    counts as one unit: fixed physical scales rather than the data's spread, so that sensor
+    noise on a car that keeps its lane is not blown up into clusters. Units that end with no
+    sample are dropped.
+    """
+    features = gs[:, CLUSTER_FEATURES] / np.asarray(scale)
+    gng = GNGU(params, rng).fit(features)
+    raw = gng.predict(features)
+    used, labels = np.unique(raw, return_inverse=True)
+    mean = np.stack([gs[labels == c].mean(axis=0) for c in range(len(used))])
+    cov = np.stack([_covariance(gs[labels == c]) for c in range(len(used))])
+    count = np.bincount(labels, minlength=len(used))
+    return Vocabulary(agent, mean, cov, count), labels
+
+
+def _covariance(x: np.ndarray, ridge: float = 1e-6) -> np.ndarray:
+    """Sample covariance, kept positive definite for clusters of one or few samples."""
+    d = x.shape[1]
+    cov = np.cov(x, rowvar=False) if len(x) > 1 else np.zeros((d, d))
+    return np.atleast_2d(cov) + ridge * np.eye(d)
+
+
+def configurations(labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """labels: (N, 1 + n_objects) clusters of E and each O per step.
+
+    Returns the dictionary D as (M, 1 + n_objects) cluster tuples, in sorted order, and
+    (N,) the configuration of every step."""
+    members, index = np.unique(labels, axis=0, return_inverse=True)
+    return members, index.reshape(-1)
+
+
+def transition_matrix(sequences: list[np.ndarray], M: int) -> tuple[np.ndarray, np.ndarray]:
+    """Counts and TM (Eq. 4) from configuration sequences, one per demonstration.
+
+    TM[i, j] = P(D_{k+1} = j | D_k = i). A configuration never left within a demonstration
+    (only seen at its end) is made absorbing, so every row is a distribution.
+    """
+    counts = np.zeros((M, M), dtype=np.int64)
+    for seq in sequences:
+        np.add.at(counts, (seq[:-1], seq[1:]), 1)
+    totals = counts.sum(axis=1, keepdims=True)
+    TM = np.where(totals > 0, counts / np.maximum(totals, 1), np.eye(M))
+    return counts, TM
+
+
+def quasi_linear_step(x: np.ndarray, mu_v: np.ndarray, dt_s: float) -> np.ndarray:
+    """Eq. 3 without noise: x: (..., 4) [pos, vel]; mu_v: (..., 2) -> (..., 4)."""
+    return np.concatenate(
+        [x[..., :2] + mu_v * dt_s, np.broadcast_to(mu_v, x[..., 2:].shape)], axis=-1
+    )
+
+
+def dynamics_noise(
+    gs_sequences: list[np.ndarray],
+    label_sequences: list[np.ndarray],
+    vocab: Vocabulary,
+    dt_s: float,
+) -> np.ndarray:
+    """(L, 4, 4) covariance of w_k in Eq. 3 per cluster: residuals of consecutive steps."""
+    residuals = [[] for _ in range(len(vocab))]
+    for gs, labels in zip(gs_sequences, label_sequences, strict=True):
+        predicted = quasi_linear_step(gs[:-1], vocab.mean_velocity[labels[1:]], dt_s)
+        for c, r in zip(labels[1:], gs[1:] - predicted, strict=True):
+            residuals[c].append(r)
+    return np.stack([_covariance(np.array(r).reshape(-1, 4)) for r in residuals])
+
+
+@dataclass(frozen=True)
+class SituationModel:
+    """Everything offline learning produced for one scenario: what the online agent starts
+    from. configurations: (M, 1 + n_objects); TM: (M, M); dynamics_cov[agent]: (L, 4, 4)."""
+
+    scenario: str
+    dt_s: float
+    R_m2: tuple[float, float]
+    vocabularies: dict[str, Vocabulary]
+    configurations: np.ndarray
+    transition_counts: np.ndarray
+    TM: np.ndarray
+    dynamics_cov: dict[str, np.ndarray]
+    first_person: FirstPersonModel
+
+    @property
+    def n_objects(self) -> int:
+        return self.configurations.shape[1] - 1
+
+    def save(self, path: Path) -> None:
+        from aif_sumo import store
+
+        data = {
+            "schema": SCHEMA,
+            "schema_version": SCHEMA_VERSION,
+            "scenario": self.scenario,
+            "dt_s": self.dt_s,
+            "R_m2": list(self.R_m2),
+            "vocabularies": {
+                a: _arrays(dataclasses.asdict(v)) for a, v in self.vocabularies.items()
+            },
+            "configurations": self.configurations.tolist(),
+            "transition_counts": self.transition_counts.tolist(),
+            "TM": self.TM.tolist(),
+            "dynamics_cov": {a: c.tolist() for a, c in self.dynamics_cov.items()},
+            "first_person": _arrays(dataclasses.asdict(self.first_person)),
+        }
+        store.write_text(path, json.dumps(data, indent=1))
+
+    @classmethod
+    def load(cls, path: str | Path) -> SituationModel:
+        """Read a model written by `save`; a foreign file or another schema version is an
+        InputError naming the file."""
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise InputError(
+                f"{path}: model file not found; run `aif-sumo offline` first"
+            ) from None
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            raise InputError(f"{path}: not a situation model (not JSON)") from None
+        if not isinstance(data, dict) or data.get("schema") != SCHEMA:
+            raise InputError(f"{path}: not a situation model (no schema {SCHEMA!r})")
+        if data.get("schema_version") != SCHEMA_VERSION:
+            raise InputError(
+                f"{path}: situation model schema version {data.get('schema_version')!r}, "
+                f"expected {SCHEMA_VERSION}; rerun `aif-sumo offline`"
+            )
+        return cls(
+            scenario=data["scenario"],
+            dt_s=data["dt_s"],
+            R_m2=tuple(data["R_m2"]),
+            vocabularies={
+                a: Vocabulary(
+                    agent=v["agent"],
+                    mean=np.array(v["mean"]),
+                    cov=np.array(v["cov"]),
+                    count=np.array(v["count"]),
+                )
+                for a, v in data["vocabularies"].items()
+            },
+            configurations=np.array(data["configurations"], dtype=np.int64),
+            transition_counts=np.array(data["transition_counts"], dtype=np.int64),
+            TM=np.array(data["TM"]),
+            dynamics_cov={a: np.array(c) for a, c in data["dynamics_cov"].items()},
+            first_person=FirstPersonModel(
+                **{k: np.array(v) for k, v in data["first_person"].items()}
+            ),
+        )
+
+
+def _arrays(d: dict) -> dict:
+    return {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in d.items()}
+
+
+@dataclass(frozen=True)
+class DemoLabels:
+    """Per demonstration: generalized states (1 + n_objects, T, 4) of E and each O, their
+    clusters (T, 1 + n_objects) and the configuration (T,)."""
+
+    generalized_states: list[np.ndarray]
+    clusters: list[np.ndarray]
+    configuration: list[np.ndarray]
+
+
+def learn_situation_model(
+    scenario: str,
+    demos: list[list[np.ndarray]],
+    dt_s: float,
+    R_m2: tuple[float, float],
+    Q_m2: tuple[float, float],
+    scale: tuple[float, ...],
+    gng: GNGUParams,
+    rng: np.random.Generator,
+) -> tuple[SituationModel, DemoLabels]:
+    """Offline learning for one scenario.
+
+    demos: per demonstration, the observations Z (T, 2) of E then of each object.
+    """
+    from aif_sumo.models.first_person import build_first_person, relative_state
+    from aif_sumo.models.nff import null_force_filter
+
+    gs = [
+        [null_force_filter(z, dt_s, R_m2, Q_m2).generalized_state for z in demo] for demo in demos
+    ]
+    lengths = [len(demo[0]) for demo in gs]
+    ego_gs = np.vstack([demo[0] for demo in gs])
+    n_objects = len(gs[0]) - 1
+    object_gs = np.vstack([o for demo in gs for o in demo[1:]])  # demo by demo, object by object
+    vocab_e, labels_e = build_vocabulary("expert", ego_gs, scale, gng, rng)
+    vocab_o, labels_o = build_vocabulary("object", object_gs, scale, gng, rng)
+
+    ego_labels = np.split(labels_e, np.cumsum(lengths)[:-1])
+    object_labels = np.split(labels_o, np.cumsum(np.repeat(lengths, n_objects))[:-1])
+    clusters = [
+        np.column_stack([ego_labels[i], *object_labels[i * n_objects : (i + 1) * n_objects]])
+        for i in range(len(demos))
+    ]
+    members, flat = configurations(np.vstack(clusters))
+    per_demo = np.split(flat, np.cumsum(lengths)[:-1])
+    counts, TM = transition_matrix(per_demo, len(members))
+
+    relative = np.vstack([relative_state(demo[0], demo[1:]) for demo in gs])
+    first_person = build_first_person(flat, relative, ego_gs[:, 2:], len(members))
+    noise = {
+        "expert": dynamics_noise([d[0] for d in gs], ego_labels, vocab_e, dt_s),
+        "object": dynamics_noise([o for d in gs for o in d[1:]], object_labels, vocab_o, dt_s),
+    }
+    model = SituationModel(
+        scenario,
+        dt_s,
+        tuple(R_m2),
+        {"expert": vocab_e, "object": vocab_o},
+        members,
+        counts,
+        TM,
+        noise,
+        first_person,
+    )
+    return model, DemoLabels([np.stack(d) for d in gs], clusters, per_demo)

@@ -1,0 +1,180 @@
+"""offline: expert demonstrations → the situation and First-Person models, per scenario.
+
+Writes under results/<run>/offline/: clusters, configurations, transitions and labels as
+Parquet (a `scenario` column in each), `model_<scenario>.json` (load it with
+`SituationModel.load`), and the paper's Fig. 2 and Fig. 4a as PNG.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pyarrow as pa
+
+from aif_sumo import figures, store
+from aif_sumo.config import Config
+from aif_sumo.models.gng import GNGUParams
+from aif_sumo.models.situation import GS_NAMES, DemoLabels, SituationModel, learn_situation_model
+from aif_sumo.scenario import find_scenario
+from aif_sumo.seeds import derive_rng
+
+DEMO_COLUMNS = ["scenario", "demo", "step", "vehicle", "role", "z_s", "z_d"]
+
+
+@dataclass(frozen=True)
+class OfflineSummary:
+    models: dict[str, SituationModel]
+    path: str
+
+
+def gng_params(config: Config) -> GNGUParams:
+    c = config.offline
+    return GNGUParams(
+        max_units=c.gng_max_units,
+        lambda_=c.gng_lambda,
+        eps_b=c.gng_eps_b,
+        eps_n=c.gng_eps_n,
+        max_age=c.gng_max_age,
+        alpha=c.gng_alpha,
+        beta=c.gng_beta,
+        k=c.gng_k,
+        epochs=c.gng_epochs,
+        min_error=c.gng_min_error,
+    )
+
+
+def run(config: Config) -> OfflineSummary:
+    demos_dir = config.run_dir / "demos"
+    rows = store.read_table(demos_dir / "demos.parquet", DEMO_COLUMNS, stage="demos").to_pandas()
+    outcomes = store.read_table(
+        demos_dir / "outcomes.parquet", ["scenario", "demo", "outcome"], stage="demos"
+    ).to_pandas()
+    # Only what the expert did well is imitated.
+    good = outcomes[outcomes.outcome == "overtake"][["scenario", "demo"]]
+    rows = rows.merge(good, on=["scenario", "demo"])
+    out = config.run_dir / "offline"
+    tables = {name: [] for name in ("clusters", "configurations", "transitions", "labels")}
+    models = {}
+    for name in sorted(rows.scenario.unique()):
+        scenario = find_scenario(config.run.scenarios_dir, name)
+        df = rows[rows.scenario == name].sort_values(["demo", "step"])
+        order = [v.id for v in scenario.vehicles]  # E first, then the objects
+        demos, keys = [], []
+        for demo, d in df.groupby("demo", sort=True):
+            demos.append([d[d.vehicle == v][["z_s", "z_d"]].to_numpy() for v in order])
+            keys.append(demo)
+        model, labels = learn_situation_model(
+            name,
+            demos,
+            scenario.step_length_s,
+            config.sensor.R_m2,
+            config.offline.nff_Q_m2,
+            config.offline.cluster_scale,
+            gng_params(config),
+            derive_rng(config.run.seed, "offline", name),
+        )
+        models[name] = model
+        model.save(out / f"model_{name}.json")
+        tables["clusters"].append(_clusters(model))
+        tables["configurations"].append(_configurations(model))
+        tables["transitions"].append(_transitions(model))
+        tables["labels"].append(_labels(name, keys, order, labels))
+        figures.fig2_situation(
+            name, labels.generalized_states, labels.clusters, out / f"fig2_{name}.png"
+        )
+        figures.fig4_transitions(
+            model.TM, f"a) TM of the situation model ({name})", out / f"fig4a_{name}.png"
+        )
+    meta = {
+        "stage": "offline",
+        "seed": config.run.seed,
+        "config": config.path,
+        "config_hash": config.section_hash("run", "sensor", "demos", "offline"),
+    }
+    for table, parts in tables.items():
+        store.write_table(out / f"{table}.parquet", pa.concat_tables(parts), meta)
+    return OfflineSummary(models, str(out))
+
+
+def _clusters(model: SituationModel) -> pa.Table:
+    cols = {
+        "scenario": [],
+        "agent": [],
+        "cluster": [],
+        "count": [],
+        **{f"mean_{n}": [] for n in GS_NAMES},
+        "cov": [],
+    }
+    for agent, v in model.vocabularies.items():
+        for c in range(len(v)):
+            cols["scenario"].append(model.scenario)
+            cols["agent"].append(agent)
+            cols["cluster"].append(c)
+            cols["count"].append(int(v.count[c]))
+            for i, n in enumerate(GS_NAMES):
+                cols[f"mean_{n}"].append(float(v.mean[c, i]))
+            cols["cov"].append(v.cov[c].reshape(-1).tolist())
+    return pa.table(cols)
+
+
+def _configurations(model: SituationModel) -> pa.Table:
+    fp = model.first_person
+    M = len(model.configurations)
+    return pa.table(
+        {
+            "scenario": [model.scenario] * M,
+            "configuration": np.arange(M),
+            "expert_cluster": model.configurations[:, 0],
+            "object_clusters": model.configurations[:, 1:].tolist(),
+            "count": fp.count,
+            "rel_mean": fp.rel_mean.tolist(),
+            "rel_cov": fp.rel_cov.reshape(M, -1).tolist(),
+            "action_speed_s": fp.action[:, 0],
+            "action_speed_d": fp.action[:, 1],
+        }
+    )
+
+
+def _transitions(model: SituationModel) -> pa.Table:
+    i, j = np.nonzero(model.TM)
+    return pa.table(
+        {
+            "scenario": [model.scenario] * len(i),
+            "from": i,
+            "to": j,
+            "count": model.transition_counts[i, j],
+            "probability": model.TM[i, j],
+        }
+    )
+
+
+def _labels(name: str, demos: list[int], order: list[str], labels: DemoLabels) -> pa.Table:
+    cols = {
+        k: []
+        for k in (
+            "scenario",
+            "demo",
+            "step",
+            "vehicle",
+            "role",
+            "cluster",
+            "configuration",
+            *(f"gs_{n}" for n in GS_NAMES),
+        )
+    }
+    for demo, gs, clusters, conf in zip(
+        demos, labels.generalized_states, labels.clusters, labels.configuration, strict=True
+    ):
+        T = len(conf)
+        for v, vid in enumerate(order):
+            cols["scenario"] += [name] * T
+            cols["demo"] += [demo] * T
+            cols["step"] += list(range(T))
+            cols["vehicle"] += [vid] * T
+            cols["role"] += ["expert" if v == 0 else "object"] * T
+            cols["cluster"] += clusters[:, v].tolist()
+            cols["configuration"] += conf.tolist()
+            for i, n in enumerate(GS_NAMES):
+                cols[f"gs_{n}"] += gs[v, :, i].tolist()
+    return pa.table(cols)

@@ -1,0 +1,47 @@
+import numpy as np
+import pytest
+from filterpy.kalman import KalmanFilter
+
+from aif_sumo.models.nff import A, H, null_force_filter
+
+
+def _constant_velocity(v, T=400, dt=0.2, sigma=0.03, seed=0):
+    rng = np.random.default_rng(seed)
+    truth = np.arange(T)[:, None] * dt * np.asarray(v)[None, :]
+    return truth, truth + sigma * rng.standard_normal(truth.shape)
+
+
+def test_innovation_over_dt_is_the_velocity_on_constant_velocity_data():
+    v = np.array([12.0, -0.8])
+    _, z = _constant_velocity(v)
+    R = (0.03**2, 0.03**2)
+    out = null_force_filter(z, 0.2, R, Q_m2=(100.0, 100.0))
+    velocity = out.velocity[5:]  # past the start-up transient
+    # per step, innovation/dt carries sqrt(2) sigma / dt of noise; its mean is the velocity
+    sigma_mean = np.sqrt(2) * 0.03 / 0.2 / np.sqrt(len(velocity))
+    tolerance = 4 * sigma_mean + 0.002 * np.abs(v)  # noise, and the filter's small lag
+    assert np.all(np.abs(velocity.mean(axis=0) - v) < tolerance)
+    assert velocity.std(axis=0) == pytest.approx([np.sqrt(2) * 0.03 / 0.2] * 2, rel=0.25)
+    assert out.generalized_state.shape == (len(z), 4)
+
+
+def test_matches_filterpy_kalman_filter_step_by_step():
+    _, z = _constant_velocity([5.0, 1.0], T=50)
+    R, Q = (0.001, 0.002), (1.0, 2.0)
+    out = null_force_filter(z, 0.2, R, Q)
+    kf = KalmanFilter(dim_x=4, dim_z=2)
+    kf.F, kf.H, kf.R = A, H, np.diag(R)
+    kf.Q = np.diag([*Q, 0, 0])
+    kf.x = np.concatenate([z[0], [0, 0]])
+    kf.P = np.diag([*R, 0, 0])
+    for k in range(1, len(z)):
+        kf.predict()
+        kf.update(z[k])
+        assert kf.y == pytest.approx(out.innovation[k])
+        assert kf.x[:2] == pytest.approx(out.position[k])
+
+
+def test_a_car_at_rest_has_zero_velocity_within_noise():
+    z = 0.01 * np.random.default_rng(3).standard_normal((300, 2)) + [100.0, 1.6]
+    out = null_force_filter(z, 0.1, (1e-4, 1e-4), (1.0, 1.0))
+    assert np.abs(out.velocity.mean(axis=0)).max() < 0.02

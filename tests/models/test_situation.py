@@ -1,0 +1,69 @@
+import json
+
+import numpy as np
+import pytest
+
+from aif_sumo.errors import InputError
+from aif_sumo.models.situation import (
+    SituationModel,
+    configurations,
+    quasi_linear_step,
+    transition_matrix,
+)
+
+KNOWN = np.array(
+    [[0.7, 0.2, 0.1, 0.0], [0.0, 0.5, 0.5, 0.0], [0.1, 0.0, 0.6, 0.3], [0.25, 0.25, 0.25, 0.25]]
+)
+
+
+def _chain(P, T, rng):
+    states = np.empty(T, dtype=np.int64)
+    states[0] = 0
+    for k in range(1, T):
+        states[k] = rng.choice(len(P), p=P[states[k - 1]])
+    return states
+
+
+def test_tm_estimated_from_a_long_chain_matches_the_known_matrix():
+    chain = _chain(KNOWN, 40_000, np.random.default_rng(0))
+    counts, TM = transition_matrix([chain[:20_000], chain[20_000:]], 4)
+    assert counts.sum() == 40_000 - 2  # pairs within each sequence, none across
+    assert TM.sum(axis=1) == pytest.approx(np.ones(4))
+    # each row has >= ~7,000 visits: binomial standard error <= 0.006, so 0.025 is ~4 sigma
+    assert np.abs(TM - KNOWN).max() < 0.025
+
+
+def test_a_configuration_only_seen_at_the_end_is_absorbing():
+    counts, TM = transition_matrix([np.array([0, 0, 1, 2])], 3)
+    assert TM.tolist() == [[0.5, 0.5, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]
+    assert counts[2].sum() == 0
+
+
+def test_configurations_are_the_joint_clusters_seen_together():
+    labels = np.array([[0, 1], [0, 1], [2, 1], [0, 0], [2, 1]])
+    members, index = configurations(labels)
+    assert members.tolist() == [[0, 0], [0, 1], [2, 1]]
+    assert index.tolist() == [1, 1, 2, 0, 2]
+
+
+def test_eq3_moves_the_position_by_the_cluster_velocity():
+    x = np.array([10.0, 1.6, 3.0, 0.0])
+    out = quasi_linear_step(x, np.array([12.0, 1.0]), 0.2)
+    assert out == pytest.approx([12.4, 1.8, 12.0, 1.0])
+
+
+def test_foreign_file_and_other_schema_version_are_refused(tmp_path):
+    foreign = tmp_path / "foreign.json"
+    foreign.write_text(json.dumps({"hello": 1}))
+    with pytest.raises(InputError, match=rf"{foreign}: not a situation model"):
+        SituationModel.load(foreign)
+    binary = tmp_path / "model.npz"
+    binary.write_bytes(b"\x93NUMPY\x00\xff")
+    with pytest.raises(InputError, match="not a situation model"):
+        SituationModel.load(binary)
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps({"schema": "aif_sumo.situation_model", "schema_version": 0}))
+    with pytest.raises(InputError, match="schema version 0, expected 1; rerun `aif-sumo offline`"):
+        SituationModel.load(old)
+    with pytest.raises(InputError, match="run `aif-sumo offline` first"):
+        SituationModel.load(tmp_path / "missing.json")
