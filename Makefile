@@ -14,7 +14,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[dev]'
 	touch $@
 
-run: demos
+# The stages built so far, in order.
+run: $(STAMP)
+	$(BIN)/aif-sumo demos --config $(CONFIG)
+	$(BIN)/aif-sumo offline --config $(CONFIG)
 
 test: $(STAMP)
 	$(BIN)/ruff check aif_sumo tests bench

@@ -36,7 +36,7 @@ class RunConfig:
 @dataclass(frozen=True)
 class SensorConfig:
     # Eq. 1: v ~ N(0, R); R is diagonal over the road frame (s, d).
-    R_m2: tuple[float, ...] = field(default=(0.01, 0.01), metadata=_range(0.0, 100.0, length=2))
+    R_m2: tuple[float, ...] = field(default=(0.001, 0.001), metadata=_range(0.0, 100.0, length=2))
 
 
 @dataclass(frozen=True)
