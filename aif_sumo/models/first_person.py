@@ -4,6 +4,11 @@ Each configuration D_m is expressed as the generalized relative distance between
 and each object, X̃ = [x^O − x^E, ẋ^O − ẋ^E] (stacked over objects), with its mean and
 covariance, and carries the expert's action in it (its mean velocity): the A^E that
 exploitation imitates.
+
+Our addition: the state also holds the first person's distances to the road's right and left
+edges. Relative distance alone cannot tell "the object ahead, room on my left" from "the
+object ahead, room on my right", and that is what makes a right-side overtake a situation
+the expert never showed.
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class FirstPersonModel:
-    """rel_mean: (M, 4·n_objects); rel_cov: (M, 4n, 4n); action: (M, 2) expert velocity
+    """rel_mean: (M, 4n + 2); rel_cov: (M, 4n + 2, 4n + 2); action: (M, 2) expert velocity
     [speed_s, speed_d] in m/s; count: (M,) steps seen in each configuration."""
 
     rel_mean: np.ndarray
@@ -24,9 +29,22 @@ class FirstPersonModel:
     count: np.ndarray
 
 
-def relative_state(ego_gs: np.ndarray, object_gs: list[np.ndarray]) -> np.ndarray:
-    """(T, 4·n): [x^O − x^E, ẋ^O − ẋ^E] for each object, from (T, 4) generalized states."""
-    return np.hstack([o - ego_gs for o in object_gs])
+OBJECT_DIMS = 4  # [Δs, Δd, Δspeed_s, Δspeed_d] per object
+EDGE_DIMS = 2  # distances of the first person's centre to the right and left road edges [m]
+
+
+def state_dim(n_objects: int) -> int:
+    return OBJECT_DIMS * n_objects + EDGE_DIMS
+
+
+def relative_state(
+    ego_gs: np.ndarray, object_gs: list[np.ndarray], road_width_m: np.ndarray
+) -> np.ndarray:
+    """(T, 4n + 2): [x^O − x^E, ẋ^O − ẋ^E] for each object, then [d^E, road width − d^E].
+
+    ego_gs, object_gs[i]: (T, 4) generalized states [s, d, speed_s, speed_d]; road_width_m: (T,)."""
+    d = ego_gs[:, 1]
+    return np.hstack([*(o - ego_gs for o in object_gs), d[:, None], (road_width_m - d)[:, None]])
 
 
 def build_first_person(
@@ -36,7 +54,7 @@ def build_first_person(
     M: int,
     ridge: float = 1e-6,
 ) -> FirstPersonModel:
-    """configuration: (N,) per step; relative: (N, 4n); ego_velocity: (N, 2).
+    """configuration: (N,) per step; relative: (N, 4n + 2); ego_velocity: (N, 2).
 
     A configuration seen in a single step borrows the covariance of all steps."""
     dim = relative.shape[1]

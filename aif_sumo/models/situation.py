@@ -225,6 +225,7 @@ class DemoLabels:
 def learn_situation_model(
     scenario: str,
     demos: list[list[np.ndarray]],
+    road_widths: list[np.ndarray],
     dt_s: float,
     R_m2: tuple[float, float],
     Q_m2: tuple[float, float],
@@ -234,7 +235,8 @@ def learn_situation_model(
 ) -> tuple[SituationModel, DemoLabels]:
     """Offline learning for one scenario.
 
-    demos: per demonstration, the observations Z (T, 2) of E then of each object.
+    demos: per demonstration, the observations Z (T, 2) of E then of each object;
+    road_widths: per demonstration, (T,) the road's width where E is.
     """
     from aif_sumo.models.first_person import build_first_person, relative_state
     from aif_sumo.models.nff import null_force_filter
@@ -259,7 +261,9 @@ def learn_situation_model(
     per_demo = np.split(flat, np.cumsum(lengths)[:-1])
     counts, TM = transition_matrix(per_demo, len(members))
 
-    relative = np.vstack([relative_state(demo[0], demo[1:]) for demo in gs])
+    relative = np.vstack(
+        [relative_state(demo[0], demo[1:], w) for demo, w in zip(gs, road_widths, strict=True)]
+    )
     first_person = build_first_person(flat, relative, ego_gs[:, 2:], len(members))
     noise = {
         "expert": dynamics_noise([d[0] for d in gs], ego_labels, vocab_e, dt_s),

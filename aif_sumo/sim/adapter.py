@@ -62,8 +62,9 @@ class VehicleState:
     speed_s: float  # [m/s]
     speed_d: float  # [m/s]
     lane: int
-    length: float
-    width: float
+    length: float  # [m]
+    width: float  # [m]
+    road_width_m: float  # the road's width where the vehicle is: d_left = road_width_m - d
 
 
 class Simulation:
@@ -208,38 +209,27 @@ class Simulation:
 
     def states(self) -> dict[str, VehicleState]:
         """Road-frame state of every role vehicle still in the simulation."""
+        return {vid: self._state(vid) for vid in self.api.vehicle.getIDList() if vid in self._roles}
+
+    def _state(self, vid: str) -> VehicleState:
         vehicle = self.api.vehicle
-        out = {}
-        for vid in vehicle.getIDList():
-            role = self._roles.get(vid)
-            if role is None:
-                continue
-            length, width = self._dims[vid]
-            edge = vehicle.getRoadID(vid)
-            lane = vehicle.getLaneIndex(vid)
-            try:
-                s, d = self.frame.to_road(
-                    edge, lane, vehicle.getLanePosition(vid), vehicle.getLateralLanePosition(vid)
-                )
-            except KeyError:
-                raise SimulationError(
-                    f"{self.scenario.name}: vehicle {vid!r} is on {edge!r}, off the learner's route"
-                ) from None
-            x, y = vehicle.getPosition(vid)
-            out[vid] = VehicleState(
-                vid,
-                role,
-                x,
-                y,
-                s - length / 2,
-                d,
-                vehicle.getSpeed(vid),
-                vehicle.getLateralSpeed(vid),
-                lane,
-                length,
-                width,
+        length, width = self._dims[vid]
+        edge = vehicle.getRoadID(vid)
+        lane = vehicle.getLaneIndex(vid)
+        try:
+            s, d = self.frame.to_road(
+                edge, lane, vehicle.getLanePosition(vid), vehicle.getLateralLanePosition(vid)
             )
-        return out
+        except KeyError:
+            raise SimulationError(
+                f"{self.scenario.name}: vehicle {vid!r} is on {edge!r}, off the learner's route"
+            ) from None
+        x, y = vehicle.getPosition(vid)
+        return VehicleState(
+            id=vid, role=self._roles[vid], x=x, y=y, s=s - length / 2, d=d,
+            speed_s=vehicle.getSpeed(vid), speed_d=vehicle.getLateralSpeed(vid), lane=lane,
+            length=length, width=width, road_width_m=self.frame.road_width_m(edge),
+        )  # fmt: skip
 
     def drive_learner(self, speed_s: float, speed_d: float) -> None:
         """Ask the learner car for a road-frame velocity [m/s] over the next step.
@@ -248,15 +238,12 @@ class Simulation:
         would put the car's footprint past the road's edge marks it as off the road.
         """
         vid = self.scenario.learner.id
-        vehicle = self.api.vehicle
+        me = self._state(vid)
         dd = speed_d * self.step_length_s
-        state = self.states()[vid]
-        edge = vehicle.getRoadID(vid)
-        half = state.width / 2
-        if state.d + dd - half < 0 or state.d + dd + half > self.frame.road_width_m(edge):
+        if me.d + dd - me.width / 2 < 0 or me.d + dd + me.width / 2 > me.road_width_m:
             self._off_road = True
-        vehicle.setSpeed(vid, max(speed_s, 0.0))
-        vehicle.changeSublane(vid, dd)
+        self.api.vehicle.setSpeed(vid, max(speed_s, 0.0))
+        self.api.vehicle.changeSublane(vid, dd)
 
     @property
     def learner_off_road(self) -> bool:

@@ -3,6 +3,7 @@ outcomes.parquet (per demonstration)."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,36 +16,17 @@ from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import Simulation
 
-DEMO_SCHEMA = pa.schema(
-    [
-        ("scenario", pa.string()),
-        ("demo", pa.int32()),
-        ("seed", pa.int64()),
-        ("step", pa.int32()),
-        ("time_s", pa.float64()),
-        ("vehicle", pa.string()),
-        ("role", pa.string()),
-        ("x", pa.float64()),
-        ("y", pa.float64()),
-        ("s", pa.float64()),
-        ("d", pa.float64()),
-        ("speed_s", pa.float64()),
-        ("speed_d", pa.float64()),
-        ("lane", pa.int32()),
-        ("z_s", pa.float64()),
-        ("z_d", pa.float64()),
-    ]
-)
-OUTCOME_SCHEMA = pa.schema(
-    [
-        ("scenario", pa.string()),
-        ("demo", pa.int32()),
-        ("seed", pa.int64()),
-        ("outcome", pa.string()),
-        ("steps", pa.int32()),
-        ("duration_s", pa.float64()),
-    ]
-)
+_F64, _I32 = pa.float64(), pa.int32()
+DEMO_SCHEMA = pa.schema([
+    ("scenario", pa.string()), ("demo", _I32), ("seed", pa.int64()), ("step", _I32),
+    ("time_s", _F64), ("vehicle", pa.string()), ("role", pa.string()), ("x", _F64), ("y", _F64),
+    ("s", _F64), ("d", _F64), ("speed_s", _F64), ("speed_d", _F64), ("lane", _I32),
+    ("road_width_m", _F64), ("z_s", _F64), ("z_d", _F64),
+])  # fmt: skip
+OUTCOME_SCHEMA = pa.schema([
+    ("scenario", pa.string()), ("demo", _I32), ("seed", pa.int64()), ("outcome", pa.string()),
+    ("steps", _I32), ("duration_s", _F64),
+])  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -61,8 +43,7 @@ class DemosSummary:
 def run(config: Config) -> DemosSummary:
     out = config.run_dir / "demos"
     R_std = np.sqrt(np.asarray(config.sensor.R_m2))
-    rows = {name: [] for name in DEMO_SCHEMA.names}
-    outcomes = {name: [] for name in OUTCOME_SCHEMA.names}
+    rows, outcomes = [], []
     n = config.demos.per_scenario
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.demos.scenarios]
     with tqdm(total=n * len(scenarios), desc="demos", unit="demo") as bar:
@@ -71,46 +52,23 @@ def run(config: Config) -> DemosSummary:
                 for demo, seed in enumerate(episode_seeds("train", n)):
                     rng = episode_rng(config.run.seed, scenario.name, seed)
                     episode = expert.demonstrate(sim, rng)
+                    key = {"scenario": scenario.name, "demo": demo, "seed": seed}
                     for step, (time_s, states) in enumerate(episode.steps):
                         for v in states.values():
                             z_s, z_d = np.array([v.s, v.d]) + R_std * rng.standard_normal(2)
-                            row = dict(
-                                scenario=scenario.name,
-                                demo=demo,
-                                seed=seed,
-                                step=step,
-                                time_s=time_s,
-                                vehicle=v.id,
-                                role="expert" if v.role == "learner" else v.role,
-                                x=v.x,
-                                y=v.y,
-                                s=v.s,
-                                d=v.d,
-                                speed_s=v.speed_s,
-                                speed_d=v.speed_d,
-                                lane=v.lane,
-                                z_s=z_s,
-                                z_d=z_d,
-                            )
-                            for k, value in row.items():
-                                rows[k].append(value)
-                    for k, value in dict(
-                        scenario=scenario.name,
-                        demo=demo,
-                        seed=seed,
-                        outcome=episode.outcome,
-                        steps=len(episode.steps),
-                        duration_s=episode.duration_s,
-                    ).items():
-                        outcomes[k].append(value)
+                            role = "expert" if v.role == "learner" else v.role
+                            rows.append({
+                                **key, **dataclasses.asdict(v), "step": step, "time_s": time_s,
+                                "vehicle": v.id, "role": role, "z_s": z_s, "z_d": z_d,
+                            })  # fmt: skip
+                    outcomes.append({**key, "outcome": episode.outcome, "steps": len(episode.steps),
+                                     "duration_s": episode.duration_s})  # fmt: skip
                     bar.update()
-    meta = {
-        "stage": "demos",
-        "seed": config.run.seed,
-        "config": config.path,
-        "config_hash": config.section_hash("run", "sensor", "demos"),
-    }
-    store.write_table(out / "demos.parquet", pa.table(rows, schema=DEMO_SCHEMA), meta)
-    store.write_table(out / "outcomes.parquet", pa.table(outcomes, schema=OUTCOME_SCHEMA), meta)
-    overtakes = sum(o == "overtake" for o in outcomes["outcome"])
-    return DemosSummary(len(outcomes["outcome"]), overtakes, str(out))
+    meta = {"stage": "demos", "seed": config.run.seed, "config": config.path,
+            "config_hash": config.section_hash("run", "sensor", "demos")}  # fmt: skip
+    store.write_table(out / "demos.parquet", pa.Table.from_pylist(rows, DEMO_SCHEMA), meta)
+    store.write_table(
+        out / "outcomes.parquet", pa.Table.from_pylist(outcomes, OUTCOME_SCHEMA), meta
+    )
+    overtakes = sum(o["outcome"] == "overtake" for o in outcomes)
+    return DemosSummary(len(outcomes), overtakes, str(out))

@@ -19,7 +19,7 @@ from aif_sumo.models.situation import GS_NAMES, DemoLabels, SituationModel, lear
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import derive_rng
 
-DEMO_COLUMNS = ["scenario", "demo", "step", "vehicle", "role", "z_s", "z_d"]
+DEMO_COLUMNS = ["scenario", "demo", "step", "vehicle", "role", "road_width_m", "z_s", "z_d"]
 
 
 @dataclass(frozen=True)
@@ -60,13 +60,15 @@ def run(config: Config) -> OfflineSummary:
         scenario = find_scenario(config.run.scenarios_dir, name)
         df = rows[rows.scenario == name].sort_values(["demo", "step"])
         order = [v.id for v in scenario.vehicles]  # E first, then the objects
-        demos, keys = [], []
+        demos, widths, keys = [], [], []
         for demo, d in df.groupby("demo", sort=True):
             demos.append([d[d.vehicle == v][["z_s", "z_d"]].to_numpy() for v in order])
+            widths.append(d[d.vehicle == order[0]].road_width_m.to_numpy())
             keys.append(demo)
         model, labels = learn_situation_model(
             name,
             demos,
+            widths,
             scenario.step_length_s,
             config.sensor.R_m2,
             config.offline.nff_Q_m2,

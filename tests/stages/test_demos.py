@@ -51,6 +51,7 @@ def test_demos_rows_have_the_documented_columns(smoke):
         "speed_s",
         "speed_d",
         "lane",
+        "road_width_m",
         "z_s",
         "z_d",
     ]
