@@ -51,9 +51,10 @@ class DemosConfig:
 class OfflineConfig:
     # NFF process noise of the position [m^2]: large, since the filter assumes rest (Eq. 2)
     nff_Q_m2: tuple[float, ...] = field(default=(1.0, 1.0), metadata=_range(1e-9, 1e6, length=2))
-    # what one unit of difference is in each clustering feature: d [m], speed_s, speed_d [m/s]
+    # what one unit of difference is in each clustering feature: s to the nearest object
+    # (the expert only), d [m], speed_s, speed_d [m/s]
     cluster_scale: tuple[float, ...] = field(
-        default=(0.8, 1.0, 0.4), metadata=_range(1e-6, 1e6, length=3)
+        default=(8.0, 0.8, 1.0, 0.4), metadata=_range(1e-6, 1e6, length=4)
     )
     # GNG-U (Fritzke 1997), one vocabulary per agent; growth stops at gng_min_error (in
     # squared scaled units) or gng_max_units

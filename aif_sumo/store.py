@@ -44,6 +44,31 @@ def write_text(path: Path, text: str) -> None:
         tmp.unlink(missing_ok=True)
 
 
+def write_model(path: Path, schema: str, version: int, data: dict) -> None:
+    """A learned model as JSON (never pickle), stamped with its schema and version."""
+    arrays = {k: v.tolist() if hasattr(v, "tolist") else v for k, v in data.items()}
+    write_text(path, json.dumps({"schema": schema, "schema_version": version, **arrays}))
+
+
+def read_model(path: Path, schema: str, version: int, stage: str) -> dict:
+    """The data of a model file written by `write_model`; a missing or foreign file or
+    another schema version is an InputError naming the file and the stage that writes it."""
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: model file not found; run `aif-sumo {stage}` first") from None
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise InputError(f"{path}: not an aif_sumo {schema} file (not JSON)") from None
+    if not isinstance(data, dict) or data.get("schema") != schema:
+        raise InputError(f"{path}: not an aif_sumo {schema} file")
+    if data.get("schema_version") != version:
+        raise InputError(
+            f"{path}: {schema} schema version {data.get('schema_version')!r}, expected "
+            f"{version}; rerun `aif-sumo {stage}`"
+        )
+    return data
+
+
 def write_table(path: Path, table: pa.Table, meta: dict[str, object]) -> None:
     """Write `table` to `path` (zstd) with `meta` as JSON key/value metadata, atomically."""
     table = table.replace_schema_metadata(

@@ -30,27 +30,41 @@ class NFFResult:
         return np.hstack([self.position, self.velocity])
 
 
-def null_force_filter(z: np.ndarray, dt_s: float, R_m2, Q_m2) -> NFFResult:
-    """Filter one agent's observations `z: (T, 2)` taken every `dt_s` seconds.
+class NullForceFilter:
+    """The NFF one observation at a time (the online agent's view); see `null_force_filter`."""
 
-    R_m2: (2,) sensor noise variances; Q_m2: (2,) process noise variances of the position,
+    def __init__(self, z0: np.ndarray, R_m2, Q_m2):
+        d = len(z0)
+        self.F = np.block([[np.eye(d), np.zeros((d, d))], [np.zeros((d, d)), np.zeros((d, d))]])
+        self.H = np.hstack([np.eye(d), np.zeros((d, d))])
+        self.R = np.diag(R_m2)
+        self.Q = np.diag([*Q_m2, *np.zeros(d)])
+        self.x = np.concatenate([z0, np.zeros(d)])
+        self.P = np.diag([*R_m2, *np.zeros(d)])
+
+    def step(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Filter the next observation; returns (filtered position, innovation)."""
+        self.x, self.P = kalman.predict(self.x, self.P, F=self.F, Q=self.Q)
+        y = z - self.H @ self.x  # the innovation (return_all would also price a likelihood)
+        self.x, self.P = kalman.update(self.x, self.P, z, self.R, H=self.H)
+        return self.x[: len(z)].copy(), y
+
+
+def null_force_filter(z: np.ndarray, dt_s: float, R_m2, Q_m2) -> NFFResult:
+    """Filter one agent's observations `z: (T, d)` taken every `dt_s` seconds (d = 2 here).
+
+    R_m2: (d,) sensor noise variances; Q_m2: (d,) process noise variances of the position,
     which must be large enough to let a moving agent through a filter that expects rest.
     The first step has no earlier observation to differ from, so it takes the second step's
     velocity.
     """
     z = np.asarray(z, dtype=float)
-    R = np.diag(R_m2)
-    Q = np.diag([*Q_m2, 0.0, 0.0])
-    x = np.concatenate([z[0], np.zeros(D)])
-    P = np.diag([*R_m2, 0.0, 0.0])
+    nff = NullForceFilter(z[0], R_m2, Q_m2)
     position = np.empty_like(z)
     innovation = np.zeros_like(z)
     position[0] = z[0]
     for k in range(1, len(z)):
-        x, P = kalman.predict(x, P, F=A, Q=Q)
-        x, P, y, *_ = kalman.update(x, P, z[k], R, H=H, return_all=True)
-        position[k] = x[:D]
-        innovation[k] = y
+        position[k], innovation[k] = nff.step(z[k])
     velocity = innovation / dt_s
     if len(z) > 1:
         velocity[0] = velocity[1]

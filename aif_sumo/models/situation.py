@@ -13,23 +13,32 @@ schema version: `SituationModel.load(path)` is the one way to read it back.
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from aif_sumo.errors import InputError
 from aif_sumo.models.first_person import FirstPersonModel
 from aif_sumo.models.gng import GNGU, GNGUParams
 
-SCHEMA = "aif_sumo.situation_model"
+SCHEMA = "situation_model"
 SCHEMA_VERSION = 1
 
-# Clusters are found over lateral position and velocity, not s: where along the road a
-# manoeuvre happens carries no meaning, since every episode starts somewhere else.
-CLUSTER_FEATURES = (1, 2, 3)  # indices into the generalized state [s, d, speed_s, speed_d]
 GS_NAMES = ("s", "d", "speed_s", "speed_d")
+# What the vocabularies are clustered over. Absolute s carries no meaning (every episode
+# starts elsewhere on the road), so the expert is placed relative to the nearest object,
+# as a fixed track placed the paper's expert: where it pulls out is part of its behaviour.
+FEATURES = {"expert": ("s_to_object", "d", "speed_s", "speed_d"),
+            "object": ("d", "speed_s", "speed_d")}  # fmt: skip
+
+
+def cluster_features(ego_gs: np.ndarray, object_gs: list[np.ndarray]) -> dict[str, np.ndarray]:
+    """Per agent, (N, F) the features of FEATURES from (T, 4) generalized states of one demo:
+    the expert's s relative to the object nearest along s, then d and the velocities."""
+    ds = np.stack([ego_gs[:, 0] - o[:, 0] for o in object_gs])  # (n, T)
+    nearest = ds[np.abs(ds).argmin(axis=0), np.arange(ds.shape[1])]
+    return {"expert": np.column_stack([nearest, ego_gs[:, 1:]]),
+            "object": np.vstack([o[:, 1:] for o in object_gs])}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -53,18 +62,19 @@ class Vocabulary:
 def build_vocabulary(
     agent: str,
     gs: np.ndarray,
-    scale: tuple[float, ...],
+    features: np.ndarray,
+    scale: np.ndarray,
     params: GNGUParams,
     rng: np.random.Generator,
 ) -> tuple[Vocabulary, np.ndarray]:
-    """Cluster generalized states `gs: (N, 4)`; returns the vocabulary and (N,) labels.
+    """Cluster one agent's steps by `features: (N, F)`; returns the vocabulary (statistics of
+    the generalized states `gs: (N, 4)` per cluster) and (N,) labels.
 
-    `scale` gives, per clustering feature (d [m], speed_s, speed_d [m/s]), the difference that
-    counts as one unit: fixed physical scales rather than the data's spread, so that sensor
-    noise on a car that keeps its lane is not blown up into clusters. Units that end with no
-    sample are dropped.
+    `scale: (F,)` gives per feature the difference that counts as one unit: fixed physical
+    scales rather than the data's spread, so that sensor noise on a car that keeps its lane
+    is not blown up into clusters. Units that end with no sample are dropped.
     """
-    features = gs[:, CLUSTER_FEATURES] / np.asarray(scale)
+    features = features / scale
     gng = GNGU(params, rng).fit(features)
     raw = gng.predict(features)
     used, labels = np.unique(raw, return_inverse=True)
@@ -148,56 +158,34 @@ class SituationModel:
     def save(self, path: Path) -> None:
         from aif_sumo import store
 
-        data = {
-            "schema": SCHEMA,
-            "schema_version": SCHEMA_VERSION,
+        store.write_model(path, SCHEMA, SCHEMA_VERSION, {
             "scenario": self.scenario,
             "dt_s": self.dt_s,
             "R_m2": list(self.R_m2),
             "vocabularies": {
                 a: _arrays(dataclasses.asdict(v)) for a, v in self.vocabularies.items()
             },
-            "configurations": self.configurations.tolist(),
-            "transition_counts": self.transition_counts.tolist(),
-            "TM": self.TM.tolist(),
+            "configurations": self.configurations,
+            "transition_counts": self.transition_counts,
+            "TM": self.TM,
             "dynamics_cov": {a: c.tolist() for a, c in self.dynamics_cov.items()},
             "first_person": _arrays(dataclasses.asdict(self.first_person)),
-        }
-        store.write_text(path, json.dumps(data, indent=1))
+        })  # fmt: skip
 
     @classmethod
     def load(cls, path: str | Path) -> SituationModel:
         """Read a model written by `save`; a foreign file or another schema version is an
         InputError naming the file."""
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise InputError(
-                f"{path}: model file not found; run `aif-sumo offline` first"
-            ) from None
-        except (UnicodeDecodeError, json.JSONDecodeError):
-            raise InputError(f"{path}: not a situation model (not JSON)") from None
-        if not isinstance(data, dict) or data.get("schema") != SCHEMA:
-            raise InputError(f"{path}: not a situation model (no schema {SCHEMA!r})")
-        if data.get("schema_version") != SCHEMA_VERSION:
-            raise InputError(
-                f"{path}: situation model schema version {data.get('schema_version')!r}, "
-                f"expected {SCHEMA_VERSION}; rerun `aif-sumo offline`"
-            )
+        from aif_sumo import store
+
+        data = store.read_model(Path(path), SCHEMA, SCHEMA_VERSION, stage="offline")
         return cls(
             scenario=data["scenario"],
             dt_s=data["dt_s"],
             R_m2=tuple(data["R_m2"]),
-            vocabularies={
-                a: Vocabulary(
-                    agent=v["agent"],
-                    mean=np.array(v["mean"]),
-                    cov=np.array(v["cov"]),
-                    count=np.array(v["count"]),
-                )
-                for a, v in data["vocabularies"].items()
-            },
+            vocabularies={a: Vocabulary(agent=v["agent"], mean=np.array(v["mean"]),
+                                        cov=np.array(v["cov"]), count=np.array(v["count"]))
+                          for a, v in data["vocabularies"].items()},
             configurations=np.array(data["configurations"], dtype=np.int64),
             transition_counts=np.array(data["transition_counts"], dtype=np.int64),
             TM=np.array(data["TM"]),
@@ -205,7 +193,7 @@ class SituationModel:
             first_person=FirstPersonModel(
                 **{k: np.array(v) for k, v in data["first_person"].items()}
             ),
-        )
+        )  # fmt: skip
 
 
 def _arrays(d: dict) -> dict:
@@ -229,16 +217,17 @@ def learn_situation_model(
     dt_s: float,
     R_m2: tuple[float, float],
     Q_m2: tuple[float, float],
-    scale: tuple[float, ...],
+    scale: dict[str, tuple[float, ...]],
     gng: GNGUParams,
     rng: np.random.Generator,
 ) -> tuple[SituationModel, DemoLabels]:
     """Offline learning for one scenario.
 
     demos: per demonstration, the observations Z (T, 2) of E then of each object;
-    road_widths: per demonstration, (T,) the road's width where E is.
+    road_widths: per demonstration, (T,) the road's width where E is;
+    scale: per agent, the clustering scale of each of its FEATURES.
     """
-    from aif_sumo.models.first_person import build_first_person, relative_state
+    from aif_sumo.models.first_person import acceleration, build_first_person, relative_state
     from aif_sumo.models.nff import null_force_filter
 
     gs = [
@@ -248,8 +237,12 @@ def learn_situation_model(
     ego_gs = np.vstack([demo[0] for demo in gs])
     n_objects = len(gs[0]) - 1
     object_gs = np.vstack([o for demo in gs for o in demo[1:]])  # demo by demo, object by object
-    vocab_e, labels_e = build_vocabulary("expert", ego_gs, scale, gng, rng)
-    vocab_o, labels_o = build_vocabulary("object", object_gs, scale, gng, rng)
+    demo_features = [cluster_features(demo[0], demo[1:]) for demo in gs]
+    features = {a: np.vstack([f[a] for f in demo_features]) for a in FEATURES}
+    vocab_e, labels_e = build_vocabulary("expert", ego_gs, features["expert"],
+                                         np.asarray(scale["expert"]), gng, rng)
+    vocab_o, labels_o = build_vocabulary("object", object_gs, features["object"],
+                                         np.asarray(scale["object"]), gng, rng)
 
     ego_labels = np.split(labels_e, np.cumsum(lengths)[:-1])
     object_labels = np.split(labels_o, np.cumsum(np.repeat(lengths, n_objects))[:-1])
@@ -264,7 +257,8 @@ def learn_situation_model(
     relative = np.vstack(
         [relative_state(demo[0], demo[1:], w) for demo, w in zip(gs, road_widths, strict=True)]
     )
-    first_person = build_first_person(flat, relative, ego_gs[:, 2:], len(members))
+    ego_accel = np.concatenate([acceleration(demo[0][:, 2], dt_s) for demo in gs])
+    first_person = build_first_person(flat, relative, ego_gs[:, 2:], ego_accel, len(members))
     noise = {
         "expert": dynamics_noise([d[0] for d in gs], ego_labels, vocab_e, dt_s),
         "object": dynamics_noise([o for d in gs for o in d[1:]], object_labels, vocab_o, dt_s),

@@ -72,7 +72,7 @@ def run(config: Config) -> OfflineSummary:
             scenario.step_length_s,
             config.sensor.R_m2,
             config.offline.nff_Q_m2,
-            config.offline.cluster_scale,
+            {"expert": config.offline.cluster_scale, "object": config.offline.cluster_scale[1:]},
             gng_params(config),
             derive_rng(config.run.seed, "offline", name),
         )
@@ -132,7 +132,9 @@ def _configurations(model: SituationModel) -> pa.Table:
             "count": fp.count,
             "rel_mean": fp.rel_mean.tolist(),
             "rel_cov": fp.rel_cov.reshape(M, -1).tolist(),
-            "action_speed_s": fp.action[:, 0],
+            "expert_speed_s": fp.velocity[:, 0],
+            "expert_speed_d": fp.velocity[:, 1],
+            "action_accel_s": fp.action[:, 0],
             "action_speed_d": fp.action[:, 1],
         }
     )

@@ -55,14 +55,14 @@ def test_eq3_moves_the_position_by_the_cluster_velocity():
 def test_foreign_file_and_other_schema_version_are_refused(tmp_path):
     foreign = tmp_path / "foreign.json"
     foreign.write_text(json.dumps({"hello": 1}))
-    with pytest.raises(InputError, match=rf"{foreign}: not a situation model"):
+    with pytest.raises(InputError, match=rf"{foreign}: not an aif_sumo situation_model file"):
         SituationModel.load(foreign)
     binary = tmp_path / "model.npz"
     binary.write_bytes(b"\x93NUMPY\x00\xff")
-    with pytest.raises(InputError, match="not a situation model"):
+    with pytest.raises(InputError, match="not an aif_sumo situation_model file"):
         SituationModel.load(binary)
     old = tmp_path / "old.json"
-    old.write_text(json.dumps({"schema": "aif_sumo.situation_model", "schema_version": 0}))
+    old.write_text(json.dumps({"schema": "situation_model", "schema_version": 0}))
     with pytest.raises(InputError, match="schema version 0, expected 1; rerun `aif-sumo offline`"):
         SituationModel.load(old)
     with pytest.raises(InputError, match="run `aif-sumo offline` first"):

@@ -64,13 +64,21 @@ def test_labels_cover_every_demo_step(smoke):
     assert labels.cluster.ge(0).all() and labels.configuration.ge(0).all()
 
 
-def test_the_expert_action_imitated_in_each_configuration_is_its_mean_velocity(smoke):
+def test_the_expert_action_in_each_configuration_is_its_mean_acceleration_and_lateral_speed(
+    smoke,
+):
     config, summary = smoke
     labels = pq.read_table(config.run_dir / "offline" / "labels.parquet").to_pandas()
     model = summary.models["single_left"]
-    ego = labels[(labels.scenario == "single_left") & (labels.role == "expert")]
-    means = ego.groupby("configuration")[["gs_speed_s", "gs_speed_d"]].mean()
-    assert model.first_person.action[means.index] == pytest.approx(means.to_numpy())
+    ego = labels[(labels.scenario == "single_left") & (labels.role == "expert")].copy()
+    ego = ego.sort_values(["demo", "step"])
+    accel = ego.groupby("demo").gs_speed_s.transform(lambda v: np.append(np.diff(v), np.nan))
+    ego["accel"] = accel.ffill() / 0.2  # the last step repeats the one before
+    means = ego.groupby("configuration")[["gs_speed_s", "gs_speed_d", "accel"]].mean()
+    fp = model.first_person
+    assert fp.velocity[means.index] == pytest.approx(means[["gs_speed_s", "gs_speed_d"]].to_numpy())
+    assert fp.action[means.index, 0] == pytest.approx(means.accel.to_numpy())
+    assert fp.action[:, 1] == pytest.approx(fp.velocity[:, 1])
 
 
 def test_same_seed_gives_identical_files(smoke, tmp_path):

@@ -1,0 +1,30 @@
+"""Free energy (paper Eq. 7): KL between the diagnostic and the predictive message.
+
+F = KL(λ(X̃_k) ‖ π(X̃_k)) with λ = N(Z_k, R) (what the sensor says) and π the Gaussian of
+the particles' prediction, both in observation space, in closed form. It is normalised to
+[0, 1] as F = 1 − exp(−KL / scale): 0 when prediction and observation agree, 1/e short of 1
+at `scale` nats, monotone in between. The agent's prior preference adds the ends the paper's
+reward 1 − F cannot see: a collision, leaving the road or a timeout is F = 1, an overtake
+F = 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def gaussian_kl(mu0: np.ndarray, S0: np.ndarray, mu1: np.ndarray, S1: np.ndarray) -> float:
+    """KL(N(mu0, S0) ‖ N(mu1, S1)) in nats; mu: (d,), S: (d, d) positive definite."""
+    d = len(mu0)
+    L1 = np.linalg.cholesky(S1)
+    solve = np.linalg.solve
+    # tr(S1^-1 S0) and the Mahalanobis term through the Cholesky factor of S1
+    A = solve(L1, np.linalg.cholesky(S0))
+    diff = solve(L1, mu1 - mu0)
+    logdet = 2 * (np.log(np.diag(L1)).sum() - np.log(np.diag(np.linalg.cholesky(S0))).sum())
+    return float(0.5 * ((A * A).sum() + diff @ diff - d + logdet))
+
+
+def normalised(kl: float, scale_nats: float) -> float:
+    """F in [0, 1] from a KL in nats."""
+    return float(1.0 - np.exp(-max(kl, 0.0) / scale_nats))

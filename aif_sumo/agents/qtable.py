@@ -1,0 +1,52 @@
+"""The probabilistic Q-table of the AFP agent: one distribution over actions per configuration.
+
+Rows are P(a | D). Eq. 8 gives the new value of the entry just used,
+Q* = (1 − η) P(a_{k−1} | D_{k−1}) + η [(1 − F_k) + γ max_a P(a | D_k)],
+and the row is renormalised so it stays a distribution. Rows are added as novel
+configurations are met while exploring.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def eq8(row: np.ndarray, action: int, F: float, next_best: float, eta: float,
+        gamma: float) -> np.ndarray:
+    """The row P(· | D_{k−1}) after Eq. 8 for `action`; next_best = max_a P(a | D_k), 0 at the
+    end of an episode. row: (A,) a distribution; returns a distribution."""
+    new = row.copy()
+    new[action] = (1 - eta) * row[action] + eta * ((1 - F) + gamma * next_best)
+    return new / new.sum()
+
+
+class QTable:
+    """rows: (n_configurations, n_actions); each row sums to 1."""
+
+    def __init__(self, rows: np.ndarray):
+        rows = np.asarray(rows, dtype=float)
+        self._rows = [r / r.sum() for r in rows]
+
+    @property
+    def P(self) -> np.ndarray:
+        return np.array(self._rows)
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def add_row(self, prior: np.ndarray) -> int:
+        self._rows.append(np.asarray(prior, dtype=float) / np.sum(prior))
+        return len(self._rows) - 1
+
+    def best(self, row: int, rng: np.random.Generator) -> int:
+        """argmax_a P(a | D), ties broken at random."""
+        r = self._rows[row]
+        return int(rng.choice(np.flatnonzero(r == r.max())))
+
+    def max(self, row: int) -> float:
+        return float(self._rows[row].max())
+
+    def update(self, row: int, action: int, F: float, next_row: int | None, eta: float,
+               gamma: float) -> None:
+        next_best = 0.0 if next_row is None else self.max(next_row)
+        self._rows[row] = eq8(self._rows[row], action, F, next_best, eta, gamma)
