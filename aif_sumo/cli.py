@@ -39,7 +39,19 @@ def _offline(config) -> int:
     return 0
 
 
-STAGES = {"demos": _demos, "offline": _offline}
+def _online(config) -> int:
+    from aif_sumo.stages import online
+
+    summary = online.run(config)
+    print(f"online: {summary.episodes} training episodes, {summary.overtake_share:.1%} overtakes")
+    for name, model in summary.models.items():
+        print(f"online: {name}: {len(model.mean)} configurations after incremental learning "
+              f"({model.n_offline} from the demonstrations)")
+    print(f"online: written to {summary.path}")
+    return 0
+
+
+STAGES = {"demos": _demos, "offline": _offline, "online": _online}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -71,11 +71,36 @@ class OfflineConfig:
 
 
 @dataclass(frozen=True)
+class OnlineConfig:
+    # training scenarios (training seeds only); each start position is tried `attempts` times
+    scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
+    start_positions: int = field(default=500, metadata=_range(1, 10_000_000))
+    attempts: int = field(default=10, metadata=_range(1, 10_000))
+    particles: int = field(default=256, metadata=_range(1, 1_000_000))
+    rho: float = field(default=0.7, metadata=_range(0.0, 1.0))  # Eq. 6
+    eta: float = field(default=0.1, metadata=_range(0.0, 1.0))  # Eq. 8
+    gamma: float = field(default=0.9, metadata=_range(0.0, 1.0))  # Eq. 8
+    fe_scale_nats: float = field(default=10.0, metadata=_range(1e-9, 1e9))  # Eq. 7 → [0, 1]
+    expert_prior: float = field(default=0.9, metadata=_range(0.0, 1.0))
+    speed_step_mps: float = field(default=1.0, metadata=_range(0.0, 100.0))
+    lateral_mps: float = field(default=1.5, metadata=_range(0.0, 100.0))
+    velocity_sigma_mps: float = field(default=1.0, metadata=_range(1e-6, 100.0))
+    injection: float = field(default=0.05, metadata=_range(0.0, 1.0))
+    position_floor_m: tuple[float, ...] = field(
+        default=(1.0, 0.3), metadata=_range(0.0, 1e3, length=2)
+    )
+    sigma_units: float = field(default=2.0, metadata=_range(1e-6, 1e3))
+    novel_radius: float = field(default=0.3, metadata=_range(1e-6, 1e3))
+    incremental_max_units: int = field(default=50, metadata=_range(2, 10_000))
+
+
+@dataclass(frozen=True)
 class Config:
     run: RunConfig = RunConfig()
     sensor: SensorConfig = SensorConfig()
     demos: DemosConfig = DemosConfig()
     offline: OfflineConfig = OfflineConfig()
+    online: OnlineConfig = OnlineConfig()
     path: str = ""
 
     @property

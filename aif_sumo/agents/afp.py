@@ -24,7 +24,7 @@ import numpy as np
 
 from aif_sumo import store
 from aif_sumo.agents import abnormality, free_energy
-from aif_sumo.agents.configurations import ConfigurationSet
+from aif_sumo.agents.configurations import ConfigurationSet, from_first_person
 from aif_sumo.agents.particle_filter import ParticleFilter, observation_indices
 from aif_sumo.agents.qtable import QTable
 from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
@@ -44,7 +44,7 @@ _COMPASS_STEPS = np.array([(1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1),
 @dataclass(frozen=True)
 class AFPParams:
     particles: int = 256
-    rho: float = 0.5  # Eq. 6 threshold on ε
+    rho: float = 0.7  # Eq. 6 threshold on ε
     eta: float = 0.1  # Eq. 8 learning rate
     gamma: float = 0.9  # Eq. 8 discount
     velocity_sigma_mps: float = 1.0  # spread of the objects' velocity within a configuration
@@ -53,13 +53,15 @@ class AFPParams:
     speed_step_mps: float = 1.0  # forward / back change the speed by this much
     lateral_mps: float = 1.5  # left / right lateral speed
     expert_prior: float = 0.9  # initial P(a^E_m | D_m)
-    novel_typicality: float = 0.01  # an observation less typical of every novel one is new
     nff_Q_m2: tuple[float, float] = (1.0, 1.0)
     # floor under a configuration's spread of relative s, and of d (relative and to the edges)
     position_floor_m: tuple[float, float] = (1.0, 0.3)
     # typicality counts distances in units of this many standard deviations, so that an
     # observation at a configuration's usual distance is close to 1, not a coin toss
     sigma_units: float = 2.0
+    # a novel situation within this distance (in units of each feature's spread over the
+    # demonstrations) of one met before is the same D^+
+    novel_radius: float = 0.3
 
     def floor(self, n_objects: int) -> np.ndarray:
         """The floor per observed dimension (see `observation_indices`)."""
@@ -69,7 +71,8 @@ class AFPParams:
 
 @dataclass
 class AFPModel:
-    """What the agent knows: configurations (offline first), their transitions, the Q-table.
+    """What the agent knows: configurations (the offline ones first), their transition
+    counts and the probabilistic Q-table.
 
     mean: (M, D); cov: (M, D, D); object_velocity: (M, n, 2); counts: (M, M); q: (M, A);
     expert_actions: (n_offline, 2) A^E as [accel_s [m/s²], speed_d [m/s]]; scale: (D,) the
@@ -83,7 +86,6 @@ class AFPModel:
     cov: np.ndarray
     object_velocity: np.ndarray
     counts: np.ndarray
-    prior_cov: np.ndarray
     q: np.ndarray
     expert_actions: np.ndarray
     scale: np.ndarray
@@ -92,9 +94,7 @@ class AFPModel:
     def from_situation(cls, model: SituationModel, expert_prior: float) -> AFPModel:
         """The starting point of online learning: the FP model, each configuration's row
         putting `expert_prior` on the expert's action in it (imitation first)."""
-        n = model.n_objects
-        configs = ConfigurationSet.from_model(model, observation_indices(n), np.zeros(len(
-            observation_indices(n))))
+        mean, cov, object_velocity, counts = from_first_person(model)
         fp = model.first_person
         M = len(fp.count)
         n_actions = M + len(COMPASS)
@@ -106,22 +106,20 @@ class AFPModel:
         second = np.einsum("m,mde->de", w, fp.rel_cov + np.einsum("md,me->mde", fp.rel_mean,
                                                                      fp.rel_mean))
         scale = np.sqrt(np.maximum(np.diag(second - np.outer(mu, mu)), 1e-6))
-        return cls(model.n_objects, model.dt_s, tuple(model.R_m2), M, configs.mean, configs.cov,
-                   configs.object_velocity, configs.counts, configs.prior_cov, q,
-                   fp.action.copy(), scale)
+        return cls(model.n_objects, model.dt_s, tuple(model.R_m2), M, mean, cov,
+                   object_velocity, counts, q, fp.action.copy(), scale)
 
-    def configurations(self, floor: np.ndarray, sigma_units: float) -> ConfigurationSet:
+    def configurations(self, params: AFPParams) -> ConfigurationSet:
         return ConfigurationSet(self.mean, self.cov, self.object_velocity, self.counts,
-                                self.n_offline, self.prior_cov,
-                                observation_indices(self.n_objects), floor, sigma_units)
+                                observation_indices(self.n_objects),
+                                params.floor(self.n_objects), params.sigma_units)
 
     def save(self, path) -> None:
         store.write_model(path, SCHEMA, SCHEMA_VERSION, {
             "n_objects": self.n_objects, "dt_s": self.dt_s, "R_m2": list(self.R_m2),
             "n_offline": self.n_offline, "mean": self.mean, "cov": self.cov,
-            "object_velocity": self.object_velocity, "counts": self.counts,
-            "prior_cov": self.prior_cov, "q": self.q, "expert_actions": self.expert_actions,
-            "scale": self.scale,
+            "object_velocity": self.object_velocity, "counts": self.counts, "q": self.q,
+            "expert_actions": self.expert_actions, "scale": self.scale,
         })  # fmt: skip
 
     @classmethod
@@ -136,24 +134,53 @@ class AFPModel:
 
 @dataclass
 class StepRecord:
+    """One decision; the first step of an episode ("start") has no estimates (None)."""
+
     configuration: int
     action: str
-    mode: str  # "explore" | "exploit" | "start" (the first step, before any estimate)
-    alpha: float
-    epsilon: float
-    free_energy: float
-    reward: float
+    mode: str  # "explore" | "exploit" | "start"
+    alpha: float | None
+    epsilon: float | None
+    free_energy: float | None
+    reward: float | None
 
 
 @dataclass
 class Experience:
-    """What training gathered for incremental learning: per step, the generalized
-    observation and the active configuration, by episode; and which steps explored."""
+    """What exploring gathered for incremental learning, one entry per step: the episode, the
+    generalized observation, the objects' velocity, and the Q-table row it was recorded in
+    (a novel D^+) or the configuration it was in (when exploiting)."""
 
     episode: list[int] = field(default_factory=list)
     z_tilde: list[np.ndarray] = field(default_factory=list)
-    configuration: list[int] = field(default_factory=list)
+    object_velocity: list[np.ndarray] = field(default_factory=list)
+    row: list[int] = field(default_factory=list)
     explored: list[bool] = field(default_factory=list)
+
+
+class NovelSituations:
+    """The D^+ met while exploring, as leaders: an observation within `radius` (scaled
+    Euclidean distance over the position dimensions) of one met before is the same one.
+    They live in the Q-table only; they join the model's configurations after training,
+    through incremental learning."""
+
+    def __init__(self, dims: np.ndarray, scale: np.ndarray, radius: float):
+        self.dims, self.scale, self.radius = dims, scale[dims], radius
+        self.leaders = np.zeros((0, len(dims)))
+
+    def __len__(self) -> int:
+        return len(self.leaders)
+
+    def assign(self, z_tilde: np.ndarray) -> tuple[int, bool]:
+        """(index, is_new) of the D^+ the observation falls in."""
+        x = z_tilde[self.dims] / self.scale
+        if len(self.leaders):
+            d = np.linalg.norm(self.leaders - x, axis=1)
+            j = int(d.argmin())
+            if d[j] <= self.radius:
+                return j, False
+        self.leaders = np.vstack([self.leaders, x])
+        return len(self.leaders) - 1, True
 
 
 class AFPAgent:
@@ -161,13 +188,13 @@ class AFPAgent:
         self.model = model
         self.params = params
         self.frozen = frozen
-        self.configs = model.configurations(params.floor(model.n_objects), params.sigma_units)
+        self.configs = model.configurations(params)
         self.q = QTable(model.q)
         self.R_m2 = np.asarray(model.R_m2, dtype=float)
         n = model.n_objects
         # relative positions carry the noise of two sensors, the edges that of one
         self.R_obs = np.concatenate([np.tile(2 * self.R_m2, n), [self.R_m2[1]] * EDGE_DIMS])
-        self.obs = observation_indices(n)
+        self.novel = NovelSituations(observation_indices(n), model.scale, params.novel_radius)
         self.experience = Experience()
         self.episodes = 0
 
@@ -188,11 +215,6 @@ class AFPAgent:
         ds, dd = _COMPASS_STEPS[a - self.model.n_offline]
         p = self.params
         return np.array([max(speed_mps + ds * p.speed_step_mps, 0.0), dd * p.lateral_mps])
-
-    def _novel_row(self) -> np.ndarray:
-        row = np.zeros(self.n_actions)
-        row[self.model.n_offline :] = 1.0  # a novel configuration starts from A^+ alone
-        return row
 
     # --- an episode --------------------------------------------------------------------------
 
@@ -218,27 +240,25 @@ class AFPAgent:
         edges = np.array([z_me[1], me.road_width_m - z_me[1]])
         if self.nffs is None:
             self.nffs = [NullForceFilter(r, 2 * self.R_m2, self.params.nff_Q_m2) for r in rel]
-            velocities = [np.zeros(2)] * len(rel)
-            positions = rel
+            positions, velocities = rel, [np.zeros(2)] * len(rel)
         else:
             steps = [nff.step(r) for nff, r in zip(self.nffs, rel, strict=True)]
             positions = [pos for pos, _ in steps]
             velocities = [innovation / self.model.dt_s for _, innovation in steps]
         z = np.concatenate([*rel, edges])
-        z_tilde = np.concatenate([np.concatenate([p, v]) for p, v in zip(positions, velocities,
-                                                                           strict=True)] + [edges])
-        return z, z_tilde
+        blocks = [np.concatenate([p, v]) for p, v in zip(positions, velocities, strict=True)]
+        return z, np.concatenate([*blocks, edges])
 
     def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
         """The learner's target velocity (speed_s, speed_d) for the next step."""
         p = self.params
-        speed = states[self.learner].speed_s
+        me = states[self.learner]
         first = self.nffs is None
         z, z_tilde = self._observe(states)
         if first:  # no velocity estimate yet: hold the current speed and lane
-            self.records.append(StepRecord(-1, "hold", "start", np.nan, np.nan, np.nan, np.nan))
-            self.last_velocity = np.array([speed, 0.0])
-            return speed, 0.0
+            self.records.append(StepRecord(-1, "hold", "start", None, None, None, None))
+            self.last_velocity = np.array([me.speed_s, 0.0])
+            return me.speed_s, 0.0
         typical = self.configs.typicality(z_tilde)
         if len(self.records) == 1:
             self.pf.reset(z_tilde, self.configs)
@@ -253,49 +273,43 @@ class AFPAgent:
         cos = abnormality.cosine_similarity(z_tilde, best_state[None], self.model.scale)[0]
         alpha = abnormality.alpha(cos, typical[active])
         epsilon = 1.0 - alpha
-        explore = epsilon >= p.rho
-        if explore:
-            active = self._novel_configuration(z_tilde, states, typical)
+        explore = epsilon >= p.rho  # Eq. 6
+        row = active
+        if explore and not self.frozen:
+            row = self._novel_row(z_tilde)  # the pair (D^+, a^+) goes into the Q-table
         if not self.frozen:
             if self.last is not None:
-                self.q.update(*self.last, F, active, p.eta, p.gamma)  # Eq. 8
-                self.configs.count_transition(self.last[0], active)
-            self._remember(z_tilde, active, explore)
+                self.q.update(*self.last, F, row, p.eta, p.gamma)  # Eq. 8
+            self._remember(z_tilde, me, row, explore)
         if explore:
             a = self.model.n_offline + int(self.rng.integers(len(COMPASS)))
         else:
-            a = self.q.best(active, self.rng)
-        velocity = self.velocity(a, speed)
-        self.records.append(StepRecord(active, self.action_name(a),
+            a = self.q.best(row, self.rng)
+        velocity = self.velocity(a, me.speed_s)
+        self.records.append(StepRecord(row, self.action_name(a),
                                        "explore" if explore else "exploit", alpha, epsilon, F,
                                        1.0 - F))
-        self.last = (active, a)
+        self.last = (row, a)
         self.last_velocity = velocity
         return float(velocity[0]), float(velocity[1])
 
-    def _novel_configuration(self, z_tilde, states, typical) -> int:
-        """D^+: the novel configuration the observation falls in, or a new one."""
-        n_off = self.model.n_offline
-        novel = typical[n_off:]
-        fits = len(novel) and novel.max() >= self.params.novel_typicality
-        m = n_off + int(novel.argmax()) if fits else None
-        if self.frozen:
-            return m if m is not None else int(typical.argmax())
-        own = np.array([states[self.learner].speed_s, states[self.learner].speed_d])
-        v_objects = np.stack([z_tilde[OBJECT_DIMS * i + 2 : OBJECT_DIMS * i + 4] + own
-                              for i in range(len(self.objects))])
-        if m is None:
-            m = self.configs.add(z_tilde, v_objects)
-            self.q.add_row(self._novel_row())
-        else:
-            self.configs.observe(m, z_tilde, v_objects)
-        return m
+    def _novel_row(self, z_tilde: np.ndarray) -> int:
+        """The Q-table row of the novel situation D^+ the observation falls in."""
+        j, new = self.novel.assign(z_tilde)
+        if new:
+            prior = np.zeros(self.n_actions)
+            prior[self.model.n_offline :] = 1.0  # a novel situation starts from A^+ alone
+            self.q.add_row(prior)
+        return len(self.configs) + j
 
-    def _remember(self, z_tilde: np.ndarray, active: int, explored: bool) -> None:
+    def _remember(self, z_tilde: np.ndarray, me: VehicleState, row: int, explored: bool) -> None:
         e = self.experience
+        own = np.array([me.speed_s, me.speed_d])
         e.episode.append(self.episodes)
         e.z_tilde.append(z_tilde)
-        e.configuration.append(active)
+        e.object_velocity.append(np.stack([z_tilde[OBJECT_DIMS * i + 2 : OBJECT_DIMS * i + 4]
+                                           + own for i in range(len(self.objects))]))
+        e.row.append(row)
         e.explored.append(explored)
 
     def finish(self, outcome: str) -> None:
@@ -306,13 +320,3 @@ class AFPAgent:
         if not self.frozen and self.last is not None:
             self.q.update(*self.last, F, None, self.params.eta, self.params.gamma)
         self.episodes += 1
-
-    # --- after training ----------------------------------------------------------------------
-
-    def snapshot(self) -> AFPModel:
-        """The model as it stands now (for saving, or for a frozen copy)."""
-        c = self.configs
-        m = self.model
-        return AFPModel(m.n_objects, m.dt_s, m.R_m2, m.n_offline, c.mean.copy(), c.cov.copy(),
-                        c.object_velocity.copy(), c.counts.copy(), c.prior_cov, self.q.P,
-                        m.expert_actions, m.scale)

@@ -1,0 +1,167 @@
+"""online: the Active First-Person agent learns in SUMO, then learns new configurations.
+
+One agent per object count (Table 1's difficulty I and II), each starting from the offline
+model of its object count. Training visits `start_positions` start states, cycling over the
+training scenarios (training seeds only), and tries each `attempts` times. Every episode's
+rows go to disk as it ends (`online/.parts/`), and are gathered into `steps.parquet` and
+`episodes.parquet` when the stage finishes. Then incremental learning clusters the novel
+situations into new configurations, and the learned models are saved as
+`online/afp_single.json` / `afp_multi.json` (`AFPModel.load`), with the figures.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+from dataclasses import dataclass
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+from tqdm import tqdm
+
+from aif_sumo import figures, store
+from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.incremental import incremental_learning
+from aif_sumo.config import Config
+from aif_sumo.errors import InputError
+from aif_sumo.models.situation import SituationModel
+from aif_sumo.rollout import run_episode
+from aif_sumo.scenario import find_scenario
+from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
+from aif_sumo.sim import Simulation
+from aif_sumo.stages.offline import gng_params
+
+DIFFICULTY = {1: "single", 2: "multi"}
+STATE_FIELDS = ("s", "d", "speed_s", "speed_d")
+
+
+@dataclass(frozen=True)
+class OnlineSummary:
+    episodes: int
+    overtake_share: float
+    models: dict[str, AFPModel]
+    path: str
+
+
+def agent_params(config: Config) -> AFPParams:
+    c = config.online
+    fields = {f.name for f in dataclasses.fields(AFPParams)}
+    values = {k: v for k, v in dataclasses.asdict(c).items() if k in fields}
+    return AFPParams(**values, nff_Q_m2=config.offline.nff_Q_m2)
+
+
+def offline_models(config: Config) -> dict[int, SituationModel]:
+    """The offline model for each object count (the first demonstrated scenario with it)."""
+    out = config.run_dir / "offline"
+    paths = sorted(out.glob("model_*.json"))
+    if not paths:
+        raise InputError(f"{out}: no offline model (model_*.json); run `aif-sumo offline` first")
+    models: dict[int, SituationModel] = {}
+    for path in paths:
+        model = SituationModel.load(path)
+        models.setdefault(model.n_objects, model)
+    return models
+
+
+def run(config: Config) -> OnlineSummary:
+    out = config.run_dir / "online"
+    models = offline_models(config)
+    params = agent_params(config)
+    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
+    for s in scenarios:
+        if len(s.objects) not in models:
+            raise InputError(f"{s.sumocfg}: {len(s.objects)} objects, but no offline model was "
+                             f"learned for that many (have: {sorted(models)})")
+    agents = {n: AFPAgent(AFPModel.from_situation(m, params.expert_prior), params)
+              for n, m in models.items()}
+    parts = out / ".parts"
+    shutil.rmtree(parts, ignore_errors=True)
+    parts.mkdir(parents=True)
+    c = config.online
+    seeds = episode_seeds("train", -(-c.start_positions // len(scenarios)))
+    meta = {"stage": "online", "seed": config.run.seed, "config": config.path,
+            "config_hash": config.section_hash("run", "sensor", "demos", "offline", "online")}
+    episode = 0
+    with tqdm(total=c.start_positions * c.attempts, desc="online", unit="episode") as bar:
+        for position in range(c.start_positions):
+            scenario = scenarios[position % len(scenarios)]
+            seed = seeds[position // len(scenarios)]
+            start = scenario.sample_start(episode_rng(config.run.seed, scenario.name, seed))
+            agent = agents[len(scenario.objects)]
+            with Simulation(scenario, seed=config.run.seed) as sim:
+                for attempt in range(c.attempts):
+                    rng = derive_rng(config.run.seed, "online", scenario.name, seed, attempt)
+                    agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
+                    result = run_episode(sim, start, driver=agent.act)
+                    agent.finish(result.outcome)
+                    key = {"scenario": scenario.name, "agent": DIFFICULTY[len(scenario.objects)],
+                           "episode": episode, "start_position": position, "attempt": attempt,
+                           "seed": seed}
+                    steps, summary = _rows(key, result, agent, scenario)
+                    store.write_table(parts / f"steps-{episode:07d}.parquet", steps, meta)
+                    store.write_table(parts / f"episode-{episode:07d}.parquet", summary, meta)
+                    episode += 1
+                    bar.update()
+    steps = pq.read_table(sorted(parts.glob("steps-*.parquet")))
+    episodes = pq.read_table(sorted(parts.glob("episode-*.parquet")))
+    store.write_table(out / "steps.parquet", steps, meta)
+    store.write_table(out / "episodes.parquet", episodes, meta)
+    shutil.rmtree(parts)
+
+    learned = {}
+    for n, agent in agents.items():
+        name = DIFFICULTY[n]
+        gng = dataclasses.replace(gng_params(config), max_units=c.incremental_max_units,
+                                  min_error=c.novel_radius**2)
+        model = incremental_learning(agent, gng, derive_rng(config.run.seed, "incremental", name))
+        model.save(out / f"afp_{name}.json")
+        learned[name] = model
+        before = agent.configs.TM
+        after = model.configurations(params).TM
+        figures.fig4_transitions(before, f"a) TM of the situation model ({name})",
+                                 out / f"fig4a_{name}.png")
+        figures.fig4_transitions(after, f"b) TM after incremental learning ({name})",
+                                 out / f"fig4b_{name}.png")
+    df = episodes.to_pandas()
+    figures.fig3_training(df, out / "fig3.png")
+    figures.fig5_learning(df, out / "fig5.png")
+    return OnlineSummary(len(df), float((df.outcome == "overtake").mean()), learned, str(out))
+
+
+def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Table]:
+    """This episode's step rows and its one summary row."""
+    names = {scenario.learner.id: "learner", **{o.id: f"obj{i}" for i, o in
+                                                  enumerate(scenario.objects)}}
+    rows = []
+    for k, (time_s, states) in enumerate(result.steps):
+        # the last step ends the episode: the agent does not act on it
+        rec = dataclasses.asdict(agent.records[k]) if k < len(agent.records) else {}
+        row = {**key, "step": k, "time_s": time_s, **rec}
+        for vid, v in states.items():
+            for f in STATE_FIELDS:
+                row[f"{names[vid]}_{f}"] = getattr(v, f)
+        rows.append(row)
+    for prefix in ("obj1",):  # the same columns whether an episode has one object or two
+        for row in rows:
+            for f in STATE_FIELDS:
+                row.setdefault(f"{prefix}_{f}", None)
+    F = [r.free_energy for r in agent.records if r.free_energy is not None]
+    F.append(agent.terminal_free_energy)
+    explored = [r.mode == "explore" for r in agent.records]
+    summary = {**key, "outcome": result.outcome, "steps": len(result.steps),
+               "actions": sum(r.mode != "start" for r in agent.records),
+               "exploration_share": float(np.mean(explored)) if explored else 0.0,
+               "mean_free_energy": float(np.mean(F)), "duration_s": result.duration_s}
+    return pa.Table.from_pylist(rows, schema=_steps_schema()), pa.Table.from_pylist([summary])
+
+
+def _steps_schema() -> pa.Schema:
+    f64, i64, s = pa.float64(), pa.int64(), pa.string()
+    cols = [("scenario", s), ("agent", s), ("episode", i64), ("start_position", i64),
+            ("attempt", i64), ("seed", i64), ("step", i64), ("time_s", f64),
+            ("configuration", i64), ("action", s), ("mode", s), ("alpha", f64),
+            ("epsilon", f64), ("free_energy", f64), ("reward", f64)]
+    cols += [(f"{who}_{f}", f64) for who in ("learner", "obj0", "obj1") for f in STATE_FIELDS]
+    return pa.schema(cols)
+

@@ -1,0 +1,86 @@
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
+from aif_sumo.rollout import run_episode
+from aif_sumo.scenario import find_scenario
+from aif_sumo.seeds import episode_rng
+from aif_sumo.sim import Simulation, VehicleState
+from aif_sumo.stages import demos, offline
+
+from ..stages.test_offline import _config
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    config = _config(tmp_path_factory.mktemp("afp"))
+    demos.run(config)
+    summary = offline.run(config)
+    return config, summary.models["single_left"]
+
+
+def _vehicle(vid, role, s, d, speed_s, speed_d=0.0):
+    return VehicleState(vid, role, s, d - 6.4, s, d, speed_s, speed_d, 0, 4.5, 1.8, 6.4)
+
+
+def _feed(agent, trajectory):
+    """Run the agent over a list of (ego, object) state pairs; returns its step records."""
+    agent.begin("ego", ["obj0"], np.random.default_rng(0))
+    for ego, obj in trajectory:
+        agent.act({"ego": ego, "obj0": obj})
+    return agent.records
+
+
+def test_expert_like_observation_is_exploited_and_a_right_side_pass_is_explored(smoke):
+    config, situation = smoke
+    params = AFPParams()
+    rows = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
+    demo = rows[(rows.scenario == "single_left") & (rows.demo == 0)]
+    ego, obj = demo[demo.vehicle == "ego"], demo[demo.vehicle == "obj0"]
+    expert_like = [(_vehicle("ego", "learner", e.s, e.d, e.speed_s, e.speed_d),
+                    _vehicle("obj0", "object", o.s, o.d, o.speed_s))
+                   for e, o in zip(ego.itertuples(), obj.itertuples(), strict=True)][:8]
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params, frozen=True)
+    records = _feed(agent, expert_like)
+    assert all(r.epsilon < params.rho for r in records[2:])
+    # passing the object on its right: the learner in the right lane, the object in the left
+    # lane alongside — never seen in the demonstrations
+    novel = [(_vehicle("ego", "learner", 100 + 2.6 * k, 1.6, 13.0),
+              _vehicle("obj0", "object", 98 + 1.4 * k, 4.8, 7.0)) for k in range(8)]
+    records = _feed(agent, novel)
+    assert all(r.epsilon >= params.rho for r in records[2:])
+    assert all(r.mode == "explore" for r in records[2:])
+
+
+def test_a_frozen_agent_makes_no_update(smoke):
+    _, situation = smoke
+    params = AFPParams()
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params, frozen=True)
+    q, mean, TM = agent.q.P.copy(), agent.configs.mean.copy(), agent.configs.TM.copy()
+    scenario = find_scenario("sumo_scenarios", "single_right")  # novel: it explores
+    with Simulation(scenario) as sim:
+        rng = episode_rng(0, scenario.name, 1)
+        agent.begin("ego", ["obj0"], rng)
+        run_episode(sim, scenario.sample_start(rng), driver=agent.act)
+        agent.finish("collision")
+    assert any(r.mode == "explore" for r in agent.records)
+    assert np.array_equal(agent.q.P, q)
+    assert np.array_equal(agent.configs.mean, mean) and np.array_equal(agent.configs.TM, TM)
+    assert len(agent.novel) == 0 and not agent.experience.episode
+
+
+def test_learning_agent_records_novel_pairs_and_updates_by_eq8(smoke):
+    _, situation = smoke
+    params = AFPParams()
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
+    rows_before = len(agent.q)
+    scenario = find_scenario("sumo_scenarios", "single_right")
+    with Simulation(scenario) as sim:
+        rng = episode_rng(0, scenario.name, 1)
+        agent.begin("ego", ["obj0"], rng)
+        run_episode(sim, scenario.sample_start(rng), driver=agent.act)
+        agent.finish("collision")
+    assert len(agent.q) > rows_before == len(agent.configs)
+    assert agent.q.P.sum(axis=1) == pytest.approx(np.ones(len(agent.q)))
+    assert agent.experience.explored.count(True) > 0

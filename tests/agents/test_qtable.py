@@ -1,0 +1,45 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aif_sumo.agents.qtable import QTable, eq8
+
+
+def test_eq8_on_a_hand_worked_example():
+    # P(.|D) = [0.5, 0.3, 0.2]; a = 1, F = 0.4, max_a P(a|D_k) = 0.6, eta = 0.1, gamma = 0.9
+    # Q* = 0.9 * 0.3 + 0.1 * ((1 - 0.4) + 0.9 * 0.6) = 0.27 + 0.114 = 0.384
+    # renormalised over 0.5 + 0.384 + 0.2 = 1.084
+    row = eq8(np.array([0.5, 0.3, 0.2]), 1, F=0.4, next_best=0.6, eta=0.1, gamma=0.9)
+    assert row == pytest.approx(np.array([0.5, 0.384, 0.2]) / 1.084)
+
+
+def test_a_failure_lowers_the_action_it_ends():
+    row = eq8(np.array([0.25] * 4), 2, F=1.0, next_best=0.0, eta=0.1, gamma=0.9)
+    assert row[2] < 0.25 and row.sum() == pytest.approx(1)
+
+
+updates = st.lists(
+    st.tuples(st.integers(0, 4), st.integers(0, 5), st.floats(0, 1), st.booleans()),
+    max_size=60,
+)
+
+
+@settings(max_examples=100, deadline=None)
+@given(updates, st.floats(0, 1), st.floats(0, 1), st.integers(0, 3))
+def test_rows_stay_distributions_after_any_updates(seq, eta, gamma, extra_rows):
+    q = QTable(np.random.default_rng(0).random((3, 6)) + 1e-3)
+    for _ in range(extra_rows):
+        q.add_row(np.r_[np.zeros(2), np.ones(4)])
+    for row, action, F, terminal in seq:
+        row %= len(q)
+        q.update(row, action, F, None if terminal else (row + 1) % len(q), eta, gamma)
+    P = q.P
+    assert np.all(P >= 0) and np.all(np.isfinite(P))
+    assert P.sum(axis=1) == pytest.approx(np.ones(len(q)))
+
+
+def test_best_breaks_ties_at_random_among_the_best():
+    q = QTable(np.array([[0.4, 0.4, 0.2]]))
+    picks = {q.best(0, np.random.default_rng(s)) for s in range(30)}
+    assert picks == {0, 1}

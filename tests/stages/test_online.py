@@ -1,0 +1,78 @@
+import dataclasses
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from aif_sumo.agents.afp import AFPModel
+from aif_sumo.errors import InputError
+from aif_sumo.stages import demos, offline, online
+
+from .test_offline import _config
+
+
+def _smoke(results, **online_overrides):
+    config = _config(results)
+    config = dataclasses.replace(config, online=dataclasses.replace(config.online,
+                                                                    **online_overrides))
+    demos.run(config)
+    offline.run(config)
+    return config, online.run(config)
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    return _smoke(tmp_path_factory.mktemp("online"))
+
+
+def test_outputs_figures_and_learned_models(smoke):
+    config, summary = smoke
+    out = config.run_dir / "online"
+    episodes = pq.read_table(out / "episodes.parquet").to_pandas()
+    steps = pq.read_table(out / "steps.parquet").to_pandas()
+    c = config.online
+    assert len(episodes) == summary.episodes == c.start_positions * c.attempts
+    assert set(episodes.scenario) == set(c.scenarios)
+    # every step of every episode, the last one (no action) included
+    assert steps.groupby("episode").size().tolist() == episodes.steps.tolist()
+    assert set(steps["mode"].dropna()) <= {"start", "explore", "exploit"}
+    assert {"learner_s", "obj0_d", "obj1_speed_s", "alpha", "epsilon", "free_energy"} <= set(
+        steps.columns)
+    assert steps.free_energy.dropna().between(0, 1).all()
+    for name in ("fig3.png", "fig5.png", "fig4a_single.png", "fig4b_single.png",
+                 "fig4b_multi.png"):
+        assert (out / name).stat().st_size > 5_000, name
+    assert not (out / ".parts").exists()
+    for name, model in summary.models.items():
+        loaded = AFPModel.load(out / f"afp_{name}.json")
+        assert np.array_equal(loaded.q, model.q)
+        # incremental learning added configurations; every TM row is a distribution
+        assert len(loaded.mean) > loaded.n_offline
+        TM = loaded.configurations(online.agent_params(config)).TM
+        assert TM.shape == (len(loaded.mean),) * 2
+        assert TM.sum(axis=1) == pytest.approx(np.ones(len(TM)))
+        assert loaded.q.sum(axis=1) == pytest.approx(np.ones(len(loaded.q)))
+
+
+def test_same_seed_gives_identical_steps_rows(smoke, tmp_path):
+    config, _ = smoke
+    again, _ = _smoke(tmp_path)
+    for name in ("steps.parquet", "episodes.parquet"):
+        a = pq.read_table(config.run_dir / "online" / name)
+        b = pq.read_table(again.run_dir / "online" / name)
+        assert a.equals(b), name
+
+
+def test_missing_offline_model_names_the_stage(tmp_path):
+    with pytest.raises(InputError, match="run `aif-sumo offline` first"):
+        online.run(_config(tmp_path))
+
+
+@pytest.mark.slow
+def test_success_rate_rises_over_the_smoke_run(tmp_path):
+    config, _ = _smoke(tmp_path, start_positions=48, attempts=4)
+    episodes = pq.read_table(config.run_dir / "online" / "episodes.parquet").to_pandas()
+    quarter = len(episodes) // 4
+    first = (episodes.outcome.iloc[:quarter] == "overtake").mean()
+    last = (episodes.outcome.iloc[-quarter:] == "overtake").mean()
+    assert last > first
