@@ -45,8 +45,10 @@ def _online(config) -> int:
     summary = online.run(config)
     print(f"online: {summary.episodes} training episodes, {summary.overtake_share:.1%} overtakes")
     for name, model in summary.models.items():
-        print(f"online: {name}: {len(model.mean)} configurations after incremental learning "
-              f"({model.n_offline} from the demonstrations)")
+        print(
+            f"online: {name}: {len(model.mean)} configurations after incremental learning "
+            f"({model.n_offline} from the demonstrations)"
+        )
     print(f"online: written to {summary.path}")
     return 0
 

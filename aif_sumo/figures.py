@@ -81,12 +81,18 @@ def fig3_training(episodes, path: Path) -> None:
     for agent, df in episodes.groupby("agent", sort=True):
         x = df.episode.to_numpy()
         axes[0].plot(x[window - 1 :], _rolling(df.actions, window), label=agent)
-        axes[1].plot(x[window - 1 :], 100 * _rolling(df.outcome == "overtake", window),
-                     label=agent)
-    axes[0].set(xlabel="training episode", ylabel=f"actions per episode (mean of {window})",
-                title="a) actions performed by L")
-    axes[1].set(xlabel="training episode", ylabel=f"overtakes [%] (mean of {window})",
-                title="b) success rate", ylim=(0, 100))
+        axes[1].plot(x[window - 1 :], 100 * _rolling(df.outcome == "overtake", window), label=agent)
+    axes[0].set(
+        xlabel="training episode",
+        ylabel=f"actions per episode (mean of {window})",
+        title="a) actions performed by L",
+    )
+    axes[1].set(
+        xlabel="training episode",
+        ylabel=f"overtakes [%] (mean of {window})",
+        title="b) success rate",
+        ylim=(0, 100),
+    )
     for ax in axes:
         ax.legend(title="AFP agent")
     _save(fig, path)
@@ -96,24 +102,33 @@ def fig5_learning(episodes, path: Path) -> None:
     """Fig. 5: a) exploration share and imitation cost (mean free energy) per training
     quarter, b) free energy over training, c) training outcomes."""
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.2))
-    quarter = np.minimum(4 * episodes.episode.rank(method="first").to_numpy() // (len(episodes) + 1),
-                         3).astype(int)
-    by_quarter = episodes.assign(quarter=quarter + 1).groupby("quarter")
+    quarter = 1 + 4 * np.arange(len(episodes)) // len(episodes)  # episodes in training order
+    by_quarter = episodes.assign(quarter=quarter).groupby("quarter")
     q = by_quarter[["exploration_share", "mean_free_energy"]].mean()
     width = 0.38
     axes[0].bar(q.index - width / 2, q.exploration_share, width, label="exploration share")
     axes[0].bar(q.index + width / 2, q.mean_free_energy, width, label="imitation cost (mean F)")
-    axes[0].set(xlabel="training quarter", ylim=(0, 1), xticks=q.index,
-                title="a) exploration and imitation cost")
+    axes[0].set(
+        xlabel="training quarter",
+        ylim=(0, 1),
+        xticks=q.index,
+        title="a) exploration and imitation cost",
+    )
     axes[0].legend()
     window = max(1, len(episodes) // 20)
-    axes[1].plot(episodes.episode.to_numpy()[window - 1 :],
-                 _rolling(episodes.mean_free_energy, window))
-    axes[1].set(xlabel="training episode", ylabel=f"free energy F (mean of {window})",
-                ylim=(0, 1), title="b) free energy")
+    axes[1].plot(
+        episodes.episode.to_numpy()[window - 1 :], _rolling(episodes.mean_free_energy, window)
+    )
+    axes[1].set(
+        xlabel="training episode",
+        ylabel=f"free energy F (mean of {window})",
+        ylim=(0, 1),
+        title="b) free energy",
+    )
     outcomes = episodes.groupby(["agent", "outcome"]).size().unstack(fill_value=0)
     share = 100 * outcomes.div(outcomes.sum(axis=1), axis=0)
     share.plot.bar(ax=axes[2], rot=0)
-    axes[2].set(xlabel="AFP agent", ylabel="share of training episodes [%]",
-                title="c) training outcomes")
+    axes[2].set(
+        xlabel="AFP agent", ylabel="share of training episodes [%]", title="c) training outcomes"
+    )
     _save(fig, path)

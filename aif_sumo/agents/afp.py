@@ -103,16 +103,34 @@ class AFPModel:
         # the spread of the FP state over all demonstration steps, per feature
         w = fp.count / fp.count.sum()
         mu = w @ fp.rel_mean
-        second = np.einsum("m,mde->de", w, fp.rel_cov + np.einsum("md,me->mde", fp.rel_mean,
-                                                                     fp.rel_mean))
+        second = np.einsum(
+            "m,mde->de", w, fp.rel_cov + np.einsum("md,me->mde", fp.rel_mean, fp.rel_mean)
+        )
         scale = np.sqrt(np.maximum(np.diag(second - np.outer(mu, mu)), 1e-6))
-        return cls(model.n_objects, model.dt_s, tuple(model.R_m2), M, mean, cov,
-                   object_velocity, counts, q, fp.action.copy(), scale)
+        return cls(
+            model.n_objects,
+            model.dt_s,
+            tuple(model.R_m2),
+            M,
+            mean,
+            cov,
+            object_velocity,
+            counts,
+            q,
+            fp.action.copy(),
+            scale,
+        )
 
     def configurations(self, params: AFPParams) -> ConfigurationSet:
-        return ConfigurationSet(self.mean, self.cov, self.object_velocity, self.counts,
-                                observation_indices(self.n_objects),
-                                params.floor(self.n_objects), params.sigma_units)
+        return ConfigurationSet(
+            self.mean,
+            self.cov,
+            self.object_velocity,
+            self.counts,
+            observation_indices(self.n_objects),
+            params.floor(self.n_objects),
+            params.sigma_units,
+        )
 
     def save(self, path) -> None:
         store.write_model(path, SCHEMA, SCHEMA_VERSION, {
@@ -222,8 +240,15 @@ class AFPAgent:
         """Start an episode; `rng` drives the sensor noise, the particles and exploration."""
         self.learner, self.objects, self.rng = learner, list(objects), rng
         p = self.params
-        self.pf = ParticleFilter(p.particles, len(objects), self.model.dt_s, self.R_obs,
-                                 p.velocity_sigma_mps, p.injection, rng)
+        self.pf = ParticleFilter(
+            p.particles,
+            len(objects),
+            self.model.dt_s,
+            self.R_obs,
+            p.velocity_sigma_mps,
+            p.injection,
+            rng,
+        )
         self.nffs: list[NullForceFilter] | None = None
         self.last: tuple[int, int] | None = None  # (D̊_{k−1}, a_{k−1})
         self.last_velocity = np.zeros(2)
@@ -235,8 +260,10 @@ class AFPAgent:
         std = np.sqrt(self.R_m2)
         me = states[self.learner]
         z_me = np.array([me.s, me.d]) + std * self.rng.standard_normal(2)
-        rel = [np.array([states[o].s, states[o].d]) + std * self.rng.standard_normal(2) - z_me
-               for o in self.objects]
+        rel = [
+            np.array([states[o].s, states[o].d]) + std * self.rng.standard_normal(2) - z_me
+            for o in self.objects
+        ]
         edges = np.array([z_me[1], me.road_width_m - z_me[1]])
         if self.nffs is None:
             self.nffs = [NullForceFilter(r, 2 * self.R_m2, self.params.nff_Q_m2) for r in rel]
@@ -286,9 +313,17 @@ class AFPAgent:
         else:
             a = self.q.best(row, self.rng)
         velocity = self.velocity(a, me.speed_s)
-        self.records.append(StepRecord(row, self.action_name(a),
-                                       "explore" if explore else "exploit", alpha, epsilon, F,
-                                       1.0 - F))
+        self.records.append(
+            StepRecord(
+                row,
+                self.action_name(a),
+                "explore" if explore else "exploit",
+                alpha,
+                epsilon,
+                F,
+                1.0 - F,
+            )
+        )
         self.last = (row, a)
         self.last_velocity = velocity
         return float(velocity[0]), float(velocity[1])
@@ -307,8 +342,14 @@ class AFPAgent:
         own = np.array([me.speed_s, me.speed_d])
         e.episode.append(self.episodes)
         e.z_tilde.append(z_tilde)
-        e.object_velocity.append(np.stack([z_tilde[OBJECT_DIMS * i + 2 : OBJECT_DIMS * i + 4]
-                                           + own for i in range(len(self.objects))]))
+        e.object_velocity.append(
+            np.stack(
+                [
+                    z_tilde[OBJECT_DIMS * i + 2 : OBJECT_DIMS * i + 4] + own
+                    for i in range(len(self.objects))
+                ]
+            )
+        )
         e.row.append(row)
         e.explored.append(explored)
 

@@ -24,8 +24,10 @@ from aif_sumo.models.situation import SituationModel
 def from_first_person(model: SituationModel) -> tuple[np.ndarray, ...]:
     """(mean, cov, object_velocity, counts) of the offline configurations."""
     fp = model.first_person
-    rel_velocity = np.stack([fp.rel_mean[:, OBJECT_DIMS * i + 2 : OBJECT_DIMS * i + 4]
-                             for i in range(model.n_objects)], axis=1)
+    rel_velocity = np.stack(
+        [fp.rel_mean[:, OBJECT_DIMS * i + 2 : OBJECT_DIMS * i + 4] for i in range(model.n_objects)],
+        axis=1,
+    )
     object_velocity = rel_velocity + fp.velocity[:, None, :]  # ẋ^O = (ẋ^O − ẋ^E) + ẋ^E
     return fp.rel_mean, fp.rel_cov, object_velocity, model.transition_counts
 
@@ -56,8 +58,7 @@ class ConfigurationSet:
     def typicality(self, z: np.ndarray) -> np.ndarray:
         """(M,) how typical the generalized observation z: (D,) is of each configuration,
         its distance counted in units of `sigma_units` standard deviations."""
-        return typicality(z[self.dims], self.mean[:, self.dims],
-                          self.cov_inv / self.sigma_units**2)
+        return typicality(z[self.dims], self.mean[:, self.dims], self.cov_inv / self.sigma_units**2)
 
     def log_density(self, x: np.ndarray, m: np.ndarray) -> np.ndarray:
         """(N,) log N(x_n; μ_{m_n}, Σ_{m_n}) on the position marginals, up to a constant."""

@@ -27,14 +27,27 @@ def incremental_learning(agent: AFPAgent, gng: GNGUParams, rng: np.random.Genera
     M = len(agent.configs)
     explored = np.array(e.explored, dtype=bool)
     if explored.sum() < 2:  # nothing novel enough to cluster: the model is what it was
-        return AFPModel(model.n_objects, model.dt_s, model.R_m2, model.n_offline, model.mean,
-                        model.cov, model.object_velocity, model.counts, agent.q.P[:M],
-                        model.expert_actions, model.scale)
+        return AFPModel(
+            model.n_objects,
+            model.dt_s,
+            model.R_m2,
+            model.n_offline,
+            model.mean,
+            model.cov,
+            model.object_velocity,
+            model.counts,
+            agent.q.P[:M],
+            model.expert_actions,
+            model.scale,
+        )
     Z = np.array(e.z_tilde)
     dims = observation_indices(model.n_objects)
     novel = Z[explored]
-    labels = GNGU(gng, rng).fit(novel[:, dims] / model.scale[dims]).predict(
-        novel[:, dims] / model.scale[dims])
+    labels = (
+        GNGU(gng, rng)
+        .fit(novel[:, dims] / model.scale[dims])
+        .predict(novel[:, dims] / model.scale[dims])
+    )
     used, labels = np.unique(labels, return_inverse=True)
     K = len(used)
     velocity = np.array(e.object_velocity)[explored]

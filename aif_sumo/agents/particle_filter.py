@@ -38,8 +38,9 @@ def dynamics(n_objects: int) -> np.ndarray:
     return A
 
 
-def predict_states(x: np.ndarray, object_velocity: np.ndarray, own_velocity: np.ndarray,
-                   dt_s: float) -> np.ndarray:
+def predict_states(
+    x: np.ndarray, object_velocity: np.ndarray, own_velocity: np.ndarray, dt_s: float
+) -> np.ndarray:
     """Eq. 3 for every particle. x: (N, D); object_velocity: (N, n, 2) from each particle's
     configuration; own_velocity: (2,) the learner's last action [m/s]."""
     n = object_velocity.shape[1]
@@ -72,8 +73,16 @@ class FilterStep:
 
 
 class ParticleFilter:
-    def __init__(self, n_particles: int, n_objects: int, dt_s: float, R_obs: np.ndarray,
-                 velocity_sigma_mps: float, injection: float, rng: np.random.Generator):
+    def __init__(
+        self,
+        n_particles: int,
+        n_objects: int,
+        dt_s: float,
+        R_obs: np.ndarray,
+        velocity_sigma_mps: float,
+        injection: float,
+        rng: np.random.Generator,
+    ):
         self.N = n_particles
         self.n_objects = n_objects
         self.dt_s = dt_s
@@ -107,15 +116,19 @@ class ParticleFilter:
         p = configs.typicality(z_tilde) + 1e-12
         return self.rng.choice(len(p), size=n, p=p / p.sum())
 
-    def step(self, z: np.ndarray, z_tilde: np.ndarray, own_velocity: np.ndarray,
-             configs: ConfigurationSet) -> FilterStep:
+    def step(
+        self,
+        z: np.ndarray,
+        z_tilde: np.ndarray,
+        own_velocity: np.ndarray,
+        configs: ConfigurationSet,
+    ) -> FilterStep:
         """z: (obs,) observed FP positions; z_tilde: (D,) generalized observation."""
         rng = self.rng
         # prediction: the π message, then Eq. 3
         u = rng.random(self.N)[:, None]
         self.m = np.minimum((configs.TM_cumulative[self.m] < u).sum(axis=1), len(configs) - 1)
-        predicted = predict_states(self.x, configs.object_velocity[self.m], own_velocity,
-                                   self.dt_s)
+        predicted = predict_states(self.x, configs.object_velocity[self.m], own_velocity, self.dt_s)
         kf = self.kf
         kf.x, kf.P = predicted.mean(axis=0), self.P
         kf.predict()

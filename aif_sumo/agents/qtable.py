@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def eq8(row: np.ndarray, action: int, F: float, next_best: float, eta: float,
-        gamma: float) -> np.ndarray:
+def eq8(
+    row: np.ndarray, action: int, F: float, next_best: float, eta: float, gamma: float
+) -> np.ndarray:
     """The row P(· | D_{k−1}) after Eq. 8 for `action`; next_best = max_a P(a | D_k), 0 at the
     end of an episode. row: (A,) a distribution; returns a distribution."""
     new = row.copy()
@@ -46,7 +47,8 @@ class QTable:
     def max(self, row: int) -> float:
         return float(self._rows[row].max())
 
-    def update(self, row: int, action: int, F: float, next_row: int | None, eta: float,
-               gamma: float) -> None:
+    def update(
+        self, row: int, action: int, F: float, next_row: int | None, eta: float, gamma: float
+    ) -> None:
         next_best = 0.0 if next_row is None else self.max(next_row)
         self._rows[row] = eq8(self._rows[row], action, F, next_best, eta, gamma)

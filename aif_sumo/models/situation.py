@@ -239,10 +239,12 @@ def learn_situation_model(
     object_gs = np.vstack([o for demo in gs for o in demo[1:]])  # demo by demo, object by object
     demo_features = [cluster_features(demo[0], demo[1:]) for demo in gs]
     features = {a: np.vstack([f[a] for f in demo_features]) for a in FEATURES}
-    vocab_e, labels_e = build_vocabulary("expert", ego_gs, features["expert"],
-                                         np.asarray(scale["expert"]), gng, rng)
-    vocab_o, labels_o = build_vocabulary("object", object_gs, features["object"],
-                                         np.asarray(scale["object"]), gng, rng)
+    vocab_e, labels_e = build_vocabulary(
+        "expert", ego_gs, features["expert"], np.asarray(scale["expert"]), gng, rng
+    )
+    vocab_o, labels_o = build_vocabulary(
+        "object", object_gs, features["object"], np.asarray(scale["object"]), gng, rng
+    )
 
     ego_labels = np.split(labels_e, np.cumsum(lengths)[:-1])
     object_labels = np.split(labels_o, np.cumsum(np.repeat(lengths, n_objects))[:-1])

@@ -71,17 +71,25 @@ def run(config: Config) -> OnlineSummary:
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     for s in scenarios:
         if len(s.objects) not in models:
-            raise InputError(f"{s.sumocfg}: {len(s.objects)} objects, but no offline model was "
-                             f"learned for that many (have: {sorted(models)})")
-    agents = {n: AFPAgent(AFPModel.from_situation(m, params.expert_prior), params)
-              for n, m in models.items()}
+            raise InputError(
+                f"{s.sumocfg}: {len(s.objects)} objects, but no offline model was "
+                f"learned for that many (have: {sorted(models)})"
+            )
+    agents = {
+        n: AFPAgent(AFPModel.from_situation(m, params.expert_prior), params)
+        for n, m in models.items()
+    }
     parts = out / ".parts"
     shutil.rmtree(parts, ignore_errors=True)
     parts.mkdir(parents=True)
     c = config.online
     seeds = episode_seeds("train", -(-c.start_positions // len(scenarios)))
-    meta = {"stage": "online", "seed": config.run.seed, "config": config.path,
-            "config_hash": config.section_hash("run", "sensor", "demos", "offline", "online")}
+    meta = {
+        "stage": "online",
+        "seed": config.run.seed,
+        "config": config.path,
+        "config_hash": config.section_hash("run", "sensor", "demos", "offline", "online"),
+    }
     episode = 0
     with tqdm(total=c.start_positions * c.attempts, desc="online", unit="episode") as bar:
         for position in range(c.start_positions):
@@ -95,9 +103,14 @@ def run(config: Config) -> OnlineSummary:
                     agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
                     result = run_episode(sim, start, driver=agent.act)
                     agent.finish(result.outcome)
-                    key = {"scenario": scenario.name, "agent": DIFFICULTY[len(scenario.objects)],
-                           "episode": episode, "start_position": position, "attempt": attempt,
-                           "seed": seed}
+                    key = {
+                        "scenario": scenario.name,
+                        "agent": DIFFICULTY[len(scenario.objects)],
+                        "episode": episode,
+                        "start_position": position,
+                        "attempt": attempt,
+                        "seed": seed,
+                    }
                     steps, summary = _rows(key, result, agent, scenario)
                     store.write_table(parts / f"steps-{episode:07d}.parquet", steps, meta)
                     store.write_table(parts / f"episode-{episode:07d}.parquet", summary, meta)
@@ -112,17 +125,20 @@ def run(config: Config) -> OnlineSummary:
     learned = {}
     for n, agent in agents.items():
         name = DIFFICULTY[n]
-        gng = dataclasses.replace(gng_params(config), max_units=c.incremental_max_units,
-                                  min_error=c.novel_radius**2)
+        gng = dataclasses.replace(
+            gng_params(config), max_units=c.incremental_max_units, min_error=c.novel_radius**2
+        )
         model = incremental_learning(agent, gng, derive_rng(config.run.seed, "incremental", name))
         model.save(out / f"afp_{name}.json")
         learned[name] = model
         before = agent.configs.TM
         after = model.configurations(params).TM
-        figures.fig4_transitions(before, f"a) TM of the situation model ({name})",
-                                 out / f"fig4a_{name}.png")
-        figures.fig4_transitions(after, f"b) TM after incremental learning ({name})",
-                                 out / f"fig4b_{name}.png")
+        figures.fig4_transitions(
+            before, f"a) TM of the situation model ({name})", out / f"fig4a_{name}.png"
+        )
+        figures.fig4_transitions(
+            after, f"b) TM after incremental learning ({name})", out / f"fig4b_{name}.png"
+        )
     df = episodes.to_pandas()
     figures.fig3_training(df, out / "fig3.png")
     figures.fig5_learning(df, out / "fig5.png")
@@ -131,8 +147,10 @@ def run(config: Config) -> OnlineSummary:
 
 def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Table]:
     """This episode's step rows and its one summary row."""
-    names = {scenario.learner.id: "learner", **{o.id: f"obj{i}" for i, o in
-                                                  enumerate(scenario.objects)}}
+    names = {
+        scenario.learner.id: "learner",
+        **{o.id: f"obj{i}" for i, o in enumerate(scenario.objects)},
+    }
     rows = []
     for k, (time_s, states) in enumerate(result.steps):
         # the last step ends the episode: the agent does not act on it
@@ -149,19 +167,36 @@ def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Ta
     F = [r.free_energy for r in agent.records if r.free_energy is not None]
     F.append(agent.terminal_free_energy)
     explored = [r.mode == "explore" for r in agent.records]
-    summary = {**key, "outcome": result.outcome, "steps": len(result.steps),
-               "actions": sum(r.mode != "start" for r in agent.records),
-               "exploration_share": float(np.mean(explored)) if explored else 0.0,
-               "mean_free_energy": float(np.mean(F)), "duration_s": result.duration_s}
+    summary = {
+        **key,
+        "outcome": result.outcome,
+        "steps": len(result.steps),
+        "actions": sum(r.mode != "start" for r in agent.records),
+        "exploration_share": float(np.mean(explored)) if explored else 0.0,
+        "mean_free_energy": float(np.mean(F)),
+        "duration_s": result.duration_s,
+    }
     return pa.Table.from_pylist(rows, schema=_steps_schema()), pa.Table.from_pylist([summary])
 
 
 def _steps_schema() -> pa.Schema:
     f64, i64, s = pa.float64(), pa.int64(), pa.string()
-    cols = [("scenario", s), ("agent", s), ("episode", i64), ("start_position", i64),
-            ("attempt", i64), ("seed", i64), ("step", i64), ("time_s", f64),
-            ("configuration", i64), ("action", s), ("mode", s), ("alpha", f64),
-            ("epsilon", f64), ("free_energy", f64), ("reward", f64)]
+    cols = [
+        ("scenario", s),
+        ("agent", s),
+        ("episode", i64),
+        ("start_position", i64),
+        ("attempt", i64),
+        ("seed", i64),
+        ("step", i64),
+        ("time_s", f64),
+        ("configuration", i64),
+        ("action", s),
+        ("mode", s),
+        ("alpha", f64),
+        ("epsilon", f64),
+        ("free_energy", f64),
+        ("reward", f64),
+    ]
     cols += [(f"{who}_{f}", f64) for who in ("learner", "obj0", "obj1") for f in STATE_FIELDS]
     return pa.schema(cols)
-

@@ -38,16 +38,25 @@ def test_expert_like_observation_is_exploited_and_a_right_side_pass_is_explored(
     rows = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
     demo = rows[(rows.scenario == "single_left") & (rows.demo == 0)]
     ego, obj = demo[demo.vehicle == "ego"], demo[demo.vehicle == "obj0"]
-    expert_like = [(_vehicle("ego", "learner", e.s, e.d, e.speed_s, e.speed_d),
-                    _vehicle("obj0", "object", o.s, o.d, o.speed_s))
-                   for e, o in zip(ego.itertuples(), obj.itertuples(), strict=True)][:8]
+    expert_like = [
+        (
+            _vehicle("ego", "learner", e.s, e.d, e.speed_s, e.speed_d),
+            _vehicle("obj0", "object", o.s, o.d, o.speed_s),
+        )
+        for e, o in zip(ego.itertuples(), obj.itertuples(), strict=True)
+    ][:8]
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params, frozen=True)
     records = _feed(agent, expert_like)
     assert all(r.epsilon < params.rho for r in records[2:])
     # passing the object on its right: the learner in the right lane, the object in the left
     # lane alongside — never seen in the demonstrations
-    novel = [(_vehicle("ego", "learner", 100 + 2.6 * k, 1.6, 13.0),
-              _vehicle("obj0", "object", 98 + 1.4 * k, 4.8, 7.0)) for k in range(8)]
+    novel = [
+        (
+            _vehicle("ego", "learner", 100 + 2.6 * k, 1.6, 13.0),
+            _vehicle("obj0", "object", 98 + 1.4 * k, 4.8, 7.0),
+        )
+        for k in range(8)
+    ]
     records = _feed(agent, novel)
     assert all(r.epsilon >= params.rho for r in records[2:])
     assert all(r.mode == "explore" for r in records[2:])

@@ -13,8 +13,9 @@ from .test_offline import _config
 
 def _smoke(results, **online_overrides):
     config = _config(results)
-    config = dataclasses.replace(config, online=dataclasses.replace(config.online,
-                                                                    **online_overrides))
+    config = dataclasses.replace(
+        config, online=dataclasses.replace(config.online, **online_overrides)
+    )
     demos.run(config)
     offline.run(config)
     return config, online.run(config)
@@ -37,10 +38,10 @@ def test_outputs_figures_and_learned_models(smoke):
     assert steps.groupby("episode").size().tolist() == episodes.steps.tolist()
     assert set(steps["mode"].dropna()) <= {"start", "explore", "exploit"}
     assert {"learner_s", "obj0_d", "obj1_speed_s", "alpha", "epsilon", "free_energy"} <= set(
-        steps.columns)
+        steps.columns
+    )
     assert steps.free_energy.dropna().between(0, 1).all()
-    for name in ("fig3.png", "fig5.png", "fig4a_single.png", "fig4b_single.png",
-                 "fig4b_multi.png"):
+    for name in ("fig3.png", "fig5.png", "fig4a_single.png", "fig4b_single.png", "fig4b_multi.png"):
         assert (out / name).stat().st_size > 5_000, name
     assert not (out / ".parts").exists()
     for name, model in summary.models.items():
