@@ -18,6 +18,7 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/aif-sumo demos --config $(CONFIG)
 	$(BIN)/aif-sumo offline --config $(CONFIG)
+	$(BIN)/aif-sumo online --config $(CONFIG)
 
 test: $(STAMP)
 	$(BIN)/ruff check aif_sumo tests bench

@@ -288,11 +288,11 @@ class AFPAgent:
             return me.speed_s, 0.0
         typical = self.configs.typicality(z_tilde)
         if len(self.records) == 1:
-            self.pf.reset(z_tilde, self.configs)
+            self.pf.reset(z_tilde, self.configs, typical)
             best_state, active = z_tilde, int(typical.argmax())
             F = 0.0
         else:
-            fs = self.pf.step(z, z_tilde, self.last_velocity, self.configs)
+            fs = self.pf.step(z, z_tilde, self.last_velocity, self.configs, typical)
             best = int(fs.log_weight.argmax())
             best_state, active = fs.predicted[best], int(fs.configuration[best])
             kl = free_energy.gaussian_kl(z, np.diag(self.R_obs), fs.pi_mean, fs.pi_cov)

@@ -105,16 +105,34 @@ class ParticleFilter:
         self.m = np.zeros(n_particles, dtype=np.int64)
         self.x = np.zeros((n_particles, D))
         self.P = self.Q.copy()
+        self._steady: tuple[np.ndarray, ...] | None = None
 
-    def reset(self, z_tilde: np.ndarray, configs: ConfigurationSet) -> None:
-        """Particles start at the generalized observation, in the configurations it fits."""
-        self.m = self._propose(z_tilde, configs, self.N)
+    def reset(self, z_tilde: np.ndarray, configs: ConfigurationSet, typical: np.ndarray) -> None:
+        """Particles start at the generalized observation, in the configurations it fits
+        (`typical`: (M,) the observation's typicality under each configuration)."""
+        self.m = self._propose(typical, self.N)
         self.x = np.tile(z_tilde, (self.N, 1))
         self.P = self.A @ self.Q @ self.A.T + self.Q
+        self._steady = None
 
-    def _propose(self, z_tilde: np.ndarray, configs: ConfigurationSet, n: int) -> np.ndarray:
-        p = configs.typicality(z_tilde) + 1e-12
-        return self.rng.choice(len(p), size=n, p=p / p.sum())
+    def _propose(self, typical: np.ndarray, n: int) -> np.ndarray:
+        cumulative = np.cumsum(typical + 1e-12)
+        return np.searchsorted(cumulative, self.rng.random(n) * cumulative[-1])
+
+    def _kalman(self, mean: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Gain K, innovation covariance S, its inverse and the posterior P of the level all
+        particles share. They do not depend on the data, so once P has converged the
+        steady-state values are kept rather than recomputed."""
+        if self._steady is not None:
+            return self._steady
+        kf = self.kf
+        kf.x, kf.P = mean, self.P
+        kf.predict()
+        kf.update(z)
+        result = (kf.K.copy(), kf.S.copy(), kf.SI.copy(), kf.P.copy())
+        if np.allclose(kf.P, self.P, rtol=1e-9, atol=1e-12):
+            self._steady = result
+        return result
 
     def step(
         self,
@@ -122,32 +140,31 @@ class ParticleFilter:
         z_tilde: np.ndarray,
         own_velocity: np.ndarray,
         configs: ConfigurationSet,
+        typical: np.ndarray,
     ) -> FilterStep:
-        """z: (obs,) observed FP positions; z_tilde: (D,) generalized observation."""
+        """z: (obs,) observed FP positions; z_tilde: (D,) generalized observation;
+        typical: (M,) its typicality under each configuration."""
         rng = self.rng
         # prediction: the π message, then Eq. 3
         u = rng.random(self.N)[:, None]
         self.m = np.minimum((configs.TM_cumulative[self.m] < u).sum(axis=1), len(configs) - 1)
         predicted = predict_states(self.x, configs.object_velocity[self.m], own_velocity, self.dt_s)
-        kf = self.kf
-        kf.x, kf.P = predicted.mean(axis=0), self.P
-        kf.predict()
-        kf.update(z)
-        K, S, P_post = kf.K, kf.S, kf.P
+        K, S, S_inv, P_post = self._kalman(predicted.mean(axis=0), z)
         hx = predicted @ self.H.T
-        pi_cov = S + np.atleast_2d(np.cov(hx, rowvar=False))
+        spread = hx - hx.mean(axis=0)
+        pi_cov = S + spread.T @ spread / (self.N - 1)
         # update: λ(D_n) = N(Z; H X̃_n, S) · N(X̃_n; μ_D, Σ_D)
         innov = z - hx
-        log_w = -0.5 * np.einsum("nd,de,ne->n", innov, np.linalg.inv(S), innov)
+        log_w = -0.5 * np.einsum("nd,de,ne->n", innov, S_inv, innov)
         log_w += configs.log_density(predicted, self.m)
         w = np.exp(log_w - log_w.max())
         keep = systematic_resample(w / w.sum(), rng)
         m_predicted = self.m
         self.m = self.m[keep]
-        self.x = predicted[keep] + (z - hx[keep]) @ K.T
+        self.x = predicted[keep] + innov[keep] @ K.T
         self.P = P_post
         fresh = rng.random(self.N) < self.injection
         if fresh.any():
-            self.m[fresh] = self._propose(z_tilde, configs, int(fresh.sum()))
+            self.m[fresh] = self._propose(typical, int(fresh.sum()))
             self.x[fresh] = z_tilde
         return FilterStep(predicted, m_predicted, log_w, hx.mean(axis=0), pi_cov)

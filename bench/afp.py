@@ -1,0 +1,72 @@
+"""The AFP agent's cost per step against the SUMO step it drives, and its test success.
+
+(a) the bare loop: SUMO step, the road-frame getters and one control call per step;
+(b) the same loop with the AFP agent (256 particles) choosing the control.
+Both on single_left, in one process, side by side.
+"""
+
+from __future__ import annotations
+
+import collections
+import time
+from pathlib import Path
+
+from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
+from aif_sumo.rollout import run_episode
+from aif_sumo.scenario import find_scenario
+from aif_sumo.seeds import episode_rng, episode_seeds
+from aif_sumo.sim import Simulation
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _loop(sim, scenario, driver, episodes: int, begin=None) -> tuple[int, float]:
+    steps, start = 0, time.perf_counter()
+    for seed in episode_seeds("test", episodes):
+        rng = episode_rng(0, scenario.name, seed)
+        if begin:
+            begin(rng)
+        steps += len(run_episode(sim, scenario.sample_start(rng), driver=driver).steps)
+    return steps, time.perf_counter() - start
+
+
+def step_cost(model_path: Path, episodes: int = 60) -> dict[str, float]:
+    scenario = find_scenario(ROOT / "sumo_scenarios", "single_left")
+    agent = AFPAgent(AFPModel.load(model_path), AFPParams(particles=256), frozen=True)
+    with Simulation(scenario) as sim:
+
+        def hold(states):  # same getters and one set call, no decision
+            return states[scenario.learner.id].speed_s, 0.0
+
+        bare_steps, bare_s = _loop(sim, scenario, hold, episodes)
+        afp_steps, afp_s = _loop(
+            sim, scenario, agent.act, episodes, begin=lambda rng: agent.begin("ego", ["obj0"], rng)
+        )
+    bare = bare_steps / bare_s
+    afp = afp_steps / afp_s
+    return {
+        "bare_steps_per_s": bare,
+        "afp_steps_per_s": afp,
+        "afp_over_bare": afp / bare,
+        # per step: what the agent adds, against what SUMO and the adapter cost
+        "agent_ms_per_step": 1000 * (1 / afp - 1 / bare),
+        "sumo_ms_per_step": 1000 / bare,
+    }
+
+
+def test_success(model_path: Path, family: str = "single_left", episodes: int = 500) -> dict:
+    """The learned AFP model, frozen, over `episodes` test paths of one family."""
+    scenario = find_scenario(ROOT / "sumo_scenarios", family)
+    agent = AFPAgent(AFPModel.load(model_path), AFPParams(), frozen=True)
+    outcomes = collections.Counter()
+    with Simulation(scenario) as sim:
+        for seed in episode_seeds("test", episodes):
+            rng = episode_rng(0, family, seed)
+            agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
+            outcomes[run_episode(sim, scenario.sample_start(rng), driver=agent.act).outcome] += 1
+    return {
+        "family": family,
+        "episodes": episodes,
+        "overtake_pct": 100 * outcomes["overtake"] / episodes,
+        "outcomes": dict(outcomes),
+    }
