@@ -18,7 +18,7 @@ import numpy as np
 from aif_sumo.agents.afp import AFPAgent, AFPModel
 from aif_sumo.agents.particle_filter import observation_indices
 from aif_sumo.models.gng import GNGU, GNGUParams
-from aif_sumo.models.situation import _covariance
+from aif_sumo.models.situation import sample_covariance
 
 
 def incremental_learning(agent: AFPAgent, gng: GNGUParams, rng: np.random.Generator) -> AFPModel:
@@ -54,7 +54,7 @@ def incremental_learning(agent: AFPAgent, gng: GNGUParams, rng: np.random.Genera
     rows = np.array(e.row)[explored]
     Q = agent.q.P
     mean = np.stack([novel[labels == c].mean(axis=0) for c in range(K)])
-    cov = np.stack([_covariance(novel[labels == c]) for c in range(K)])
+    cov = np.stack([sample_covariance(novel[labels == c]) for c in range(K)])
     object_velocity = np.stack([velocity[labels == c].mean(axis=0) for c in range(K)])
     q_new = np.stack([Q[rows[labels == c]].mean(axis=0) for c in range(K)])
 

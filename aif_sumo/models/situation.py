@@ -79,12 +79,12 @@ def build_vocabulary(
     raw = gng.predict(features)
     used, labels = np.unique(raw, return_inverse=True)
     mean = np.stack([gs[labels == c].mean(axis=0) for c in range(len(used))])
-    cov = np.stack([_covariance(gs[labels == c]) for c in range(len(used))])
+    cov = np.stack([sample_covariance(gs[labels == c]) for c in range(len(used))])
     count = np.bincount(labels, minlength=len(used))
     return Vocabulary(agent, mean, cov, count), labels
 
 
-def _covariance(x: np.ndarray, ridge: float = 1e-6) -> np.ndarray:
+def sample_covariance(x: np.ndarray, ridge: float = 1e-6) -> np.ndarray:
     """Sample covariance, kept positive definite for clusters of one or few samples."""
     d = x.shape[1]
     cov = np.cov(x, rowvar=False) if len(x) > 1 else np.zeros((d, d))
@@ -133,7 +133,7 @@ def dynamics_noise(
         predicted = quasi_linear_step(gs[:-1], vocab.mean_velocity[labels[1:]], dt_s)
         for c, r in zip(labels[1:], gs[1:] - predicted, strict=True):
             residuals[c].append(r)
-    return np.stack([_covariance(np.array(r).reshape(-1, 4)) for r in residuals])
+    return np.stack([sample_covariance(np.array(r).reshape(-1, 4)) for r in residuals])
 
 
 @dataclass(frozen=True)
