@@ -215,6 +215,17 @@ class AFPAgent:
         self.novel = NovelSituations(observation_indices(n), model.scale, params.novel_radius)
         self.experience = Experience()
         self.episodes = 0
+        self._nff_gains: list[np.ndarray] = []  # shared by every episode's NFFs
+        p = params
+        self.pf = ParticleFilter(
+            p.particles,
+            n,
+            model.dt_s,
+            self.R_obs,
+            p.velocity_sigma_mps,
+            p.injection,
+            np.random.default_rng(0),
+        )  # rng: set per episode
 
     # --- actions ---------------------------------------------------------------------------
 
@@ -239,16 +250,7 @@ class AFPAgent:
     def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
         """Start an episode; `rng` drives the sensor noise, the particles and exploration."""
         self.learner, self.objects, self.rng = learner, list(objects), rng
-        p = self.params
-        self.pf = ParticleFilter(
-            p.particles,
-            len(objects),
-            self.model.dt_s,
-            self.R_obs,
-            p.velocity_sigma_mps,
-            p.injection,
-            rng,
-        )
+        self.pf.rng = rng
         self.nffs: list[NullForceFilter] | None = None
         self.last: tuple[int, int] | None = None  # (D̊_{k−1}, a_{k−1})
         self.last_velocity = np.zeros(2)
@@ -266,7 +268,10 @@ class AFPAgent:
         ]
         edges = np.array([z_me[1], me.road_width_m - z_me[1]])
         if self.nffs is None:
-            self.nffs = [NullForceFilter(r, 2 * self.R_m2, self.params.nff_Q_m2) for r in rel]
+            self.nffs = [
+                NullForceFilter(r, 2 * self.R_m2, self.params.nff_Q_m2, self._nff_gains)
+                for r in rel
+            ]
             positions, velocities = rel, [np.zeros(2)] * len(rel)
         else:
             steps = [nff.step(r) for nff, r in zip(self.nffs, rel, strict=True)]
@@ -295,7 +300,7 @@ class AFPAgent:
             fs = self.pf.step(z, z_tilde, self.last_velocity, self.configs, typical)
             best = int(fs.log_weight.argmax())
             best_state, active = fs.predicted[best], int(fs.configuration[best])
-            kl = free_energy.gaussian_kl(z, np.diag(self.R_obs), fs.pi_mean, fs.pi_cov)
+            kl = free_energy.kl_from_observation(z, self.R_obs, fs.pi_mean, fs.pi_cov)
             F = free_energy.normalised(kl, p.fe_scale_nats)
         cos = abnormality.cosine_similarity(z_tilde, best_state[None], self.model.scale)[0]
         alpha = abnormality.alpha(cos, typical[active])

@@ -25,6 +25,17 @@ def gaussian_kl(mu0: np.ndarray, S0: np.ndarray, mu1: np.ndarray, S1: np.ndarray
     return float(0.5 * ((A * A).sum() + diff @ diff - d + logdet))
 
 
+def kl_from_observation(z: np.ndarray, R_diag: np.ndarray, mu: np.ndarray, S: np.ndarray) -> float:
+    """KL(N(z, diag(R)) ‖ N(mu, S)): `gaussian_kl` for a diagonal first covariance, the case
+    of Eq. 7 on every step, with one Cholesky factorisation."""
+    L = np.linalg.cholesky(S)
+    A = np.linalg.solve(L, np.column_stack([np.diag(np.sqrt(R_diag)), mu - z]))
+    d = len(z)
+    trace, maha = (A[:, :d] ** 2).sum(), (A[:, d] ** 2).sum()
+    logdet = 2 * np.log(np.diag(L)).sum() - np.log(R_diag).sum()
+    return float(0.5 * (trace + maha - d + logdet))
+
+
 def normalised(kl: float, scale_nats: float) -> float:
     """F in [0, 1] from a KL in nats."""
     return float(1.0 - np.exp(-max(kl, 0.0) / scale_nats))

@@ -105,7 +105,10 @@ class ParticleFilter:
         self.m = np.zeros(n_particles, dtype=np.int64)
         self.x = np.zeros((n_particles, D))
         self.P = self.Q.copy()
-        self._steady: tuple[np.ndarray, ...] | None = None
+        # K, S, S^-1 and P per step since reset: they do not depend on the data, so every
+        # episode runs through the same sequence, computed once by filterpy
+        self._kalman_steps: list[tuple[np.ndarray, ...]] = []
+        self._k = 0
 
     def reset(self, z_tilde: np.ndarray, configs: ConfigurationSet, typical: np.ndarray) -> None:
         """Particles start at the generalized observation, in the configurations it fits
@@ -113,7 +116,7 @@ class ParticleFilter:
         self.m = self._propose(typical, self.N)
         self.x = np.tile(z_tilde, (self.N, 1))
         self.P = self.A @ self.Q @ self.A.T + self.Q
-        self._steady = None
+        self._k = 0
 
     def _propose(self, typical: np.ndarray, n: int) -> np.ndarray:
         cumulative = np.cumsum(typical + 1e-12)
@@ -121,18 +124,15 @@ class ParticleFilter:
 
     def _kalman(self, mean: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, ...]:
         """Gain K, innovation covariance S, its inverse and the posterior P of the level all
-        particles share. They do not depend on the data, so once P has converged the
-        steady-state values are kept rather than recomputed."""
-        if self._steady is not None:
-            return self._steady
-        kf = self.kf
-        kf.x, kf.P = mean, self.P
-        kf.predict()
-        kf.update(z)
-        result = (kf.K.copy(), kf.S.copy(), kf.SI.copy(), kf.P.copy())
-        if np.allclose(kf.P, self.P, rtol=1e-9, atol=1e-12):
-            self._steady = result
-        return result
+        particles share, for the current step since reset."""
+        if self._k == len(self._kalman_steps):
+            kf = self.kf
+            kf.x, kf.P = mean, self.P
+            kf.predict()
+            kf.update(z)
+            self._kalman_steps.append((kf.K.copy(), kf.S.copy(), kf.SI.copy(), kf.P.copy()))
+        self._k += 1
+        return self._kalman_steps[self._k - 1]
 
     def step(
         self,

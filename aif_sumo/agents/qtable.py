@@ -42,7 +42,8 @@ class QTable:
     def best(self, row: int, rng: np.random.Generator) -> int:
         """argmax_a P(a | D), ties broken at random."""
         r = self._rows[row]
-        return int(rng.choice(np.flatnonzero(r == r.max())))
+        best = np.flatnonzero(r == r.max())
+        return int(best[0] if len(best) == 1 else rng.choice(best))
 
     def max(self, row: int) -> float:
         return float(self._rows[row].max())

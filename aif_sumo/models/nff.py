@@ -31,9 +31,13 @@ class NFFResult:
 
 
 class NullForceFilter:
-    """The NFF one observation at a time (the online agent's view); see `null_force_filter`."""
+    """The NFF one observation at a time (the online agent's view); see `null_force_filter`.
 
-    def __init__(self, z0: np.ndarray, R_m2, Q_m2):
+    The gain does not depend on the data, only on the number of steps since the start, so
+    filters with the same R and Q can share `gains`: filterpy computes each step's gain once
+    and later filters apply it."""
+
+    def __init__(self, z0: np.ndarray, R_m2, Q_m2, gains: list[np.ndarray] | None = None):
         d = len(z0)
         self.F = np.block([[np.eye(d), np.zeros((d, d))], [np.zeros((d, d)), np.zeros((d, d))]])
         self.H = np.hstack([np.eye(d), np.zeros((d, d))])
@@ -41,16 +45,25 @@ class NullForceFilter:
         self.Q = np.diag([*Q_m2, *np.zeros(d)])
         self.x = np.concatenate([z0, np.zeros(d)])
         self.P = np.diag([*R_m2, *np.zeros(d)])
+        self.gains = [] if gains is None else gains
+        self.k = 0
 
     def step(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Filter the next observation; returns (filtered position, innovation)."""
-        self.x, self.P = kalman.predict(self.x, self.P, F=self.F, Q=self.Q)
-        y = z - self.H @ self.x  # the innovation (return_all would also price a likelihood)
-        self.x, self.P = kalman.update(self.x, self.P, z, self.R, H=self.H)
+        x = self.F @ self.x
+        y = z - self.H @ x  # the innovation
+        if self.k == len(self.gains):
+            x, P = kalman.predict(self.x, self.P, F=self.F, Q=self.Q)
+            _, self.P, _, K, *_ = kalman.update(x, P, z, self.R, H=self.H, return_all=True)
+            self.gains.append(K)
+        self.x = x + self.gains[self.k] @ y
+        self.k += 1
         return self.x[: len(z)].copy(), y
 
 
-def null_force_filter(z: np.ndarray, dt_s: float, R_m2, Q_m2) -> NFFResult:
+def null_force_filter(
+    z: np.ndarray, dt_s: float, R_m2, Q_m2, gains: list[np.ndarray] | None = None
+) -> NFFResult:
     """Filter one agent's observations `z: (T, d)` taken every `dt_s` seconds (d = 2 here).
 
     R_m2: (d,) sensor noise variances; Q_m2: (d,) process noise variances of the position,
@@ -59,7 +72,7 @@ def null_force_filter(z: np.ndarray, dt_s: float, R_m2, Q_m2) -> NFFResult:
     velocity.
     """
     z = np.asarray(z, dtype=float)
-    nff = NullForceFilter(z[0], R_m2, Q_m2)
+    nff = NullForceFilter(z[0], R_m2, Q_m2, gains)
     position = np.empty_like(z)
     innovation = np.zeros_like(z)
     position[0] = z[0]

@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aif_sumo.agents.free_energy import gaussian_kl, normalised
+from aif_sumo.agents.free_energy import gaussian_kl, kl_from_observation, normalised
 
 
 def _spd(rng, d):
@@ -45,3 +45,10 @@ def test_normalisation_maps_to_the_unit_interval():
     assert normalised(0.0, 10.0) == 0.0
     assert normalised(10.0, 10.0) == pytest.approx(1 - np.exp(-1))
     assert 0 < normalised(3.0, 10.0) < normalised(30.0, 10.0) < 1
+
+
+def test_kl_from_an_observation_equals_the_general_formula():
+    rng = np.random.default_rng(4)
+    R = np.array([0.002, 0.002, 0.001, 0.001])
+    z, mu, S = rng.standard_normal(4), rng.standard_normal(4), _spd(rng, 4)
+    assert kl_from_observation(z, R, mu, S) == pytest.approx(gaussian_kl(z, np.diag(R), mu, S))

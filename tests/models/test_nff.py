@@ -45,3 +45,20 @@ def test_a_car_at_rest_has_zero_velocity_within_noise():
     z = 0.01 * np.random.default_rng(3).standard_normal((300, 2)) + [100.0, 1.6]
     out = null_force_filter(z, 0.1, (1e-4, 1e-4), (1.0, 1.0))
     assert np.abs(out.velocity.mean(axis=0)).max() < 0.02
+
+
+def test_the_steady_state_gain_gives_filterpys_steps():
+    # long enough for P to converge and the cached gain to take over
+    _, z = _constant_velocity([8.0, 0.5], T=300)
+    R, Q = (0.001, 0.001), (1.0, 1.0)
+    out = null_force_filter(z, 0.2, R, Q)
+    kf = KalmanFilter(dim_x=4, dim_z=2)
+    kf.F, kf.H, kf.R = A, H, np.diag(R)
+    kf.Q = np.diag([*Q, 0, 0])
+    kf.x = np.concatenate([z[0], [0, 0]])
+    kf.P = np.diag([*R, 0, 0])
+    for k in range(1, len(z)):
+        kf.predict()
+        kf.update(z[k])
+    assert kf.x[:2] == pytest.approx(out.position[-1], abs=1e-9)
+    assert kf.y == pytest.approx(out.innovation[-1], abs=1e-9)
