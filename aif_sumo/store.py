@@ -44,15 +44,17 @@ def write_text(path: Path, text: str) -> None:
         tmp.unlink(missing_ok=True)
 
 
-def write_model(path: Path, schema: str, version: int, data: dict) -> None:
+def write_model(path: Path | str, schema: str, version: int, data: dict) -> None:
     """A learned model as JSON (never pickle), stamped with its schema and version."""
+    path = Path(path)
     arrays = {k: v.tolist() if hasattr(v, "tolist") else v for k, v in data.items()}
     write_text(path, json.dumps({"schema": schema, "schema_version": version, **arrays}))
 
 
-def read_model(path: Path, schema: str, version: int, stage: str) -> dict:
+def read_model(path: Path | str, schema: str, version: int, stage: str) -> dict:
     """The data of a model file written by `write_model`; a missing or foreign file or
     another schema version is an InputError naming the file and the stage that writes it."""
+    path = Path(path)
     try:
         data = json.loads(path.read_text())
     except FileNotFoundError:

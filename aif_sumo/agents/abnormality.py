@@ -28,7 +28,7 @@ def cosine_similarity(Z: np.ndarray, X: np.ndarray, scale: np.ndarray) -> np.nda
 def typicality(Z: np.ndarray, mean: np.ndarray, cov_inv: np.ndarray) -> np.ndarray:
     """(M,) χ² tail probability of Z: (D,) under each configuration N(mean[m], cov[m])."""
     diff = Z[None, :] - mean
-    maha2 = np.einsum("md,mde,me->m", diff, cov_inv, diff)
+    maha2 = (np.matmul(diff[:, None, :], cov_inv)[:, 0, :] * diff).sum(axis=1)
     return chdtrc(Z.shape[0], np.maximum(maha2, 0.0))
 
 

@@ -63,5 +63,5 @@ class ConfigurationSet:
     def log_density(self, x: np.ndarray, m: np.ndarray) -> np.ndarray:
         """(N,) log N(x_n; μ_{m_n}, Σ_{m_n}) on the position marginals, up to a constant."""
         diff = x[:, self.dims] - self.mean[m][:, self.dims]
-        maha = np.einsum("nd,nde,ne->n", diff, self.cov_inv[m], diff)
+        maha = (np.matmul(diff[:, None, :], self.cov_inv[m])[:, 0, :] * diff).sum(axis=1)
         return -0.5 * (maha + self.logdet[m])

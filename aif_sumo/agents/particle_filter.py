@@ -155,7 +155,7 @@ class ParticleFilter:
         pi_cov = S + spread.T @ spread / (self.N - 1)
         # update: λ(D_n) = N(Z; H X̃_n, S) · N(X̃_n; μ_D, Σ_D)
         innov = z - hx
-        log_w = -0.5 * np.einsum("nd,de,ne->n", innov, S_inv, innov)
+        log_w = -0.5 * ((innov @ S_inv) * innov).sum(axis=1)
         log_w += configs.log_density(predicted, self.m)
         w = np.exp(log_w - log_w.max())
         keep = systematic_resample(w / w.sum(), rng)

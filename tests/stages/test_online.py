@@ -45,7 +45,7 @@ def test_outputs_figures_and_learned_models(smoke):
         assert (out / name).stat().st_size > 5_000, name
     assert not (out / ".parts").exists()
     for name, model in summary.models.items():
-        loaded = AFPModel.load(out / f"afp_{name}.json")
+        loaded = AFPModel.load(str(out / f"afp_{name}.json"))  # a str path works too
         assert np.array_equal(loaded.q, model.q)
         # incremental learning added configurations; every TM row is a distribution
         assert len(loaded.mean) > loaded.n_offline
