@@ -25,20 +25,29 @@ def test_innovation_over_dt_is_the_velocity_on_constant_velocity_data():
     assert out.generalized_state.shape == (len(z), 4)
 
 
-def test_matches_filterpy_kalman_filter_step_by_step():
-    _, z = _constant_velocity([5.0, 1.0], T=50)
-    R, Q = (0.001, 0.002), (1.0, 2.0)
-    out = null_force_filter(z, 0.2, R, Q)
+def _filterpy(z, R, Q):
+    """(innovations, filtered positions) of filterpy's KalmanFilter with the NFF's model."""
     kf = KalmanFilter(dim_x=4, dim_z=2)
     kf.F, kf.H, kf.R = A, H, np.diag(R)
     kf.Q = np.diag([*Q, 0, 0])
     kf.x = np.concatenate([z[0], [0, 0]])
     kf.P = np.diag([*R, 0, 0])
+    innovations, positions = [np.zeros(2)], [z[0]]
     for k in range(1, len(z)):
         kf.predict()
         kf.update(z[k])
-        assert kf.y == pytest.approx(out.innovation[k])
-        assert kf.x[:2] == pytest.approx(out.position[k])
+        innovations.append(kf.y.copy())
+        positions.append(kf.x[:2].copy())
+    return np.array(innovations), np.array(positions)
+
+
+def test_matches_filterpy_kalman_filter_step_by_step():
+    _, z = _constant_velocity([5.0, 1.0], T=50)
+    R, Q = (0.001, 0.002), (1.0, 2.0)
+    out = null_force_filter(z, 0.2, R, Q)
+    innovations, positions = _filterpy(z, R, Q)
+    assert out.innovation == pytest.approx(innovations)
+    assert out.position == pytest.approx(positions)
 
 
 def test_a_car_at_rest_has_zero_velocity_within_noise():
@@ -47,18 +56,14 @@ def test_a_car_at_rest_has_zero_velocity_within_noise():
     assert np.abs(out.velocity.mean(axis=0)).max() < 0.02
 
 
-def test_the_steady_state_gain_gives_filterpys_steps():
-    # long enough for P to converge and the cached gain to take over
-    _, z = _constant_velocity([8.0, 0.5], T=300)
+def test_filters_sharing_their_gains_still_match_filterpy():
+    # the first trajectory fills the shared gains; the second one only reuses them
     R, Q = (0.001, 0.001), (1.0, 1.0)
-    out = null_force_filter(z, 0.2, R, Q)
-    kf = KalmanFilter(dim_x=4, dim_z=2)
-    kf.F, kf.H, kf.R = A, H, np.diag(R)
-    kf.Q = np.diag([*Q, 0, 0])
-    kf.x = np.concatenate([z[0], [0, 0]])
-    kf.P = np.diag([*R, 0, 0])
-    for k in range(1, len(z)):
-        kf.predict()
-        kf.update(z[k])
-    assert kf.x[:2] == pytest.approx(out.position[-1], abs=1e-9)
-    assert kf.y == pytest.approx(out.innovation[-1], abs=1e-9)
+    gains = []
+    null_force_filter(_constant_velocity([3.0, 0.0], T=80, seed=1)[1], 0.2, R, Q, gains)
+    _, z = _constant_velocity([8.0, 0.5], T=60, seed=2)
+    out = null_force_filter(z, 0.2, R, Q, gains)
+    innovations, positions = _filterpy(z, R, Q)
+    assert len(gains) == 79
+    assert out.innovation == pytest.approx(innovations, abs=1e-9)
+    assert out.position == pytest.approx(positions, abs=1e-9)
