@@ -49,3 +49,19 @@ def test_integer_is_accepted_where_a_float_is_expected(tmp_path):
     path = tmp_path / "int.toml"
     path.write_text("[sensor]\nR_m2 = [1, 0]\n")
     assert load_config(path).sensor.R_m2 == (1.0, 0.0)
+
+
+def test_online_defaults_are_the_agents_defaults():
+    # [online] maps onto AFPParams field by field; their defaults must not drift apart
+    import dataclasses
+
+    from aif_sumo.agents.afp import AFPParams
+    from aif_sumo.config import OnlineConfig
+
+    agent, config = AFPParams(), OnlineConfig()
+    shared = {f.name for f in dataclasses.fields(AFPParams)} & {
+        f.name for f in dataclasses.fields(OnlineConfig)
+    }
+    assert len(shared) >= 10
+    for name in shared:
+        assert getattr(config, name) == getattr(agent, name), name
