@@ -70,5 +70,5 @@ def run_episode(
         if outcome is not None:
             return Episode(outcome, time_s, collisions, steps)
         if driver is not None:
-            sim.drive_learner(*driver(states))
+            sim.drive_learner(*driver(states), states[scenario.learner.id])
         sim.step()

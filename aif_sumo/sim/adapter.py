@@ -231,14 +231,15 @@ class Simulation:
             length=length, width=width, road_width_m=self.frame.road_width_m(edge),
         )  # fmt: skip
 
-    def drive_learner(self, speed_s: float, speed_d: float) -> None:
+    def drive_learner(self, speed_s: float, speed_d: float, me: VehicleState | None = None) -> None:
         """Ask the learner car for a road-frame velocity [m/s] over the next step.
 
         Longitudinal speed is floored at 0 (SUMO cars do not reverse); a lateral move that
         would put the car's footprint past the road's edge marks it as off the road.
+        `me`: the learner's state this step, if the caller has read it already.
         """
         vid = self.scenario.learner.id
-        me = self._state(vid)
+        me = me if me is not None else self._state(vid)
         dd = speed_d * self.step_length_s
         if me.d + dd - me.width / 2 < 0 or me.d + dd + me.width / 2 > me.road_width_m:
             self._off_road = True

@@ -147,6 +147,7 @@ def run(config: Config) -> OnlineSummary:
 
 def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Table]:
     """This episode's step rows and its one summary row."""
+    # the schema has obj1 columns whether an episode has one object or two (null then)
     names = {
         scenario.learner.id: "learner",
         **{o.id: f"obj{i}" for i, o in enumerate(scenario.objects)},
@@ -160,10 +161,6 @@ def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Ta
             for f in STATE_FIELDS:
                 row[f"{names[vid]}_{f}"] = getattr(v, f)
         rows.append(row)
-    for prefix in ("obj1",):  # the same columns whether an episode has one object or two
-        for row in rows:
-            for f in STATE_FIELDS:
-                row.setdefault(f"{prefix}_{f}", None)
     F = [r.free_energy for r in agent.records if r.free_energy is not None]
     F.append(agent.terminal_free_energy)
     explored = [r.mode == "explore" for r in agent.records]
