@@ -38,10 +38,13 @@ def step_cost(model_path: Path, episodes: int = 60) -> dict[str, float]:
         def hold(states):  # same getters and one set call, no decision
             return states[scenario.learner.id].speed_s, 0.0
 
+        def begin(rng):
+            agent.begin("ego", ["obj0"], rng)
+
+        # warm-up, untimed: compiled kernels load, the shared gains fill
+        _loop(sim, scenario, agent.act, 2, begin=begin)
         bare_steps, bare_s = _loop(sim, scenario, hold, episodes)
-        afp_steps, afp_s = _loop(
-            sim, scenario, agent.act, episodes, begin=lambda rng: agent.begin("ego", ["obj0"], rng)
-        )
+        afp_steps, afp_s = _loop(sim, scenario, agent.act, episodes, begin=begin)
     bare = bare_steps / bare_s
     afp = afp_steps / afp_s
     return {

@@ -14,22 +14,39 @@ D̊_k, the χ² tail probability of its Mahalanobis distance — 1 at the config
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from scipy.special import chdtrc
 
 
+@njit(cache=True)
 def cosine_similarity(Z: np.ndarray, X: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """Eq. 5. Z: (D,) generalized observation; X: (N, D) particle predictions; -> (N,)."""
     z = Z / scale
-    x = X / scale
-    denom = np.linalg.norm(x, axis=1) * np.linalg.norm(z)
-    return np.where(denom > 0, x @ z / np.maximum(denom, 1e-300), 1.0)
+    out = np.ones(len(X))
+    for n in range(len(X)):
+        x = X[n] / scale
+        denom = np.sqrt((x * x).sum() * (z * z).sum())
+        if denom > 0:
+            out[n] = (x * z).sum() / denom
+    return out
 
 
-def typicality(Z: np.ndarray, mean: np.ndarray, cov_inv: np.ndarray) -> np.ndarray:
-    """(M,) χ² tail probability of Z: (D,) under each configuration N(mean[m], cov[m])."""
-    diff = Z[None, :] - mean
-    maha2 = (np.matmul(diff[:, None, :], cov_inv)[:, 0, :] * diff).sum(axis=1)
-    return chdtrc(Z.shape[0], np.maximum(maha2, 0.0))
+def typicality(Z: np.ndarray, mean: np.ndarray, cov_inv: np.ndarray, dims=None) -> np.ndarray:
+    """(M,) χ² tail probability of Z: (D,) under each configuration N(mean[m], cov[m]), on
+    the dimensions `dims` of Z (all of them when None)."""
+    dims = np.arange(len(Z)) if dims is None else dims
+    return chdtrc(len(dims), _mahalanobis2(Z, dims, mean, cov_inv))
+
+
+@njit(cache=True)
+def _mahalanobis2(Z, dims, mean, cov_inv):
+    M, D = mean.shape
+    out = np.zeros(M)
+    for m in range(M):
+        for a in range(D):
+            for b in range(D):
+                out[m] += (Z[dims[a]] - mean[m, a]) * cov_inv[m, a, b] * (Z[dims[b]] - mean[m, b])
+    return np.maximum(out, 0.0)
 
 
 def alpha(cos: float, typical: float) -> float:

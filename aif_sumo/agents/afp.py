@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from aif_sumo import store
 from aif_sumo.agents import abnormality, free_energy
@@ -38,7 +39,7 @@ SCHEMA_VERSION = 1
 # A^+: the 8 compass directions in the road frame, (along s, across d):
 # forward = speed up, back = slow down, left/right = lateral motion, and the diagonals.
 COMPASS = ("N", "NE", "E", "SE", "S", "SW", "W", "NW")
-_COMPASS_STEPS = np.array([(1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1)])
+_COMPASS_STEPS = ((1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1))
 
 
 @dataclass(frozen=True)
@@ -201,6 +202,32 @@ class NovelSituations:
         return len(self.leaders) - 1, True
 
 
+@njit(cache=True)
+def _relative(seen: np.ndarray, road_width_m: float) -> np.ndarray:
+    """z: the objects' (Δs, Δd) from the observed (s, d) of the learner (row 0) and the
+    objects, then the learner's distances to both road edges."""
+    n = len(seen) - 1
+    z = np.empty(2 * n + EDGE_DIMS)
+    for i in range(n):
+        z[2 * i] = seen[i + 1, 0] - seen[0, 0]
+        z[2 * i + 1] = seen[i + 1, 1] - seen[0, 1]
+    z[2 * n] = seen[0, 1]
+    z[2 * n + 1] = road_width_m - seen[0, 1]
+    return z
+
+
+@njit(cache=True)
+def _generalized(z: np.ndarray, position: np.ndarray, innovation: np.ndarray, dt_s: float):
+    """z̃: per object the NFF's position and velocity (innovation / dt), then the edges."""
+    n = len(position)
+    out = np.empty(OBJECT_DIMS * n + EDGE_DIMS)
+    for i in range(n):
+        out[OBJECT_DIMS * i : OBJECT_DIMS * i + 2] = position[i]
+        out[OBJECT_DIMS * i + 2 : OBJECT_DIMS * i + 4] = innovation[i] / dt_s
+    out[OBJECT_DIMS * n :] = z[2 * n :]
+    return out
+
+
 class AFPAgent:
     def __init__(self, model: AFPModel, params: AFPParams, frozen: bool = False):
         self.model = model
@@ -209,6 +236,8 @@ class AFPAgent:
         self.configs = model.configurations(params)
         self.q = QTable(model.q)
         self.R_m2 = np.asarray(model.R_m2, dtype=float)
+        self._sensor_std = np.sqrt(self.R_m2)
+        self._expert_actions = [tuple(map(float, a)) for a in model.expert_actions]
         n = model.n_objects
         # relative positions carry the noise of two sensors, the edges that of one
         self.R_obs = np.concatenate([np.tile(2 * self.R_m2, n), [self.R_m2[1]] * EDGE_DIMS])
@@ -236,14 +265,15 @@ class AFPAgent:
     def action_name(self, a: int) -> str:
         return f"E{a}" if a < self.model.n_offline else COMPASS[a - self.model.n_offline]
 
-    def velocity(self, a: int, speed_mps: float) -> np.ndarray:
-        """The target road-frame velocity [m/s] of action a at the current speed."""
+    def velocity(self, a: int, speed_mps: float) -> tuple[float, float]:
+        """The target road-frame velocity (along s, across d) [m/s] of action a at the current
+        speed."""
         if a < self.model.n_offline:
-            accel_s, speed_d = self.model.expert_actions[a]
-            return np.array([max(speed_mps + accel_s * self.model.dt_s, 0.0), speed_d])
+            accel_s, speed_d = self._expert_actions[a]
+            return max(speed_mps + accel_s * self.model.dt_s, 0.0), speed_d
         ds, dd = _COMPASS_STEPS[a - self.model.n_offline]
         p = self.params
-        return np.array([max(speed_mps + ds * p.speed_step_mps, 0.0), dd * p.lateral_mps])
+        return max(speed_mps + ds * p.speed_step_mps, 0.0), dd * p.lateral_mps
 
     # --- an episode --------------------------------------------------------------------------
 
@@ -251,45 +281,34 @@ class AFPAgent:
         """Start an episode; `rng` drives the sensor noise, the particles and exploration."""
         self.learner, self.objects, self.rng = learner, list(objects), rng
         self.pf.rng = rng
-        self.nffs: list[NullForceFilter] | None = None
+        self.nff: NullForceFilter | None = None
         self.last: tuple[int, int] | None = None  # (D̊_{k−1}, a_{k−1})
-        self.last_velocity = np.zeros(2)
+        self.last_velocity = (0.0, 0.0)
         self.records: list[StepRecord] = []
         self.terminal_free_energy: float | None = None
 
     def _observe(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
         """(z, z̃): observed FP positions and the generalized observation."""
-        std = np.sqrt(self.R_m2)
         me = states[self.learner]
-        z_me = np.array([me.s, me.d]) + std * self.rng.standard_normal(2)
-        rel = [
-            np.array([states[o].s, states[o].d]) + std * self.rng.standard_normal(2) - z_me
-            for o in self.objects
-        ]
-        edges = np.array([z_me[1], me.road_width_m - z_me[1]])
-        if self.nffs is None:
-            self.nffs = [
-                NullForceFilter(r, 2 * self.R_m2, self.params.nff_Q_m2, self._nff_gains)
-                for r in rel
-            ]
-            positions, velocities = rel, [np.zeros(2)] * len(rel)
-        else:
-            steps = [nff.step(r) for nff, r in zip(self.nffs, rel, strict=True)]
-            positions = [pos for pos, _ in steps]
-            velocities = [innovation / self.model.dt_s for _, innovation in steps]
-        z = np.concatenate([*rel, edges])
-        blocks = [np.concatenate([p, v]) for p, v in zip(positions, velocities, strict=True)]
-        return z, np.concatenate([*blocks, edges])
+        seen = np.array([(v.s, v.d) for v in (me, *(states[o] for o in self.objects))])
+        seen += self._sensor_std * self.rng.standard_normal(seen.shape)
+        z = _relative(seen, me.road_width_m)
+        rel = z[:-EDGE_DIMS].reshape(-1, 2)
+        if self.nff is None:  # one NFF per object, side by side
+            self.nff = NullForceFilter(rel, 2 * self.R_m2, self.params.nff_Q_m2, self._nff_gains)
+            return z, _generalized(z, rel, np.zeros_like(rel), self.model.dt_s)
+        position, innovation = self.nff.step(rel)
+        return z, _generalized(z, position, innovation, self.model.dt_s)
 
     def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
         """The learner's target velocity (speed_s, speed_d) for the next step."""
         p = self.params
         me = states[self.learner]
-        first = self.nffs is None
+        first = self.nff is None
         z, z_tilde = self._observe(states)
         if first:  # no velocity estimate yet: hold the current speed and lane
             self.records.append(StepRecord(-1, "hold", "start", None, None, None, None))
-            self.last_velocity = np.array([me.speed_s, 0.0])
+            self.last_velocity = (me.speed_s, 0.0)
             return me.speed_s, 0.0
         typical = self.configs.typicality(z_tilde)
         if len(self.records) == 1:
@@ -331,7 +350,7 @@ class AFPAgent:
         )
         self.last = (row, a)
         self.last_velocity = velocity
-        return float(velocity[0]), float(velocity[1])
+        return velocity
 
     def _novel_row(self, z_tilde: np.ndarray) -> int:
         """The Q-table row of the novel situation D^+ the observation falls in."""

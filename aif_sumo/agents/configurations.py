@@ -42,10 +42,12 @@ class ConfigurationSet:
         self.object_velocity = np.asarray(object_velocity, dtype=float)
         self.counts = np.asarray(counts, dtype=float)
         self.dims = np.asarray(dims)
+        self.position_mean = np.ascontiguousarray(self.mean[:, self.dims])
         marginal = self.cov[:, self.dims][:, :, self.dims] + np.diag(np.asarray(floor) ** 2)
         self.cov_inv = np.linalg.inv(marginal)
         self.logdet = np.linalg.slogdet(marginal)[1]
         self.sigma_units = sigma_units
+        self._typicality_inv = self.cov_inv / sigma_units**2
         totals = self.counts.sum(axis=1, keepdims=True)
         M = len(self.mean)
         # a configuration never left stays where it is, so every row is a distribution
@@ -58,10 +60,4 @@ class ConfigurationSet:
     def typicality(self, z: np.ndarray) -> np.ndarray:
         """(M,) how typical the generalized observation z: (D,) is of each configuration,
         its distance counted in units of `sigma_units` standard deviations."""
-        return typicality(z[self.dims], self.mean[:, self.dims], self.cov_inv / self.sigma_units**2)
-
-    def log_density(self, x: np.ndarray, m: np.ndarray) -> np.ndarray:
-        """(N,) log N(x_n; μ_{m_n}, Σ_{m_n}) on the position marginals, up to a constant."""
-        diff = x[:, self.dims] - self.mean[m][:, self.dims]
-        maha = (np.matmul(diff[:, None, :], self.cov_inv[m])[:, 0, :] * diff).sum(axis=1)
-        return -0.5 * (maha + self.logdet[m])
+        return typicality(z, self.position_mean, self._typicality_inv, self.dims)

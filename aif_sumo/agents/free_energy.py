@@ -10,7 +10,10 @@ F = 0.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 
 def gaussian_kl(mu0: np.ndarray, S0: np.ndarray, mu1: np.ndarray, S1: np.ndarray) -> float:
@@ -25,17 +28,31 @@ def gaussian_kl(mu0: np.ndarray, S0: np.ndarray, mu1: np.ndarray, S1: np.ndarray
     return float(0.5 * ((A * A).sum() + diff @ diff - d + logdet))
 
 
+@njit(cache=True)
 def kl_from_observation(z: np.ndarray, R_diag: np.ndarray, mu: np.ndarray, S: np.ndarray) -> float:
     """KL(N(z, diag(R)) ‖ N(mu, S)): `gaussian_kl` for a diagonal first covariance, the case
-    of Eq. 7 on every step, with one Cholesky factorisation."""
-    L = np.linalg.cholesky(S)
-    A = np.linalg.solve(L, np.column_stack([np.diag(np.sqrt(R_diag)), mu - z]))
+    of Eq. 7 on every step, with one Cholesky factorisation (compiled: it runs every step)."""
     d = len(z)
-    trace, maha = (A[:, :d] ** 2).sum(), (A[:, d] ** 2).sum()
+    L = np.linalg.cholesky(S)
+    B = np.empty((d, d + 1))
+    for i in range(d):
+        for j in range(d):
+            B[i, j] = np.sqrt(R_diag[i]) if i == j else 0.0
+        B[i, d] = mu[i] - z[i]
+    # forward substitution L A = B: tr(S^-1 R) and the Mahalanobis term from A
+    A = np.empty_like(B)
+    for i in range(d):
+        for j in range(d + 1):
+            acc = B[i, j]
+            for k in range(i):
+                acc -= L[i, k] * A[k, j]
+            A[i, j] = acc / L[i, i]
+    trace = (A[:, :d] ** 2).sum()
+    maha = (A[:, d] ** 2).sum()
     logdet = 2 * np.log(np.diag(L)).sum() - np.log(R_diag).sum()
-    return float(0.5 * (trace + maha - d + logdet))
+    return 0.5 * (trace + maha - d + logdet)
 
 
 def normalised(kl: float, scale_nats: float) -> float:
     """F in [0, 1] from a KL in nats."""
-    return float(1.0 - np.exp(-max(kl, 0.0) / scale_nats))
+    return 1.0 - math.exp(-max(kl, 0.0) / scale_nats)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
+from numba import njit
 
 from aif_sumo.agents.configurations import ConfigurationSet
 from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
@@ -38,29 +39,74 @@ def dynamics(n_objects: int) -> np.ndarray:
     return A
 
 
-def predict_states(
-    x: np.ndarray, object_velocity: np.ndarray, own_velocity: np.ndarray, dt_s: float
-) -> np.ndarray:
-    """Eq. 3 for every particle. x: (N, D); object_velocity: (N, n, 2) from each particle's
-    configuration; own_velocity: (2,) the learner's last action [m/s]."""
-    n = object_velocity.shape[1]
-    out = x.copy()
-    rel = object_velocity - own_velocity  # ẋ^O − ẋ^L
-    for i in range(n):
-        b = OBJECT_DIMS * i
-        out[:, b : b + 2] = x[:, b : b + 2] + rel[:, i] * dt_s
-        out[:, b + 2 : b + 4] = rel[:, i]
-    e = OBJECT_DIMS * n
-    out[:, e] += own_velocity[1] * dt_s  # distance to the right edge grows moving left
-    out[:, e + 1] -= own_velocity[1] * dt_s
-    return out
+@njit(cache=True)
+def _filter_step(m, x, u, TM_cumulative, object_velocity, own, dt_s, obs, z, z_tilde, S, S_inv,
+                 K, mean, cov_inv, logdet, injection, typical):  # fmt: skip
+    """One prediction, update and resampling over all particles, compiled: at 256 particles
+    the same steps as numpy array expressions cost several times the SUMO step they drive.
 
-
-def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Indices of N particles drawn by systematic resampling; weights: (N,) sum to 1."""
-    N = len(weights)
-    positions = (rng.random() + np.arange(N)) / N
-    return np.minimum(np.searchsorted(np.cumsum(weights), positions), N - 1)
+    m: (N,) configurations; x: (N, D) states; u: (3N + 1,) uniform draws; own: (2,) the
+    learner's last action; obs: the observed (and configuration) dimensions; S, S_inv, K:
+    the shared Kalman level; mean: (M, len(obs)), cov_inv, logdet: the configurations'
+    position marginals; typical: (M,) the observation's typicality, which injected particles
+    are drawn by. Returns the resampled (m, x), the prediction (m, x̃), log λ(D_n) and the π
+    message's mean and covariance in observation space."""
+    N, D = x.shape
+    M, n_obs = mean.shape
+    n_obj = object_velocity.shape[1]
+    u_jump, u_resample, u_inject, u_propose = u[:N], u[N], u[N + 1 : 2 * N + 1], u[2 * N + 1 :]
+    m_pred = np.empty(N, np.int64)
+    predicted = x.copy()
+    hx = np.empty((N, n_obs))
+    log_w = np.empty(N)
+    e = OBJECT_DIMS * n_obj
+    for n in range(N):
+        # the π message: D_n jumps by its TM row
+        j = min(np.searchsorted(TM_cumulative[m[n]], u_jump[n]), M - 1)
+        m_pred[n] = j
+        # Eq. 3: positions move by the relative velocity, which replaces the velocities
+        for i in range(n_obj):
+            b = OBJECT_DIMS * i
+            for k in range(2):
+                rel = object_velocity[j, i, k] - own[k]
+                predicted[n, b + k] += rel * dt_s
+                predicted[n, b + 2 + k] = rel
+        predicted[n, e] += own[1] * dt_s  # the right edge falls behind moving left
+        predicted[n, e + 1] -= own[1] * dt_s
+        # λ(D_n) = N(Z; H X̃_n, S) · N(H X̃_n; μ_D, Σ_D)
+        for a in range(n_obs):
+            hx[n, a] = predicted[n, obs[a]]
+        maha = logdet[j]
+        for a in range(n_obs):
+            for b in range(n_obs):
+                maha += (z[a] - hx[n, a]) * S_inv[a, b] * (z[b] - hx[n, b])
+                maha += (hx[n, a] - mean[j, a]) * cov_inv[j, a, b] * (hx[n, b] - mean[j, b])
+        log_w[n] = -0.5 * maha
+    # the π message in observation space: the particles' mean, their spread plus S
+    pi_mean = hx.sum(axis=0) / N
+    spread = hx - pi_mean
+    pi_cov = S + spread.T @ spread / (N - 1)
+    # systematic resampling, then each survivor corrected with the shared Kalman gain
+    w = np.exp(log_w - log_w.max())
+    cumulative = np.cumsum(w / w.sum())
+    proposal = np.cumsum(typical + 1e-12)
+    new_m = np.empty(N, np.int64)
+    new_x = np.empty((N, D))
+    src = 0
+    for n in range(N):
+        position = (u_resample + n) / N
+        while src < N - 1 and cumulative[src] < position:
+            src += 1
+        new_m[n] = m_pred[src]
+        for d in range(D):
+            new_x[n, d] = predicted[src, d]
+            for a in range(n_obs):
+                new_x[n, d] += K[d, a] * (z[a] - hx[src, a])
+        # a few particles re-drawn from the configurations the observation is typical of
+        if u_inject[n] < injection:
+            new_m[n] = min(np.searchsorted(proposal, u_propose[n] * proposal[-1]), M - 1)
+            new_x[n] = z_tilde
+    return new_m, new_x, m_pred, predicted, log_w, pi_mean, pi_cov
 
 
 @dataclass(frozen=True)
@@ -122,12 +168,13 @@ class ParticleFilter:
         cumulative = np.cumsum(typical + 1e-12)
         return np.searchsorted(cumulative, self.rng.random(n) * cumulative[-1])
 
-    def _kalman(self, mean: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _kalman(self, z: np.ndarray) -> tuple[np.ndarray, ...]:
         """Gain K, innovation covariance S, its inverse and the posterior P of the level all
-        particles share, for the current step since reset."""
+        particles share, for the current step since reset (none of them depends on the state
+        or the observation filterpy is given)."""
         if self._k == len(self._kalman_steps):
             kf = self.kf
-            kf.x, kf.P = mean, self.P
+            kf.x, kf.P = np.zeros(kf.dim_x), self.P
             kf.predict()
             kf.update(z)
             self._kalman_steps.append((kf.K.copy(), kf.S.copy(), kf.SI.copy(), kf.P.copy()))
@@ -138,33 +185,18 @@ class ParticleFilter:
         self,
         z: np.ndarray,
         z_tilde: np.ndarray,
-        own_velocity: np.ndarray,
+        own_velocity: tuple[float, float],
         configs: ConfigurationSet,
         typical: np.ndarray,
     ) -> FilterStep:
         """z: (obs,) observed FP positions; z_tilde: (D,) generalized observation;
-        typical: (M,) its typicality under each configuration."""
-        rng = self.rng
-        # prediction: the π message, then Eq. 3
-        u = rng.random(self.N)[:, None]
-        self.m = np.minimum((configs.TM_cumulative[self.m] < u).sum(axis=1), len(configs) - 1)
-        predicted = predict_states(self.x, configs.object_velocity[self.m], own_velocity, self.dt_s)
-        K, S, S_inv, P_post = self._kalman(predicted.mean(axis=0), z)
-        hx = predicted @ self.H.T
-        spread = hx - hx.mean(axis=0)
-        pi_cov = S + spread.T @ spread / (self.N - 1)
-        # update: λ(D_n) = N(Z; H X̃_n, S) · N(X̃_n; μ_D, Σ_D)
-        innov = z - hx
-        log_w = -0.5 * ((innov @ S_inv) * innov).sum(axis=1)
-        log_w += configs.log_density(predicted, self.m)
-        w = np.exp(log_w - log_w.max())
-        keep = systematic_resample(w / w.sum(), rng)
-        m_predicted = self.m
-        self.m = self.m[keep]
-        self.x = predicted[keep] + innov[keep] @ K.T
+        own_velocity: the learner's last action (along s, across d) [m/s]; typical: (M,) the
+        observation's typicality under each configuration."""
+        K, S, S_inv, P_post = self._kalman(z)
+        self.m, self.x, m_predicted, predicted, log_w, pi_mean, pi_cov = _filter_step(
+            self.m, self.x, self.rng.random(3 * self.N + 1), configs.TM_cumulative,
+            configs.object_velocity, own_velocity, self.dt_s, self.obs, z, z_tilde, S, S_inv,
+            K, configs.position_mean, configs.cov_inv, configs.logdet, self.injection, typical,
+        )  # fmt: skip
         self.P = P_post
-        fresh = rng.random(self.N) < self.injection
-        if fresh.any():
-            self.m[fresh] = self._propose(typical, int(fresh.sum()))
-            self.x[fresh] = z_tilde
-        return FilterStep(predicted, m_predicted, log_w, hx.mean(axis=0), pi_cov)
+        return FilterStep(predicted, m_predicted, log_w, pi_mean, pi_cov)

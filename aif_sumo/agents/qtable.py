@@ -42,8 +42,10 @@ class QTable:
     def best(self, row: int, rng: np.random.Generator) -> int:
         """argmax_a P(a | D), ties broken at random."""
         r = self._rows[row]
-        best = np.flatnonzero(r == r.max())
-        return int(best[0] if len(best) == 1 else rng.choice(best))
+        a = int(r.argmax())
+        if r[a] > np.partition(r, -2)[-2]:  # the common case: one best action
+            return a
+        return int(rng.choice(np.flatnonzero(r == r[a])))
 
     def max(self, row: int) -> float:
         return float(self._rows[row].max())

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from filterpy import kalman
+from numba import njit
 
 D = 2  # road frame (s, d)
 A = np.block([[np.eye(D), np.zeros((D, D))], [np.zeros((D, D)), np.zeros((D, D))]])
@@ -33,32 +34,46 @@ class NFFResult:
 class NullForceFilter:
     """The NFF one observation at a time (the online agent's view); see `null_force_filter`.
 
+    z0: (d,) one agent's first observation, or (n, d) for n agents filtered side by side.
     The gain does not depend on the data, only on the number of steps since the start, so
-    filters with the same R and Q can share `gains`: filterpy computes each step's gain once
-    and later filters apply it."""
+    filters with the same R and Q share it, and so can later filters through `gains`:
+    filterpy computes each step's gain once and every filter applies it."""
 
     def __init__(self, z0: np.ndarray, R_m2, Q_m2, gains: list[np.ndarray] | None = None):
-        d = len(z0)
+        z0 = np.asarray(z0, dtype=float)
+        d = z0.shape[-1]
         self.F = np.block([[np.eye(d), np.zeros((d, d))], [np.zeros((d, d)), np.zeros((d, d))]])
         self.H = np.hstack([np.eye(d), np.zeros((d, d))])
         self.R = np.diag(R_m2)
         self.Q = np.diag([*Q_m2, *np.zeros(d)])
-        self.x = np.concatenate([z0, np.zeros(d)])
+        self.x = np.concatenate([z0, np.zeros_like(z0)], axis=-1)
         self.P = np.diag([*R_m2, *np.zeros(d)])
         self.gains = [] if gains is None else gains
         self.k = 0
 
     def step(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Filter the next observation; returns (filtered position, innovation)."""
-        x = self.F @ self.x
-        y = z - self.H @ x  # the innovation
+        """Filter the next observation (shaped as z0); returns (filtered position,
+        innovation)."""
         if self.k == len(self.gains):
-            x, P = kalman.predict(self.x, self.P, F=self.F, Q=self.Q)
-            _, self.P, _, K, *_ = kalman.update(x, P, z, self.R, H=self.H, return_all=True)
+            d = z.shape[-1]
+            x, P = kalman.predict(np.zeros(2 * d), self.P, F=self.F, Q=self.Q)
+            _, self.P, _, K, *_ = kalman.update(x, P, np.zeros(d), self.R, H=self.H,
+                                                return_all=True)  # fmt: skip
             self.gains.append(K)
-        self.x = x + self.gains[self.k] @ y
+        self.x, y = _correct(self.x, z, self.gains[self.k])
         self.k += 1
-        return self.x[: len(z)].copy(), y
+        return self.x[..., : z.shape[-1]], y
+
+
+@njit(cache=True)
+def _correct(x: np.ndarray, z: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The corrected states and the innovations; x: (..., 2d), z: (..., d). F X̃ holds the
+    position and predicts no motion, so the innovation is z minus the last position."""
+    d = z.shape[-1]
+    y = z - x[..., :d]
+    out = y @ K.T
+    out[..., :d] += x[..., :d]
+    return out, y
 
 
 def null_force_filter(

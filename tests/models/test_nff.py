@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from filterpy.kalman import KalmanFilter
 
-from aif_sumo.models.nff import A, H, null_force_filter
+from aif_sumo.models.nff import A, H, NullForceFilter, null_force_filter
 
 
 def _constant_velocity(v, T=400, dt=0.2, sigma=0.03, seed=0):
@@ -67,3 +67,14 @@ def test_filters_sharing_their_gains_still_match_filterpy():
     assert len(gains) == 79
     assert out.innovation == pytest.approx(innovations, abs=1e-9)
     assert out.position == pytest.approx(positions, abs=1e-9)
+
+
+def test_filters_side_by_side_match_filterpy_one_by_one():
+    R, Q = (0.001, 0.002), (1.0, 2.0)
+    z = np.stack([_constant_velocity(v, T=40, seed=s)[1] for s, v in enumerate([[5, 1], [-3, 0]])])
+    bank = NullForceFilter(z[:, 0], R, Q)
+    steps = [bank.step(z[:, k]) for k in range(1, z.shape[1])]
+    for i in range(2):
+        innovations, positions = _filterpy(z[i], R, Q)
+        assert np.array([y[i] for _, y in steps]) == pytest.approx(innovations[1:])
+        assert np.array([p[i] for p, _ in steps]) == pytest.approx(positions[1:])
