@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 CONFIG ?= pipelines/paper.toml
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test test-all bench lint networks demos offline online eval report clean
+.PHONY: run test test-all bench lint networks demos offline online baselines eval report clean
 
 # The virtual environment is rebuilt whenever pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -14,11 +14,14 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[dev]'
 	touch $@
 
-# The stages built so far, in order.
+# The whole protocol, stage by stage; the report prints Table 1 at the end.
 run: $(STAMP)
 	$(BIN)/aif-sumo demos --config $(CONFIG)
 	$(BIN)/aif-sumo offline --config $(CONFIG)
 	$(BIN)/aif-sumo online --config $(CONFIG)
+	$(BIN)/aif-sumo baselines --config $(CONFIG)
+	$(BIN)/aif-sumo eval --config $(CONFIG)
+	$(BIN)/aif-sumo report --config $(CONFIG)
 
 test: $(STAMP)
 	$(BIN)/ruff check aif_sumo tests bench
@@ -37,7 +40,7 @@ lint: $(STAMP)
 networks: $(STAMP)
 	cd sumo_scenarios/networks && for c in *.netccfg; do ../../$(BIN)/netconvert -c $$c; done
 
-demos offline online eval report: $(STAMP)
+demos offline online baselines eval report: $(STAMP)
 	$(BIN)/aif-sumo $@ --config $(CONFIG)
 
 clean:

@@ -53,7 +53,47 @@ def _online(config) -> int:
     return 0
 
 
-STAGES = {"demos": _demos, "offline": _offline, "online": _online}
+def _baselines(config) -> int:
+    from aif_sumo.stages import baselines
+
+    summary = baselines.run(config)
+    for method, share in summary.overtake_share.items():
+        print(f"baselines: {method}: {share:.1%} overtakes over its training episodes")
+    print(f"baselines: written to {summary.path}")
+    return 0
+
+
+def _eval(config) -> int:
+    from aif_sumo.stages import evaluate
+
+    summary = evaluate.run(config)
+    for r in summary.summary.to_pylist():
+        print(
+            f"eval: {r['method']:>13} {r['scenario']:<12} {r['overtake_pct']:6.2f}% overtakes "
+            f"[{r['overtake_lo']:.1f}, {r['overtake_hi']:.1f}] of {r['episodes']}"
+        )
+    print(f"eval: {summary.episodes} episodes written to {summary.path}")
+    return 0
+
+
+def _report(config) -> int:
+    from aif_sumo.stages import report
+
+    summary = report.run(config)
+    print("Table 1 — overtake % (95% Wilson interval) [the paper's figure]")
+    print(summary.table)
+    print(f"report: written to {summary.path} and report.html")
+    return 0
+
+
+STAGES = {
+    "demos": _demos,
+    "offline": _offline,
+    "online": _online,
+    "baselines": _baselines,
+    "eval": _eval,
+    "report": _report,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

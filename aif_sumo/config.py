@@ -95,12 +95,41 @@ class OnlineConfig:
 
 
 @dataclass(frozen=True)
+class BaselinesConfig:
+    # trained on [online] scenarios with its budget (start_positions x attempts) and actions
+    methods: tuple[str, ...] = field(
+        default=("qlearning", "irl", "self_learning"),
+        metadata=_range(choices=("qlearning", "irl", "self_learning")),
+    )
+    alpha: float = field(default=0.1, metadata=_range(0.0, 1.0))
+    gamma: float = field(default=0.95, metadata=_range(0.0, 1.0))
+    step_cost: float = field(default=0.01, metadata=_range(0.0, 1.0))
+    # ε falls from 1 to epsilon_min over the first explore_share of training
+    explore_share: float = field(default=0.5, metadata=_range(0.0, 1.0))
+    epsilon_min: float = field(default=0.05, metadata=_range(0.0, 1.0))
+    # SUMO's driver demonstrates each training scenario this many times for IRL
+    irl_demos: int = field(default=20, metadata=_range(1, 100_000))
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    methods: tuple[str, ...] = field(
+        default=("afp", "qlearning", "irl", "self_learning", "sumo"),
+        metadata=_range(choices=("afp", "qlearning", "irl", "self_learning", "sumo")),
+    )
+    scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
+    episodes: int = field(default=500, metadata=_range(1, 10_000_000))  # test seeds each
+
+
+@dataclass(frozen=True)
 class Config:
     run: RunConfig = RunConfig()
     sensor: SensorConfig = SensorConfig()
     demos: DemosConfig = DemosConfig()
     offline: OfflineConfig = OfflineConfig()
     online: OnlineConfig = OnlineConfig()
+    baselines: BaselinesConfig = BaselinesConfig()
+    eval: EvalConfig = EvalConfig()
     path: str = ""
 
     @property

@@ -24,7 +24,8 @@ import numpy as np
 from numba import njit
 
 from aif_sumo import store
-from aif_sumo.agents import abnormality, free_energy
+from aif_sumo.agents import abnormality, compass, free_energy
+from aif_sumo.agents.compass import COMPASS
 from aif_sumo.agents.configurations import ConfigurationSet, from_first_person
 from aif_sumo.agents.particle_filter import ParticleFilter, observation_indices
 from aif_sumo.agents.qtable import QTable
@@ -35,11 +36,6 @@ from aif_sumo.sim import VehicleState
 
 SCHEMA = "afp_model"
 SCHEMA_VERSION = 1
-
-# A^+: the 8 compass directions in the road frame, (along s, across d):
-# forward = speed up, back = slow down, left/right = lateral motion, and the diagonals.
-COMPASS = ("N", "NE", "E", "SE", "S", "SW", "W", "NW")
-_COMPASS_STEPS = ((1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1))
 
 
 @dataclass(frozen=True)
@@ -271,9 +267,10 @@ class AFPAgent:
         if a < self.model.n_offline:
             accel_s, speed_d = self._expert_actions[a]
             return max(speed_mps + accel_s * self.model.dt_s, 0.0), speed_d
-        ds, dd = _COMPASS_STEPS[a - self.model.n_offline]
         p = self.params
-        return max(speed_mps + ds * p.speed_step_mps, 0.0), dd * p.lateral_mps
+        return compass.velocity(
+            a - self.model.n_offline, speed_mps, p.speed_step_mps, p.lateral_mps
+        )
 
     # --- an episode --------------------------------------------------------------------------
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 # SUMO's collision types (simulation.getCollisions) in the words of this project.
 _SUMO_KINDS = {"collision": "rear-end", "frontal": "frontal", "side": "side-swipe"}
 
@@ -31,3 +33,9 @@ def footprint_kind(ds_m: float, dd_m: float, length_m: float, width_m: float) ->
 
 def from_sumo(collider: str, victim: str, sumo_type: str) -> Collision:
     return Collision(collider, victim, _SUMO_KINDS.get(sumo_type, sumo_type), "sumo")
+
+
+def clearance(ds_m: float, dd_m: float, length_m: float, width_m: float) -> float:
+    """The distance between two road-aligned rectangles [m], 0 when they touch; arguments as
+    `footprint_kind`."""
+    return float(np.hypot(max(abs(ds_m) - length_m, 0.0), max(abs(dd_m) - width_m, 0.0)))

@@ -20,7 +20,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import figures, store
+from aif_sumo import figures, store, training
 from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
 from aif_sumo.agents.incremental import incremental_learning
 from aif_sumo.config import Config
@@ -28,7 +28,7 @@ from aif_sumo.errors import InputError
 from aif_sumo.models.situation import SituationModel
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
-from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
+from aif_sumo.seeds import derive_rng
 from aif_sumo.sim import Simulation
 from aif_sumo.stages.offline import gng_params
 
@@ -83,7 +83,6 @@ def run(config: Config) -> OnlineSummary:
     shutil.rmtree(parts, ignore_errors=True)
     parts.mkdir(parents=True)
     c = config.online
-    seeds = episode_seeds("train", -(-c.start_positions // len(scenarios)))
     meta = {
         "stage": "online",
         "seed": config.run.seed,
@@ -92,10 +91,7 @@ def run(config: Config) -> OnlineSummary:
     }
     episode = 0
     with tqdm(total=c.start_positions * c.attempts, desc="online", unit="episode") as bar:
-        for position in range(c.start_positions):
-            scenario = scenarios[position % len(scenarios)]
-            seed = seeds[position // len(scenarios)]
-            start = scenario.sample_start(episode_rng(config.run.seed, scenario.name, seed))
+        for position, scenario, seed, start in training.start_positions(config, scenarios):
             agent = agents[len(scenario.objects)]
             with Simulation(scenario, seed=config.run.seed) as sim:
                 for attempt in range(c.attempts):

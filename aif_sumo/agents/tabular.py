@@ -1,0 +1,144 @@
+"""What the tabular baselines share: a discretised relative state, a Q-table over the 8
+compass actions and the episode interface the AFP agent has (`begin`, `act`, `finish`).
+
+The state is what the AFP agent sees, in bins: per object its offset from the learner
+along the road (Δs) and across it (Δd), then the learner's own distance to the right edge in
+sublanes and its speed. Rewards are the baselines' (DESIGN.md §5): +1 for an overtake, −1
+for a collision or leaving the road, nothing for a timeout, and a small cost per step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aif_sumo import store
+from aif_sumo.agents import compass
+from aif_sumo.sim import VehicleState
+
+# bin edges: Δs object − learner [m], Δd [m] (a lane is 3.2 m), the learner's d from the right
+# edge [m], its speed [m/s]
+DS_EDGES = (-15.0, -8.0, -3.0, 3.0, 8.0, 15.0, 25.0, 40.0)
+DD_EDGES = (-4.0, -2.4, -0.8, 0.8, 2.4, 4.0)
+SUBLANE_M = 0.8
+SPEED_EDGES = (6.0, 9.0, 12.0)
+TERMINAL_REWARD = {"overtake": 1.0, "collision": -1.0, "off_road": -1.0, "timeout": 0.0}
+SCHEMA_VERSION = 1
+
+
+def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]:
+    """The state key: (Δs bin, Δd bin) per object, then the learner's sublane and speed bin."""
+    key = []
+    for o in objects:
+        key += [
+            int(np.searchsorted(DS_EDGES, o.s - me.s)),
+            int(np.searchsorted(DD_EDGES, o.d - me.d)),
+        ]
+    key += [int(me.d // SUBLANE_M), int(np.searchsorted(SPEED_EDGES, me.speed_s))]
+    return tuple(key)
+
+
+@dataclass(frozen=True)
+class TabularParams:
+    alpha: float = 0.1  # learning rate
+    gamma: float = 0.95  # discount
+    step_cost: float = 0.01
+    speed_step_mps: float = 1.0  # the compass actions, as the AFP agent's A^+
+    lateral_mps: float = 1.5
+
+
+@dataclass
+class EpisodeLog:
+    """One episode as the learner saw it: its state keys, actions and whether each explored."""
+
+    states: list[tuple[int, ...]] = field(default_factory=list)
+    actions: list[int] = field(default_factory=list)
+    explored: list[bool] = field(default_factory=list)
+
+
+class TabularAgent:
+    """A Q-table over discretised states and the 8 compass directions, acting ε-greedily.
+
+    Subclasses say how it learns (`_learn`, `_learn_episode`); a frozen agent (test time)
+    acts greedily and learns nothing. States never met at training time act as an all-zero
+    row: ties broken at random."""
+
+    method = "tabular"
+
+    def __init__(self, n_objects: int, params: TabularParams, frozen: bool = False):
+        self.n_objects = n_objects
+        self.params = params
+        self.frozen = frozen
+        self.epsilon = 0.0  # set per episode by the trainer
+        self.Q: dict[tuple[int, ...], np.ndarray] = {}
+
+    def row(self, state: tuple[int, ...]) -> np.ndarray:
+        if state not in self.Q:
+            if self.frozen:
+                return np.zeros(len(compass.COMPASS))
+            self.Q[state] = np.zeros(len(compass.COMPASS))
+        return self.Q[state]
+
+    # --- an episode ----------------------------------------------------------------------
+
+    def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
+        self.learner, self.objects, self.rng = learner, list(objects), rng
+        self.log = EpisodeLog()
+
+    def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
+        me = states[self.learner]
+        state = discretise(me, [states[o] for o in self.objects])
+        if not self.frozen and self.log.states:
+            self._learn(self.log.states[-1], self.log.actions[-1], -self.params.step_cost, state)
+        explore = not self.frozen and self.rng.random() < self.epsilon
+        q = self.row(state)
+        if explore:
+            a = int(self.rng.integers(len(q)))
+        else:
+            best = np.flatnonzero(q == q.max())
+            a = int(best[0] if len(best) == 1 else self.rng.choice(best))
+        self.log.states.append(state)
+        self.log.actions.append(a)
+        self.log.explored.append(explore)
+        p = self.params
+        return compass.velocity(a, me.speed_s, p.speed_step_mps, p.lateral_mps)
+
+    def finish(self, outcome: str) -> None:
+        if self.frozen or not self.log.states:
+            return
+        reward = TERMINAL_REWARD[outcome] - self.params.step_cost
+        self._learn(self.log.states[-1], self.log.actions[-1], reward, None)
+        self._learn_episode(outcome)
+
+    # --- learning: Q-learning by default -------------------------------------------------
+
+    def _learn(self, state, action: int, reward: float, next_state) -> None:
+        """One Q-learning update; next_state None ends the episode."""
+        p = self.params
+        target = reward if next_state is None else reward + p.gamma * self.row(next_state).max()
+        q = self.row(state)
+        q[action] += p.alpha * (target - q[action])
+
+    def _learn_episode(self, outcome: str) -> None:
+        """After the episode's last update; nothing by default."""
+
+    # --- files ---------------------------------------------------------------------------
+
+    def save(self, path) -> None:
+        keys = sorted(self.Q)
+        store.write_model(path, self.method, SCHEMA_VERSION, {
+            "n_objects": self.n_objects, "params": self.params.__dict__,
+            "states": [list(k) for k in keys], "q": np.array([self.Q[k] for k in keys]),
+        })  # fmt: skip
+
+    @classmethod
+    def load(cls, path, stage: str) -> TabularAgent:
+        """The saved agent, frozen."""
+        data = store.read_model(path, cls.method, SCHEMA_VERSION, stage=stage)
+        agent = cls(data["n_objects"], TabularParams(**data["params"]), frozen=True)
+        agent.Q = {
+            tuple(k): np.array(q, dtype=float)
+            for k, q in zip(data["states"], data["q"], strict=True)
+        }
+        return agent

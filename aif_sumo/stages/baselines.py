@@ -1,0 +1,164 @@
+"""baselines: Q-learning, MaxEnt IRL and self-learning trained in SUMO with the AFP agent's
+budget, actions and training scenarios.
+
+Each method trains one agent per object count, over the same start positions × attempts as
+the online stage (`training.start_positions`), and writes `baselines/<method>/episodes.parquet`
+(one row per training episode, written as it ends and gathered at the end) and
+`baselines/<method>_<single|multi>.json`. IRL first watches SUMO's driver on every training
+scenario (`[baselines] irl_demos` each).
+"""
+
+from __future__ import annotations
+
+import itertools
+import shutil
+from dataclasses import dataclass
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+from tqdm import tqdm
+
+from aif_sumo import store, training
+from aif_sumo.agents import compass, qlearning, sumo_driver
+from aif_sumo.agents.irl import MaxEntIRL
+from aif_sumo.agents.qlearning import QLearning
+from aif_sumo.agents.self_learning import SelfLearning
+from aif_sumo.agents.tabular import EpisodeLog, TabularAgent, TabularParams, discretise
+from aif_sumo.config import Config
+from aif_sumo.rollout import Episode, run_episode
+from aif_sumo.scenario import Scenario, find_scenario
+from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
+from aif_sumo.sim import Simulation
+
+METHODS: dict[str, type[TabularAgent]] = {
+    "qlearning": QLearning,
+    "irl": MaxEntIRL,
+    "self_learning": SelfLearning,
+}
+DIFFICULTY = {1: "single", 2: "multi"}
+
+
+@dataclass(frozen=True)
+class BaselinesSummary:
+    overtake_share: dict[str, float]  # per method, over its training episodes
+    path: str
+
+
+def params(config: Config) -> TabularParams:
+    b, o = config.baselines, config.online
+    return TabularParams(b.alpha, b.gamma, b.step_cost, o.speed_step_mps, o.lateral_mps)
+
+
+def model_path(config: Config, method: str, n_objects: int):
+    return config.run_dir / "baselines" / f"{method}_{DIFFICULTY[n_objects]}.json"
+
+
+def load_agent(config: Config, method: str, n_objects: int) -> TabularAgent:
+    return METHODS[method].load(model_path(config, method, n_objects), stage="baselines")
+
+
+def run(config: Config) -> BaselinesSummary:
+    out = config.run_dir / "baselines"
+    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
+    shares = {}
+    for method in config.baselines.methods:
+        shares[method] = _train(config, method, scenarios, out)
+    return BaselinesSummary(shares, str(out))
+
+
+def _train(config: Config, method: str, scenarios: list[Scenario], out) -> float:
+    counts = sorted({len(s.objects) for s in scenarios})
+    agents = {n: METHODS[method](n, params(config)) for n in counts}
+    if method == "irl":
+        _demonstrate(config, scenarios, agents)
+    parts = out / method / ".parts"
+    shutil.rmtree(parts, ignore_errors=True)
+    parts.mkdir(parents=True)
+    c, b = config.online, config.baselines
+    total = c.start_positions * c.attempts
+    meta = {
+        "stage": "baselines",
+        "method": method,
+        "seed": config.run.seed,
+        "config": config.path,
+        "config_hash": config.section_hash("run", "online", "baselines"),
+    }
+    episode = 0
+    with tqdm(total=total, desc=method, unit="episode") as bar:
+        for position, scenario, seed, start in training.start_positions(config, scenarios):
+            agent = agents[len(scenario.objects)]
+            with Simulation(scenario, seed=config.run.seed) as sim:
+                for attempt in range(c.attempts):
+                    rng = derive_rng(config.run.seed, method, scenario.name, seed, attempt)
+                    agent.epsilon = qlearning.epsilon(
+                        episode, total, b.explore_share, b.epsilon_min
+                    )
+                    agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
+                    result = run_episode(sim, start, driver=agent.act)
+                    agent.finish(result.outcome)
+                    row = {
+                        "method": method,
+                        "scenario": scenario.name,
+                        "agent": DIFFICULTY[len(scenario.objects)],
+                        "episode": episode,
+                        "start_position": position,
+                        "attempt": attempt,
+                        "seed": seed,
+                        "outcome": result.outcome,
+                        "steps": len(result.steps),
+                        "actions": len(agent.log.actions),
+                        "exploration_share": _mean(agent.log.explored),
+                        "epsilon": agent.epsilon,
+                        "duration_s": result.duration_s,
+                    }
+                    table = pa.Table.from_pylist([row])
+                    store.write_table(parts / f"episode-{episode:07d}.parquet", table, meta)
+                    episode += 1
+                    bar.update()
+    episodes = pq.read_table(sorted(parts.glob("episode-*.parquet")))
+    store.write_table(out / method / "episodes.parquet", episodes, meta)
+    shutil.rmtree(parts)
+    for n, agent in agents.items():
+        if method == "irl":
+            agent.fit()  # the policy for the reward learned from every transition met
+        agent.save(model_path(config, method, n))
+    outcomes = episodes.column("outcome").to_pylist()
+    return outcomes.count("overtake") / len(outcomes)
+
+
+def _demonstrate(config: Config, scenarios: list[Scenario], agents: dict) -> None:
+    """SUMO's driver on every training scenario, read as compass actions, for IRL."""
+    n = config.baselines.irl_demos
+    with tqdm(total=n * len(scenarios), desc="irl demos", unit="demo") as bar:
+        for scenario in scenarios:
+            with Simulation(scenario, seed=config.run.seed) as sim:
+                for seed in episode_seeds("train", n):
+                    episode = sumo_driver.drive(
+                        sim, episode_rng(config.run.seed, scenario.name, seed)
+                    )
+                    log = as_compass(episode, scenario)
+                    if log.states:
+                        agents[len(scenario.objects)].add_demonstration(log, episode.outcome)
+                    bar.update()
+
+
+def as_compass(episode: Episode, scenario: Scenario) -> EpisodeLog:
+    """A driven episode as discretised states and the compass direction nearest to what the
+    driver did over each step."""
+    log = EpisodeLog()
+    learner, objects = scenario.learner.id, [o.id for o in scenario.objects]
+    for (t0, now), (t1, nxt) in itertools.pairwise(episode.steps):
+        if learner not in nxt or learner not in now:
+            break
+        dt = t1 - t0
+        me, me_next = now[learner], nxt[learner]
+        accel = (me_next.speed_s - me.speed_s) / dt
+        lateral = (me_next.d - me.d) / dt
+        log.states.append(discretise(me, [now[o] for o in objects]))
+        log.actions.append(compass.nearest(accel, lateral, 0.3, 0.2))
+        log.explored.append(False)
+    return log
+
+
+def _mean(flags: list[bool]) -> float:
+    return sum(flags) / len(flags) if flags else 0.0

@@ -1,0 +1,179 @@
+"""report: results/<run>/report.md and a self-contained report.html (images embedded) from
+the stored outputs of the earlier stages — Table 1 beside the paper's, the paper's figures,
+and how the numbers were made (config, seed, package versions, command)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from aif_sumo import store
+from aif_sumo.config import Config
+from aif_sumo.stages.evaluate import OUTCOMES
+
+# Table 1 of the paper: overtake % per row (its collision % is 100 minus it)
+PAPER = {
+    "afp": {"single_left": 97.42, "single_right": 96.81, "single_both": 94.86,
+            "multi_left": 95.26, "multi_right": 93.13, "multi_both": 92.05},
+    "qlearning": {"single_left": 88.13, "single_right": 84.01, "single_both": 81.35,
+                  "multi_left": 83.78, "multi_right": 80.28, "multi_both": 79.15},
+    "irl": {"single_left": 90.28, "single_right": 89.04, "single_both": 86.99,
+            "multi_left": 89.11, "multi_right": 85.33, "multi_both": 80.06},
+    "self_learning": {"single_left": 79.67, "single_right": 71.52, "single_both": 69.43,
+                      "multi_left": 73.51, "multi_right": 66.17, "multi_both": 64.09},
+}  # fmt: skip
+NAMES = {"afp": "AFP (ours)", "qlearning": "Q-learning", "irl": "IRL", "self_learning": "SL",
+         "sumo": "SUMO's driver"}  # fmt: skip
+FIGURES = [
+    ("Fig. 2 — situation model (single object)", "offline/fig2_single_left.png"),
+    ("Fig. 2 — situation model (two objects)", "offline/fig2_multi_left.png"),
+    ("Fig. 3 — actions per episode and success rate over training", "online/fig3.png"),
+    ("Fig. 4a — TM of the situation model (single object)", "online/fig4a_single.png"),
+    ("Fig. 4b — TM after incremental learning (single object)", "online/fig4b_single.png"),
+    ("Fig. 4a — TM of the situation model (two objects)", "online/fig4a_multi.png"),
+    ("Fig. 4b — TM after incremental learning (two objects)", "online/fig4b_multi.png"),
+    ("Fig. 5 — exploration, imitation cost, free energy and outcomes over training",
+     "online/fig5.png"),
+]  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ReportSummary:
+    table: str  # Table 1 as markdown
+    path: str
+
+
+def run(config: Config) -> ReportSummary:
+    out = config.run_dir
+    columns = ["method", "scenario", "episodes"] + [f"{o}_{k}" for o in OUTCOMES
+                                                     for k in ("pct", "lo", "hi")]  # fmt: skip
+    summary = store.read_table(out / "eval" / "summary.parquet", columns, stage="eval")
+    df = summary.to_pandas()
+    table = table1(df)
+    md = "\n".join([
+        f"# aif_sumo report — run `{config.run.name}`", "",
+        "Learned agents tested with learning frozen, on test seeds never used in training. "
+        "Overtake % (95% Wilson interval) per method and scenario; the paper's figure in "
+        "brackets where it gives one.", "",
+        table, "", *verdicts(df), "",
+        "## All outcomes", "", outcomes_table(df), "",
+        "## Figures", "",
+        *[f"### {title}\n\n![{title}]({path})\n" for title, path in FIGURES
+          if (out / path).is_file()],
+        "## How these numbers were made", "",
+        f"- command: `aif-sumo report --config {config.path}` after "
+        "`demos`, `offline`, `online`, `baselines` and `eval` with the same config",
+        f"- run seed: {config.run.seed}",
+        "- package versions: " + ", ".join(f"{k} {v}" for k, v in store.versions().items()),
+        "", "Config:", "", "```toml", _config_text(config), "```", "",
+    ])  # fmt: skip
+    store.write_text(out / "report.md", md)
+    store.write_text(out / "report.html", to_html(md, out))
+    return ReportSummary(table, str(out / "report.md"))
+
+
+def _config_text(config: Config) -> str:
+    try:
+        return Path(config.path).read_text().strip()
+    except OSError:
+        return "(defaults)"
+
+
+def table1(df) -> str:
+    """Table 1: a row per scenario, a column per method (overtake % and interval)."""
+    methods = list(dict.fromkeys(df.method))
+    head = "| scenario | " + " | ".join(NAMES.get(m, m) for m in methods) + " |"
+    lines = [head, "|---" * (len(methods) + 1) + "|"]
+    for scenario in dict.fromkeys(df.scenario):
+        cells = []
+        for m in methods:
+            r = df[(df.method == m) & (df.scenario == scenario)]
+            if r.empty:
+                cells.append("—")
+                continue
+            r = r.iloc[0]
+            cell = f"{r.overtake_pct:.2f} ({r.overtake_lo:.1f}–{r.overtake_hi:.1f})"
+            paper = PAPER.get(m, {}).get(scenario)
+            cells.append(cell + (f" [{paper:.2f}]" if paper is not None else ""))
+        lines.append(f"| {scenario} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def outcomes_table(df) -> str:
+    lines = ["| method | scenario | episodes | " + " | ".join(f"{o} %" for o in OUTCOMES) + " |",
+             "|---" * (3 + len(OUTCOMES)) + "|"]  # fmt: skip
+    for r in df.itertuples():
+        cells = [f"{getattr(r, o + '_pct'):.2f}" for o in OUTCOMES]
+        lines.append(f"| {NAMES.get(r.method, r.method)} | {r.scenario} | {r.episodes} | "
+                     + " | ".join(cells) + " |")  # fmt: skip
+    return "\n".join(lines)
+
+
+def verdicts(df) -> list[str]:
+    """Plain sentences: where AFP falls short of the paper or of a baseline."""
+    lines = []
+    afp = df[df.method == "afp"].set_index("scenario")
+    if afp.empty:
+        return ["AFP was not evaluated in this run."]
+    for scenario, r in afp.iterrows():
+        paper = PAPER["afp"].get(scenario)
+        ours = r.overtake_pct
+        if paper is not None and ours < paper:
+            lines.append(
+                f"- {scenario}: AFP overtakes in {ours:.2f}%, "
+                f"{paper - ours:.2f} points below the paper's {paper:.2f}%."
+            )
+        for other in df[(df.scenario == scenario) & (df.method != "afp")].itertuples():
+            if other.overtake_pct >= ours:
+                name = NAMES.get(other.method, other.method)
+                lines.append(
+                    f"- {scenario}: AFP ({ours:.2f}%) is not ahead of {name} "
+                    f"({other.overtake_pct:.2f}%)."
+                )
+    return lines or ["AFP is at or above the paper's figure and ahead of every other method "
+                     "in every row."]  # fmt: skip
+
+
+def to_html(md: str, base: Path) -> str:
+    """The markdown as one HTML page with every image inlined (opens offline)."""
+    body, table, code = [], [], False
+    for line in md.splitlines() + [""]:
+        if line.startswith("```"):
+            body.append("</pre>" if code else "<pre>")
+            code = not code
+            continue
+        if code:
+            body.append(html.escape(line))
+            continue
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if not all(set(c) <= {"-"} for c in cells):
+                tag = "th" if not table else "td"
+                table.append(
+                    "<tr>" + "".join(f"<{tag}>{_inline(c)}</{tag}>" for c in cells) + "</tr>"
+                )
+            continue
+        if table:
+            body.append("<table>" + "".join(table) + "</table>")
+            table = []
+        if m := re.match(r"!\[(.*)\]\((.*)\)", line):
+            data = base64.b64encode((base / m[2]).read_bytes()).decode()
+            body.append(f'<img alt="{html.escape(m[1])}" src="data:image/png;base64,{data}">')
+        elif m := re.match(r"(#+) (.*)", line):
+            body.append(f"<h{len(m[1])}>{_inline(m[2])}</h{len(m[1])}>")
+        elif line.startswith("- "):
+            body.append(f"<li>{_inline(line[2:])}</li>")
+        elif line:
+            body.append(f"<p>{_inline(line)}</p>")
+    style = ("body{font-family:sans-serif;max-width:70em;margin:auto;padding:1em}"
+             "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:.2em .5em}"
+             "img{max-width:100%}pre{background:#f4f4f4;padding:.5em}")  # fmt: skip
+    return (f"<!doctype html><html><head><meta charset='utf-8'><title>aif_sumo report</title>"
+            f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")  # fmt: skip
+
+
+def _inline(text: str) -> str:
+    return re.sub(r"`([^`]*)`", r"<code>\1</code>", html.escape(text))

@@ -1,0 +1,85 @@
+import dataclasses
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from aif_sumo.agents import compass
+from aif_sumo.agents.irl import MaxEntIRL
+from aif_sumo.agents.tabular import EpisodeLog, TabularParams, discretise
+from aif_sumo.sim import VehicleState
+from aif_sumo.stages import baselines
+
+from ..stages.test_offline import _config
+
+
+def _vehicle(s, d, speed_s=10.0):
+    return VehicleState("v", "learner", s, d, s, d, speed_s, 0.0, 0, 4.5, 1.8, 6.4)
+
+
+def test_compass_directions_and_the_nearest_one():
+    assert compass.velocity(0, 10.0, 1.0, 1.5) == (11.0, 0.0)  # N: faster, same lane
+    assert compass.velocity(6, 10.0, 1.0, 1.5) == (10.0, 1.5)  # W: to the left
+    assert compass.velocity(3, 0.5, 1.0, 1.5) == (0.0, -1.5)  # SE: never backwards
+    assert compass.COMPASS[compass.nearest(2.0, 0.8, 0.3, 0.2)] == "NW"
+    assert compass.COMPASS[compass.nearest(-2.0, -0.8, 0.3, 0.2)] == "SE"
+    assert compass.COMPASS[compass.nearest(0.1, 0.0, 0.3, 0.2)] == "N"
+
+
+def test_discretised_state_tells_ahead_from_beside():
+    me = _vehicle(100.0, 1.6)
+    ahead = discretise(me, [_vehicle(120.0, 1.6)])
+    beside_left = discretise(me, [_vehicle(101.0, 4.8)])
+    assert ahead != beside_left
+    assert ahead[2:] == beside_left[2:]  # the learner's own bins are the same
+
+
+def _chain_irl():
+    """A toy MDP on one object's Δs bins: N moves one bin on towards an overtake, S stays
+    (a timeout in the end), E hits the object; the expert always drives N."""
+    irl = MaxEntIRL(1, TabularParams())
+    chain = [(b, 3, 2, 2) for b in range(8, 0, -1)]
+    irl.add_demonstration(EpisodeLog(chain, [0] * len(chain), [False] * len(chain)), "overtake")
+    for here, there in zip(chain, chain[1:] + [None], strict=True):
+        irl._outcome = "overtake"
+        irl._learn(here, 0, 0.0, there)
+        irl._learn(here, 4, 0.0, here)
+        irl._outcome = "collision"
+        irl._learn(here, 2, 0.0, None)
+    return irl, chain
+
+
+def test_maxent_irl_recovers_the_experts_choice():
+    irl, chain = _chain_irl()
+    irl.fit()
+    assert all(int(np.argmax(irl.Q[s])) == 0 for s in chain)
+    phi = irl.features(["overtake", "collision"])
+    assert phi[0] @ irl.theta > phi[1] @ irl.theta  # the expert's outcome is worth more
+
+
+def test_a_saved_baseline_loads_frozen_with_the_same_table(tmp_path):
+    irl, chain = _chain_irl()
+    irl.fit()
+    irl.save(tmp_path / "irl.json")
+    loaded = MaxEntIRL.load(tmp_path / "irl.json", stage="baselines")
+    assert loaded.frozen and set(loaded.Q) == set(irl.Q)
+    assert all(np.allclose(loaded.Q[s], irl.Q[s]) for s in chain)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", sorted(baselines.METHODS))
+def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
+    config = _config(tmp_path)
+    config = dataclasses.replace(
+        config,
+        online=dataclasses.replace(
+            config.online, scenarios=("single_left",), start_positions=60, attempts=5
+        ),
+        baselines=dataclasses.replace(config.baselines, methods=(method,), irl_demos=5),
+    )
+    baselines.run(config)
+    df = pq.read_table(config.run_dir / "baselines" / method / "episodes.parquet").to_pandas()
+    quarter = len(df) // 4
+    first = (df.outcome.iloc[:quarter] == "overtake").mean()  # ε near 1: a random policy
+    last = (df.outcome.iloc[-quarter:] == "overtake").mean()
+    assert last > first
