@@ -50,3 +50,23 @@ def test_demos_command_prints_the_overtake_share(tmp_path):
     assert run.returncode == 0, run.stderr
     assert "the expert overtook in 100.0% of 2 demonstrations" in run.stdout
     assert (tmp_path / "cli" / "demos" / "demos.parquet").is_file()
+
+
+def _empty_run(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(f"[run]\nresults_dir = '{tmp_path / 'results'}'\n")
+    return cfg
+
+
+def test_eval_before_training_names_the_stage_to_run(tmp_path):
+    run = _cli("eval", "--config", str(_empty_run(tmp_path)))
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1
+    assert "run `aif-sumo online` first" in run.stderr
+    assert not (tmp_path / "results").exists()
+
+
+def test_report_before_eval_names_the_stage_to_run(tmp_path):
+    run = _cli("report", "--config", str(_empty_run(tmp_path)))
+    assert run.returncode == 2 and "run `aif-sumo eval` first" in run.stderr
+    assert not (tmp_path / "results").exists()

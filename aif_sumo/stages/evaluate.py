@@ -43,11 +43,11 @@ class EvalSummary:
 
 def run(config: Config) -> EvalSummary:
     out = config.run_dir / "eval"
-    parts = out / ".parts"
-    parts.mkdir(parents=True, exist_ok=True)
     e = config.eval
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in e.scenarios]
     drivers = {m: _drivers(config, m, scenarios) for m in e.methods}  # fails early if missing
+    parts = out / ".parts"
+    parts.mkdir(parents=True, exist_ok=True)
     meta = {"stage": "eval", "seed": config.run.seed, "config": config.path,
             "config_hash": config.section_hash("run", "eval")}  # fmt: skip
     seeds = episode_seeds("test", e.episodes)
