@@ -7,12 +7,13 @@ import sys
 
 from aif_sumo.config import load_config
 from aif_sumo.errors import InputError, SimulationError
+from aif_sumo.executor import Executor, default_workers
 
 
-def _demos(config) -> int:
+def _demos(config, executor) -> int:
     from aif_sumo.stages import demos
 
-    summary = demos.run(config)
+    summary = demos.run(config, executor)
     required = config.demos.min_overtake_share
     print(
         f"demos: the expert overtook in {summary.overtake_share:.1%} of {summary.demos} "
@@ -28,7 +29,7 @@ def _demos(config) -> int:
     return 0
 
 
-def _offline(config) -> int:
+def _offline(config, executor) -> int:
     from aif_sumo.stages import offline
 
     summary = offline.run(config)
@@ -39,10 +40,10 @@ def _offline(config) -> int:
     return 0
 
 
-def _online(config) -> int:
+def _online(config, executor) -> int:
     from aif_sumo.stages import online
 
-    summary = online.run(config)
+    summary = online.run(config, executor)
     print(f"online: {summary.episodes} training episodes, {summary.overtake_share:.1%} overtakes")
     for name, model in summary.models.items():
         print(
@@ -53,20 +54,20 @@ def _online(config) -> int:
     return 0
 
 
-def _baselines(config) -> int:
+def _baselines(config, executor) -> int:
     from aif_sumo.stages import baselines
 
-    summary = baselines.run(config)
+    summary = baselines.run(config, executor)
     for method, share in summary.overtake_share.items():
         print(f"baselines: {method}: {share:.1%} overtakes over its training episodes")
     print(f"baselines: written to {summary.path}")
     return 0
 
 
-def _eval(config) -> int:
+def _eval(config, executor) -> int:
     from aif_sumo.stages import evaluate
 
-    summary = evaluate.run(config)
+    summary = evaluate.run(config, executor)
     for r in summary.summary.to_pylist():
         print(
             f"eval: {r['method']:>13} {r['scenario']:<12} {r['overtake_pct']:6.2f}% overtakes "
@@ -76,7 +77,7 @@ def _eval(config) -> int:
     return 0
 
 
-def _report(config) -> int:
+def _report(config, executor) -> int:
     from aif_sumo.stages import report
 
     summary = report.run(config)
@@ -102,10 +103,17 @@ def main(argv: list[str] | None = None) -> int:
     for name, fn in STAGES.items():
         p = sub.add_parser(name, help=(fn.__doc__ or "").strip() or f"run the {name} stage")
         p.add_argument("--config", required=True, help="pipelines/<name>.toml")
+        p.add_argument(
+            "--workers", type=int, default=default_workers(),
+            help="worker processes, one SUMO each (default: the machine's cores)",
+        )  # fmt: skip
+        p.add_argument("--executor", default="local", help="local (a process pool) or ray")
+        p.add_argument("--address", help="with --executor ray: a running Ray cluster to join")
     args = parser.parse_args(argv)
     try:
         config = load_config(args.config)
-        return STAGES[args.stage](config)
+        executor = Executor(args.executor, args.workers, args.address)
+        return STAGES[args.stage](config, executor)
     except InputError as e:
         print(f"aif-sumo: error: {e}", file=sys.stderr)
         return 2

@@ -87,6 +87,15 @@ def write_table(path: Path, table: pa.Table, meta: dict[str, object]) -> None:
         tmp.unlink(missing_ok=True)
 
 
+def read_meta(path: Path) -> dict:
+    """The aif_sumo metadata of a Parquet file this package wrote; {} if there is none."""
+    try:
+        meta = pq.read_schema(path).metadata or {}
+        return json.loads(meta.get(b"aif_sumo", b"{}"))
+    except (OSError, pa.ArrowInvalid, json.JSONDecodeError):
+        return {}
+
+
 def read_table(path: Path, columns: list[str], stage: str) -> pa.Table:
     """Read a stage's output, or say clearly which stage to run when it is missing or broken."""
     if not path.is_file():

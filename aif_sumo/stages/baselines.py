@@ -25,6 +25,7 @@ from aif_sumo.agents.qlearning import QLearning
 from aif_sumo.agents.self_learning import SelfLearning
 from aif_sumo.agents.tabular import EpisodeLog, TabularAgent, TabularParams, discretise
 from aif_sumo.config import Config
+from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.scenario import Scenario, find_scenario
 from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
@@ -57,38 +58,59 @@ def load_agent(config: Config, method: str, n_objects: int) -> TabularAgent:
     return METHODS[method].load(model_path(config, method, n_objects), stage="baselines")
 
 
-def run(config: Config) -> BaselinesSummary:
+def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
+    """Train every method's agent per object count, each a task of its own (they share
+    nothing), then gather each method's training log."""
     out = config.run_dir / "baselines"
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
+    counts = sorted({len(s.objects) for s in scenarios})
+    methods = config.baselines.methods
+    for method in methods:
+        shutil.rmtree(out / method / ".parts", ignore_errors=True)
+        (out / method / ".parts").mkdir(parents=True)
+    tasks = [(config, m, n, i) for i, (m, n) in enumerate((m, n) for m in methods for n in counts)]
+    executor.map(_train, tasks)
     shares = {}
-    for method in config.baselines.methods:
-        shares[method] = _train(config, method, scenarios, out)
+    for method in methods:
+        parts = out / method / ".parts"
+        episodes = pq.read_table(sorted(parts.glob("episode-*.parquet")))
+        store.write_table(out / method / "episodes.parquet", episodes, _meta(config, method))
+        shutil.rmtree(parts)
+        outcomes = episodes.column("outcome").to_pylist()
+        shares[method] = outcomes.count("overtake") / len(outcomes)
     return BaselinesSummary(shares, str(out))
 
 
-def _train(config: Config, method: str, scenarios: list[Scenario], out) -> float:
-    counts = sorted({len(s.objects) for s in scenarios})
-    agents = {n: METHODS[method](n, params(config)) for n in counts}
-    if method == "irl":
-        _demonstrate(config, scenarios, agents)
-    parts = out / method / ".parts"
-    shutil.rmtree(parts, ignore_errors=True)
-    parts.mkdir(parents=True)
-    c, b = config.online, config.baselines
-    total = c.start_positions * c.attempts
-    meta = {
+def _meta(config: Config, method: str) -> dict:
+    return {
         "stage": "baselines",
         "method": method,
         "seed": config.run.seed,
         "config": config.path,
         "config_hash": config.section_hash("run", "online", "baselines"),
     }
-    episode = 0
-    with tqdm(total=total, desc=method, unit="episode") as bar:
+
+
+def _train(config: Config, method: str, n_objects: int, bar_position: int = 0) -> None:
+    """Train `method`'s agent for `n_objects` objects on its share of the protocol (episode
+    numbers and ε stay those of the whole protocol) and save it."""
+    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
+    mine = [s for s in scenarios if len(s.objects) == n_objects]
+    agent = METHODS[method](n_objects, params(config))
+    if method == "irl":
+        _demonstrate(config, mine, agent)
+    parts = config.run_dir / "baselines" / method / ".parts"
+    c, b, meta = config.online, config.baselines, _meta(config, method)
+    total = c.start_positions * c.attempts
+    name = DIFFICULTY[n_objects]
+    with tqdm(total=round(total * len(mine) / len(scenarios)), desc=f"{method} {name}",
+              unit="episode", position=bar_position) as bar:  # fmt: skip
         for position, scenario, seed, start in training.start_positions(config, scenarios):
-            agent = agents[len(scenario.objects)]
+            if len(scenario.objects) != n_objects:
+                continue
             with Simulation(scenario, seed=config.run.seed) as sim:
                 for attempt in range(c.attempts):
+                    episode = position * c.attempts + attempt
                     rng = derive_rng(config.run.seed, method, scenario.name, seed, attempt)
                     agent.epsilon = qlearning.epsilon(
                         episode, total, b.explore_share, b.epsilon_min
@@ -99,7 +121,7 @@ def _train(config: Config, method: str, scenarios: list[Scenario], out) -> float
                     row = {
                         "method": method,
                         "scenario": scenario.name,
-                        "agent": DIFFICULTY[len(scenario.objects)],
+                        "agent": name,
                         "episode": episode,
                         "start_position": position,
                         "attempt": attempt,
@@ -113,23 +135,16 @@ def _train(config: Config, method: str, scenarios: list[Scenario], out) -> float
                     }
                     table = pa.Table.from_pylist([row])
                     store.write_table(parts / f"episode-{episode:07d}.parquet", table, meta)
-                    episode += 1
                     bar.update()
-    episodes = pq.read_table(sorted(parts.glob("episode-*.parquet")))
-    store.write_table(out / method / "episodes.parquet", episodes, meta)
-    shutil.rmtree(parts)
-    for n, agent in agents.items():
-        if method == "irl":
-            agent.fit()  # the policy for the reward learned from every transition met
-        agent.save(model_path(config, method, n))
-    outcomes = episodes.column("outcome").to_pylist()
-    return outcomes.count("overtake") / len(outcomes)
+    if method == "irl":
+        agent.fit()  # the policy for the reward learned from every transition met
+    agent.save(model_path(config, method, n_objects))
 
 
-def _demonstrate(config: Config, scenarios: list[Scenario], agents: dict) -> None:
-    """SUMO's driver on every training scenario, read as compass actions, for IRL."""
+def _demonstrate(config: Config, scenarios: list[Scenario], agent: MaxEntIRL) -> None:
+    """SUMO's driver on every one of `scenarios`, read as compass actions, for IRL."""
     n = config.baselines.irl_demos
-    with tqdm(total=n * len(scenarios), desc="irl demos", unit="demo") as bar:
+    with tqdm(total=n * len(scenarios), desc="irl demos", unit="demo", leave=False) as bar:
         for scenario in scenarios:
             with Simulation(scenario, seed=config.run.seed) as sim:
                 for seed in episode_seeds("train", n):
@@ -138,7 +153,7 @@ def _demonstrate(config: Config, scenarios: list[Scenario], agents: dict) -> Non
                     )
                     log = as_compass(episode, scenario)
                     if log.states:
-                        agents[len(scenario.objects)].add_demonstration(log, episode.outcome)
+                        agent.add_demonstration(log, episode.outcome)
                     bar.update()
 
 

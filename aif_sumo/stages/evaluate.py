@@ -9,7 +9,12 @@ from the run seed, the scenario and k alone. Each finished episode is written at
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import itertools
+import shutil
 from dataclasses import dataclass
+from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -19,6 +24,7 @@ from aif_sumo import store
 from aif_sumo.agents import sumo_driver
 from aif_sumo.agents.afp import AFPAgent, AFPModel
 from aif_sumo.config import Config
+from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.scenario import Scenario, find_scenario
 from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
@@ -41,55 +47,88 @@ class EvalSummary:
     path: str
 
 
-def run(config: Config) -> EvalSummary:
+def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
     out = config.run_dir / "eval"
     e = config.eval
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in e.scenarios]
-    drivers = {m: _drivers(config, m, scenarios) for m in e.methods}  # fails early if missing
-    parts = out / ".parts"
-    parts.mkdir(parents=True, exist_ok=True)
+    for method in e.methods:  # a missing or foreign model fails here, before any folder is made
+        for n in sorted({len(s.objects) for s in scenarios}):
+            _driver(config, method, n)
+    inputs = [p for m in e.methods for p in _model_files(config, m, scenarios)]
+    fingerprint = _fingerprint(config, inputs)
     meta = {"stage": "eval", "seed": config.run.seed, "config": config.path,
-            "config_hash": config.section_hash("run", "eval")}  # fmt: skip
+            "config_hash": config.section_hash("run", "eval"), "inputs": fingerprint}  # fmt: skip
+    if store.read_meta(out / "summary.parquet").get("inputs") == fingerprint:  # up to date
+        episodes = pq.read_table(out / "episodes.parquet")
+        return EvalSummary(episodes.num_rows, pq.read_table(out / "summary.parquet"), str(out))
+    parts = out / f".parts-{fingerprint}"  # finished episodes of this config and these models
+    for stale in out.glob(".parts-*"):
+        if stale != parts:
+            shutil.rmtree(stale)
+    parts.mkdir(parents=True, exist_ok=True)
     seeds = episode_seeds("test", e.episodes)
-    with tqdm(total=len(e.methods) * len(scenarios) * len(seeds), desc="eval", unit="ep") as bar:
-        for method in e.methods:
-            for scenario in scenarios:
-                todo = [s for s in seeds if not _part(parts, method, scenario, s).is_file()]
-                bar.update(len(seeds) - len(todo))
-                if not todo:
-                    continue
-                agent = drivers[method].get(len(scenario.objects))
-                with Simulation(scenario, seed=config.run.seed) as sim:
-                    for seed in todo:
-                        row = _episode(config, sim, method, agent, seed)
-                        table = pa.Table.from_pylist([row], EPISODE_SCHEMA)
-                        store.write_table(_part(parts, method, scenario, seed), table, meta)
-                        bar.update()
-    wanted = [_part(parts, m, s, k) for m in e.methods for s in scenarios for k in seeds]
-    episodes = pq.read_table(wanted, schema=EPISODE_SCHEMA)
+    wanted = [(m, s.name, k) for m in e.methods for s in scenarios for k in seeds]
+    todo = [w for w in wanted if not _part(parts, *w).is_file()]
+    chunks = []  # one task per CHUNK episodes of a method in a scenario
+    for (method, name), group in itertools.groupby(todo, key=lambda w: w[:2]):
+        left = [k for *_, k in group]
+        for i in range(0, len(left), CHUNK):
+            chunks.append((config, str(parts), method, name, left[i : i + CHUNK], meta))
+    with tqdm(total=len(wanted), initial=len(wanted) - len(todo), desc="eval", unit="ep") as bar:
+        executor.map(_run_chunk, chunks, done=bar.update)
+    episodes = pq.read_table([_part(parts, *w) for w in wanted], schema=EPISODE_SCHEMA)
     summary = summarise(episodes)
     store.write_table(out / "episodes.parquet", episodes, meta)
     store.write_table(out / "summary.parquet", summary, meta)
+    shutil.rmtree(parts)  # everything is in episodes.parquet now
     return EvalSummary(episodes.num_rows, summary, str(out))
 
 
-def _part(parts, method: str, scenario: Scenario, seed: int):
-    return parts / f"{method}-{scenario.name}-{seed:07d}.parquet"
+CHUNK = 25  # episodes per task: one SUMO start per chunk, enough chunks to keep workers busy
 
 
-def _drivers(config: Config, method: str, scenarios: list[Scenario]) -> dict:
-    """The frozen agent of `method` per object count (none for SUMO's driver)."""
+def _part(parts, method: str, scenario: str, seed: int) -> Path:
+    return Path(parts) / f"{method}-{scenario}-{seed:07d}.parquet"
+
+
+def _run_chunk(config: Config, parts: str, method: str, scenario_name: str, seeds, meta) -> int:
+    """Run and write the test episodes `seeds` of one method in one scenario (in a worker)."""
+    scenario = find_scenario(config.run.scenarios_dir, scenario_name)
+    agent = _driver(config, method, len(scenario.objects))
+    with Simulation(scenario, seed=config.run.seed) as sim:
+        for seed in seeds:
+            row = _episode(config, sim, method, agent, seed)
+            table = pa.Table.from_pylist([row], EPISODE_SCHEMA)
+            store.write_table(_part(parts, method, scenario_name, seed), table, meta)
+    return len(seeds)
+
+
+def _model_files(config: Config, method: str, scenarios: list[Scenario]) -> list[Path]:
+    counts = sorted({len(s.objects) for s in scenarios})
     if method == "sumo":
-        return {}
-    counts = {len(s.objects) for s in scenarios}
+        return []
     if method == "afp":
-        params = online.agent_params(config)
-        path = config.run_dir / "online"
-        return {
-            n: AFPAgent(AFPModel.load(path / f"afp_{online.DIFFICULTY[n]}.json"), params, True)
-            for n in counts
-        }
-    return {n: baselines.load_agent(config, method, n) for n in counts}
+        return [config.run_dir / "online" / f"afp_{online.DIFFICULTY[n]}.json" for n in counts]
+    return [baselines.model_path(config, method, n) for n in counts]
+
+
+def _fingerprint(config: Config, inputs: list[Path]) -> str:
+    """What the episodes depend on: the eval and agent settings and every model file."""
+    h = hashlib.sha256(config.section_hash("run", "sensor", "online", "eval").encode())
+    for path in inputs:
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=8)
+def _driver(config: Config, method: str, n_objects: int):
+    """The frozen agent of `method` for `n_objects` objects; None for SUMO's driver."""
+    if method == "sumo":
+        return None
+    if method == "afp":
+        path = config.run_dir / "online" / f"afp_{online.DIFFICULTY[n_objects]}.json"
+        return AFPAgent(AFPModel.load(path), online.agent_params(config), frozen=True)
+    return baselines.load_agent(config, method, n_objects)
 
 
 def _episode(config: Config, sim: Simulation, method: str, agent, seed: int) -> dict:

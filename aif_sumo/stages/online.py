@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import shutil
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -25,6 +26,7 @@ from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
 from aif_sumo.agents.incremental import incremental_learning
 from aif_sumo.config import Config
 from aif_sumo.errors import InputError
+from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.models.situation import SituationModel
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
@@ -64,10 +66,11 @@ def offline_models(config: Config) -> dict[int, SituationModel]:
     return models
 
 
-def run(config: Config) -> OnlineSummary:
+def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
+    """Train the agents (one per object count, each in a task of its own: they share nothing),
+    gather their rows and draw the figures."""
     out = config.run_dir / "online"
     models = offline_models(config)
-    params = agent_params(config)
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     for s in scenarios:
         if len(s.objects) not in models:
@@ -75,70 +78,81 @@ def run(config: Config) -> OnlineSummary:
                 f"{s.sumocfg}: {len(s.objects)} objects, but no offline model was "
                 f"learned for that many (have: {sorted(models)})"
             )
-    agents = {
-        n: AFPAgent(AFPModel.from_situation(m, params.expert_prior), params)
-        for n, m in models.items()
-    }
     parts = out / ".parts"
     shutil.rmtree(parts, ignore_errors=True)
     parts.mkdir(parents=True)
-    c = config.online
-    meta = {
+    counts = sorted({len(s.objects) for s in scenarios})
+    tasks = [(config, n, str(parts), i) for i, n in enumerate(counts)]
+    learned = dict(zip([DIFFICULTY[n] for n in counts], executor.map(_train, tasks), strict=True))
+    meta = _meta(config)
+    steps = pq.read_table(sorted(parts.glob("steps-*.parquet")))
+    episodes = pq.read_table(sorted(parts.glob("episode-*.parquet")))
+    store.write_table(out / "steps.parquet", steps, meta)
+    store.write_table(out / "episodes.parquet", episodes, meta)
+    shutil.rmtree(parts)
+    df = episodes.to_pandas()
+    figures.fig3_training(df, out / "fig3.png")
+    figures.fig5_learning(df, out / "fig5.png")
+    return OnlineSummary(len(df), float((df.outcome == "overtake").mean()), learned, str(out))
+
+
+def _meta(config: Config) -> dict:
+    return {
         "stage": "online",
         "seed": config.run.seed,
         "config": config.path,
         "config_hash": config.section_hash("run", "sensor", "demos", "offline", "online"),
     }
-    episode = 0
-    with tqdm(total=c.start_positions * c.attempts, desc="online", unit="episode") as bar:
+
+
+def _train(config: Config, n_objects: int, parts: str, bar_position: int = 0) -> AFPModel:
+    """Train the agent for `n_objects` objects on its share of the protocol (episode numbers
+    stay those of the whole protocol), then learn its new configurations; the learned model
+    and its Fig. 4 are written under online/."""
+    out = config.run_dir / "online"
+    params = agent_params(config)
+    situation = offline_models(config)[n_objects]
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
+    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
+    c, meta, name = config.online, _meta(config), DIFFICULTY[n_objects]
+    mine = sum(len(s.objects) == n_objects for s in scenarios) / len(scenarios)
+    with tqdm(total=round(c.start_positions * c.attempts * mine), desc=f"online {name}",
+              unit="episode", position=bar_position) as bar:  # fmt: skip
         for position, scenario, seed, start in training.start_positions(config, scenarios):
-            agent = agents[len(scenario.objects)]
+            if len(scenario.objects) != n_objects:
+                continue
             with Simulation(scenario, seed=config.run.seed) as sim:
                 for attempt in range(c.attempts):
                     rng = derive_rng(config.run.seed, "online", scenario.name, seed, attempt)
                     agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
                     result = run_episode(sim, start, driver=agent.act)
                     agent.finish(result.outcome)
+                    episode = position * c.attempts + attempt
                     key = {
                         "scenario": scenario.name,
-                        "agent": DIFFICULTY[len(scenario.objects)],
+                        "agent": name,
                         "episode": episode,
                         "start_position": position,
                         "attempt": attempt,
                         "seed": seed,
                     }
                     steps, summary = _rows(key, result, agent, scenario)
-                    store.write_table(parts / f"steps-{episode:07d}.parquet", steps, meta)
-                    store.write_table(parts / f"episode-{episode:07d}.parquet", summary, meta)
-                    episode += 1
+                    store.write_table(Path(parts) / f"steps-{episode:07d}.parquet", steps, meta)
+                    store.write_table(Path(parts) / f"episode-{episode:07d}.parquet", summary, meta)
                     bar.update()
-    steps = pq.read_table(sorted(parts.glob("steps-*.parquet")))
-    episodes = pq.read_table(sorted(parts.glob("episode-*.parquet")))
-    store.write_table(out / "steps.parquet", steps, meta)
-    store.write_table(out / "episodes.parquet", episodes, meta)
-    shutil.rmtree(parts)
-
-    learned = {}
-    for n, agent in agents.items():
-        name = DIFFICULTY[n]
-        gng = dataclasses.replace(
-            gng_params(config), max_units=c.incremental_max_units, min_error=c.novel_radius**2
-        )
-        model = incremental_learning(agent, gng, derive_rng(config.run.seed, "incremental", name))
-        model.save(out / f"afp_{name}.json")
-        learned[name] = model
-        before = agent.configs.TM
-        after = model.configurations(params).TM
-        figures.fig4_transitions(
-            before, f"a) TM of the situation model ({name})", out / f"fig4a_{name}.png"
-        )
-        figures.fig4_transitions(
-            after, f"b) TM after incremental learning ({name})", out / f"fig4b_{name}.png"
-        )
-    df = episodes.to_pandas()
-    figures.fig3_training(df, out / "fig3.png")
-    figures.fig5_learning(df, out / "fig5.png")
-    return OnlineSummary(len(df), float((df.outcome == "overtake").mean()), learned, str(out))
+    gng = dataclasses.replace(
+        gng_params(config), max_units=c.incremental_max_units, min_error=c.novel_radius**2
+    )
+    model = incremental_learning(agent, gng, derive_rng(config.run.seed, "incremental", name))
+    model.save(out / f"afp_{name}.json")
+    before, after = agent.configs.TM, model.configurations(params).TM
+    figures.fig4_transitions(
+        before, f"a) TM of the situation model ({name})", out / f"fig4a_{name}.png"
+    )
+    figures.fig4_transitions(
+        after, f"b) TM after incremental learning ({name})", out / f"fig4b_{name}.png"
+    )
+    return model
 
 
 def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Table]:

@@ -1,8 +1,11 @@
 """The smoke pipeline end to end: demos → offline → online → baselines → eval → report."""
 
+import dataclasses
+
 import pyarrow.parquet as pq
 import pytest
 
+from aif_sumo.executor import Executor
 from aif_sumo.stages import baselines, demos, evaluate, offline, online, report
 from aif_sumo.stages.evaluate import OUTCOMES
 
@@ -51,13 +54,52 @@ def test_every_method_meets_the_same_test_starts(pipeline):
     assert episodes.seed.mod(2).eq(1).all()  # test seeds only
 
 
-def test_eval_run_again_only_runs_what_is_missing(pipeline):
+EPISODE = evaluate._episode
+
+
+def _counting(monkeypatch, stop_after=None):
+    """Count eval's episodes; stop the stage like Ctrl-C after `stop_after` of them."""
+    calls = []
+
+    def counted(config, sim, method, agent, seed):
+        if stop_after is not None and len(calls) == stop_after:
+            raise KeyboardInterrupt
+        calls.append((method, sim.scenario.name, seed))
+        return EPISODE(config, sim, method, agent, seed)
+
+    monkeypatch.setattr(evaluate, "_episode", counted)
+    return calls
+
+
+def test_an_up_to_date_eval_runs_nothing(pipeline, monkeypatch):
+    calls = _counting(monkeypatch)
+    evaluate.run(pipeline)
+    assert calls == []
+
+
+def test_an_interrupted_eval_run_again_finishes_only_what_is_missing(pipeline, monkeypatch):
     out = pipeline.run_dir / "eval"
     before = pq.read_table(out / "episodes.parquet")
-    parts = sorted((out / ".parts").glob("*.parquet"))
-    parts[0].unlink()  # as if the stage had stopped before this episode
-    kept = {p: p.stat().st_mtime_ns for p in parts[1:]}
+    (out / "summary.parquet").unlink()
+    (out / "episodes.parquet").unlink()
+    first = _counting(monkeypatch, stop_after=7)
+    with pytest.raises(KeyboardInterrupt):
+        evaluate.run(pipeline)
+    assert len(first) == 7 and not (out / "episodes.parquet").exists()
+    second = _counting(monkeypatch)
     evaluate.run(pipeline)
-    assert parts[0].is_file()
-    assert all(p.stat().st_mtime_ns == t for p, t in kept.items())
-    assert pq.read_table(out / "episodes.parquet").equals(before)
+    assert len(second) == before.num_rows - 7 and not set(first) & set(second)
+    after = pq.read_table(out / "episodes.parquet")
+    assert after.equals(before)  # every episode exactly once, the same rows
+    assert not list(out.glob(".parts-*"))
+
+
+def test_eval_gives_the_same_rows_with_two_workers(pipeline, tmp_path):
+    config = dataclasses.replace(pipeline, eval=dataclasses.replace(pipeline.eval, episodes=2,
+                                 methods=("afp", "qlearning")))  # fmt: skip
+    one = evaluate.run(config)
+    (config.run_dir / "eval" / "summary.parquet").unlink()
+    two = evaluate.run(config, Executor(workers=2))
+    assert one.summary.equals(two.summary)
+    rows = pq.read_table(config.run_dir / "eval" / "episodes.parquet")
+    assert rows.num_rows == 2 * 2 * len(config.eval.scenarios)

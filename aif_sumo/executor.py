@@ -1,0 +1,81 @@
+"""Where a stage's independent tasks run: in this process, a local pool of worker processes
+(one SUMO each, started with `spawn`), or a Ray cluster.
+
+A task is a top-level function and its arguments; it must depend on nothing but them (each
+episode's generator derives from the run seed and the episode's own keys), so the rows are
+the same whichever executor and however many workers run them. Results come back in task
+order.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+
+from aif_sumo.errors import InputError
+
+KINDS = ("local", "ray")
+
+
+@dataclass(frozen=True)
+class Executor:
+    kind: str = "local"
+    workers: int = 1
+    address: str | None = None  # Ray: a running cluster to join; None starts a local one
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise InputError(f"--executor {self.kind}: expected one of {', '.join(KINDS)}")
+        if self.workers < 1:
+            raise InputError(f"--workers {self.workers}: expected at least 1")
+
+    def map(self, fn: Callable, tasks: Sequence[tuple], done: Callable | None = None) -> list:
+        """[fn(*task) for task in tasks]; `done(result)` is called as each one finishes."""
+        done = done or (lambda _: None)
+        if self.kind == "ray":
+            return _ray_map(fn, tasks, done, self.address)
+        if self.workers == 1 or len(tasks) <= 1:
+            results = []
+            for task in tasks:
+                results.append(fn(*task))
+                done(results[-1])
+            return results
+        results = [None] * len(tasks)
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(self.workers, mp_context=context) as pool:
+            futures = {pool.submit(fn, *task): i for i, task in enumerate(tasks)}
+            for future in as_completed(futures):
+                results[futures[future]] = future.result()
+                done(results[futures[future]])
+        return results
+
+
+def default_workers() -> int:
+    return os.cpu_count() or 1
+
+
+def _ray_map(fn: Callable, tasks: Sequence[tuple], done: Callable, address: str | None) -> list:
+    try:
+        import ray
+    except ImportError:
+        raise InputError(
+            "--executor ray: Ray is not installed; pip install 'aif_sumo[ray]'"
+        ) from None
+    if not ray.is_initialized():
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    remote = ray.remote(fn)
+    refs = [remote.remote(*task) for task in tasks]
+    index = {ref: i for i, ref in enumerate(refs)}
+    results = [None] * len(refs)
+    pending = list(refs)
+    while pending:
+        ready, pending = ray.wait(pending, num_returns=1)
+        results[index[ready[0]]] = ray.get(ready[0])
+        done(results[index[ready[0]]])
+    return results
+
+
+IN_PROCESS = Executor()  # the default: every task in this process, one after the other
