@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+import time
 
 from aif_sumo.config import load_config
 from aif_sumo.errors import InputError, SimulationError
@@ -97,6 +99,20 @@ STAGES = {
 }
 
 
+def _record_time(config, stage: str, seconds: float, executor: Executor) -> None:
+    """Each stage's last wall time, in results/<run>/timings.json (read by `make bench`)."""
+    from aif_sumo import store
+
+    path = config.run_dir / "timings.json"
+    try:
+        timings = json.loads(path.read_text())
+    except (OSError, ValueError):
+        timings = {}
+    timings[stage] = {"seconds": round(seconds, 1), "workers": executor.workers,
+                      "executor": executor.kind}  # fmt: skip
+    store.write_text(path, json.dumps(timings, indent=2) + "\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="aif-sumo", description=__doc__)
     sub = parser.add_subparsers(dest="stage", required=True)
@@ -113,7 +129,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         config = load_config(args.config)
         executor = Executor(args.executor, args.workers, args.address)
-        return STAGES[args.stage](config, executor)
+        start = time.perf_counter()
+        status = STAGES[args.stage](config, executor)
+        if status == 0:
+            _record_time(config, args.stage, time.perf_counter() - start, executor)
+        return status
     except InputError as e:
         print(f"aif-sumo: error: {e}", file=sys.stderr)
         return 2
