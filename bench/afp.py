@@ -30,13 +30,31 @@ def _loop(sim, scenario, driver, episodes: int, begin=None) -> tuple[int, float]
     return steps, time.perf_counter() - start
 
 
+def _hold(scenario):
+    def hold(states):  # the same getters and one set call, no decision
+        return states[scenario.learner.id].speed_s, 0.0
+
+    return hold
+
+
+def backends(episodes: int = 30) -> dict[str, float]:
+    """(c) the bare loop over traci against libsumo, one after the other in this process."""
+    scenario = find_scenario(ROOT / "sumo_scenarios", "single_left")
+    rates = {}
+    for backend in ("libsumo", "traci"):
+        with Simulation(scenario, backend=backend) as sim:
+            _loop(sim, scenario, _hold(scenario), 2)  # warm-up
+            steps, seconds = _loop(sim, scenario, _hold(scenario), episodes)
+        rates[f"{backend}_steps_per_s"] = steps / seconds
+    rates["traci_over_libsumo"] = rates["traci_steps_per_s"] / rates["libsumo_steps_per_s"]
+    return rates
+
+
 def step_cost(model_path: Path, episodes: int = 60) -> dict[str, float]:
     scenario = find_scenario(ROOT / "sumo_scenarios", "single_left")
     agent = AFPAgent(AFPModel.load(model_path), AFPParams(particles=256), frozen=True)
+    hold = _hold(scenario)
     with Simulation(scenario) as sim:
-
-        def hold(states):  # same getters and one set call, no decision
-            return states[scenario.learner.id].speed_s, 0.0
 
         def begin(rng):
             agent.begin("ego", ["obj0"], rng)

@@ -9,6 +9,7 @@ for a collision or leaving the road, nothing for a timeout, and a small cost per
 
 from __future__ import annotations
 
+from bisect import bisect_left
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,10 +33,10 @@ def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]
     key = []
     for o in objects:
         key += [
-            int(np.searchsorted(DS_EDGES, o.s - me.s)),
-            int(np.searchsorted(DD_EDGES, o.d - me.d)),
+            bisect_left(DS_EDGES, o.s - me.s),
+            bisect_left(DD_EDGES, o.d - me.d),
         ]
-    key += [int(me.d // SUBLANE_M), int(np.searchsorted(SPEED_EDGES, me.speed_s))]
+    key += [int(me.d // SUBLANE_M), bisect_left(SPEED_EDGES, me.speed_s)]
     return tuple(key)
 
 

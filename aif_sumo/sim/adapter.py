@@ -185,6 +185,10 @@ class Simulation:
             )
         for v in starts:
             api.vehicle.setPreviousSpeed(v.id, v.speed_mps)
+            # SUMO draws a speed factor per inserted vehicle from its one generator, which
+            # would make an episode depend on the episodes run before it in this SUMO: each
+            # vehicle drives at its vType's mean instead (episodes vary by aif.start.*)
+            api.vehicle.setSpeedFactor(v.id, api.vehicletype.getSpeedFactor(v.type))
             self._dims[v.id] = (api.vehicle.getLength(v.id), api.vehicle.getWidth(v.id))
             if self._roles[v.id] == "object":
                 api.vehicle.setMaxSpeed(v.id, v.speed_mps)  # objects keep their sampled speed

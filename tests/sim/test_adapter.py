@@ -131,3 +131,24 @@ def test_traci_reports_a_sumo_that_cannot_start(tmp_path):
     scenario = dataclasses.replace(load_scenario(CRASH), sumocfg=tmp_path / "gone.sumocfg")
     with pytest.raises(SimulationError, match="gone.sumocfg: SUMO did not start"):
         Simulation(scenario, backend="traci")
+
+
+def test_an_episode_does_not_depend_on_the_episodes_before_it():
+    # SUMO's driver on the same start, first in a fresh SUMO and after the 259 episodes
+    # before it in a test run (SUMO's own per-vehicle draws once made this one differ)
+    scenario, seed = find_scenario(SCENARIOS, "multi_left"), 2022
+
+    def trace(episode):
+        return [(t, v.s, v.d, v.speed_s) for t, states in episode.steps for v in states.values()]
+
+    def expert(sim, k):
+        return run_episode(
+            sim, scenario.sample_start(episode_rng(seed, scenario.name, k), "expert")
+        )
+
+    with Simulation(scenario, seed=seed) as sim:
+        fresh = trace(expert(sim, 519))
+    with Simulation(scenario, seed=seed) as sim:
+        for k in range(1, 519, 2):
+            expert(sim, k)
+        assert trace(expert(sim, 519)) == fresh

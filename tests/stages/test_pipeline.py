@@ -96,10 +96,25 @@ def test_an_interrupted_eval_run_again_finishes_only_what_is_missing(pipeline, m
 
 def test_eval_gives_the_same_rows_with_two_workers(pipeline, tmp_path):
     config = dataclasses.replace(pipeline, eval=dataclasses.replace(pipeline.eval, episodes=2,
-                                 methods=("afp", "qlearning")))  # fmt: skip
-    one = evaluate.run(config)
-    (config.run_dir / "eval" / "summary.parquet").unlink()
-    two = evaluate.run(config, Executor(workers=2))
-    assert one.summary.equals(two.summary)
-    rows = pq.read_table(config.run_dir / "eval" / "episodes.parquet")
-    assert rows.num_rows == 2 * 2 * len(config.eval.scenarios)
+                                 methods=("afp", "qlearning", "sumo")))  # fmt: skip
+    out = config.run_dir / "eval"
+    evaluate.run(config)
+    one = pq.read_table(out / "episodes.parquet")
+    (out / "summary.parquet").unlink()
+    evaluate.run(config, Executor(workers=2))
+    two = pq.read_table(out / "episodes.parquet")
+    assert one.num_rows == 3 * 2 * len(config.eval.scenarios)
+    assert two.equals(one)
+
+
+@pytest.mark.slow
+def test_eval_gives_the_same_rows_on_ray(pipeline):
+    pytest.importorskip("ray", reason="the optional extra aif_sumo[ray] is not installed")
+    config = dataclasses.replace(pipeline, eval=dataclasses.replace(pipeline.eval, episodes=2,
+                                 methods=("afp", "sumo")))  # fmt: skip
+    out = config.run_dir / "eval"
+    evaluate.run(config)
+    here = pq.read_table(out / "episodes.parquet")
+    (out / "summary.parquet").unlink()
+    evaluate.run(config, Executor("ray"))
+    assert pq.read_table(out / "episodes.parquet").equals(here)
