@@ -113,9 +113,13 @@ def _model_files(config: Config, method: str, scenarios: list[Scenario]) -> list
 
 
 def _fingerprint(config: Config, inputs: list[Path]) -> str:
-    """What the episodes depend on: the eval and agent settings and every model file."""
+    """What the episodes depend on: the eval and agent settings, every model file, the
+    scenarios and this package's code."""
     h = hashlib.sha256(config.section_hash("run", "sensor", "online", "eval").encode())
-    for path in inputs:
+    code = sorted(Path(__file__).resolve().parents[1].rglob("*.py"))
+    scenarios = sorted(Path(config.run.scenarios_dir).rglob("*.xml"))
+    scenarios += sorted(Path(config.run.scenarios_dir).rglob("*.sumocfg"))
+    for path in [*inputs, *code, *scenarios]:
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
 
