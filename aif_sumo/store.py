@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import tempfile
@@ -13,10 +14,13 @@ import pyarrow.parquet as pq
 
 from aif_sumo.errors import InputError
 
+GATHER_ROWS, GATHER_PARTS = 65_536, 500
 _PACKAGES = ("aif_sumo", "eclipse-sumo", "libsumo", "numpy", "pyarrow")
 
 
+@functools.cache
 def versions() -> dict[str, str]:
+    """The versions that made a file (looked up once per process: 2.5 ms a time)."""
     return {p: metadata.version(p) for p in _PACKAGES}
 
 
@@ -71,17 +75,39 @@ def read_model(path: Path | str, schema: str, version: int, stage: str) -> dict:
     return data
 
 
+def _with_meta(schema: pa.Schema, meta: dict[str, object]) -> pa.Schema:
+    return schema.with_metadata({
+        **(schema.metadata or {}),
+        b"aif_sumo": json.dumps({**meta, "versions": versions()}, sort_keys=True).encode(),
+    })  # fmt: skip
+
+
 def write_table(path: Path, table: pa.Table, meta: dict[str, object]) -> None:
     """Write `table` to `path` (zstd) with `meta` as JSON key/value metadata, atomically."""
-    table = table.replace_schema_metadata(
-        {
-            **(table.schema.metadata or {}),
-            b"aif_sumo": json.dumps({**meta, "versions": versions()}, sort_keys=True).encode(),
-        }
-    )
+    table = table.replace_schema_metadata(_with_meta(table.schema, meta).metadata)
     tmp = atomic_path(path)
     try:
         pq.write_table(table, tmp, compression="zstd")
+        commit(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def gather(parts: list[Path], path: Path, schema: pa.Schema, meta: dict[str, object]) -> None:
+    """Write the rows of the Parquet files `parts`, in order, to one file at `path`, a row
+    group of at most `GATHER_PARTS` parts or about `GATHER_ROWS` rows at a time: memory stays
+    that of one row group however many parts there are (and a row group per part would keep
+    each one's metadata instead)."""
+    tmp = atomic_path(path)
+    try:
+        with pq.ParquetWriter(tmp, _with_meta(schema, meta), compression="zstd") as writer:
+            batch: list[pa.Table] = []
+            for i, part in enumerate(parts):
+                batch.append(pq.read_table(part, schema=schema))
+                full = len(batch) >= GATHER_PARTS or sum(t.num_rows for t in batch) >= GATHER_ROWS
+                if full or i == len(parts) - 1:
+                    writer.write_table(pa.concat_tables(batch))
+                    batch = []
         commit(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -50,7 +50,8 @@ def main() -> None:
         print(
             f"(d) eval, AFP on single_left: {w['one_worker_episodes_per_s']:.1f} episodes/s with "
             f"1 worker, {w['n_workers_episodes_per_s']:.1f} with {w['workers']}: "
-            f"{w['speedup']:.2f}x"
+            f"{w['speedup']:.2f}x (start-up {w['one_worker_startup_s']:.1f} s and "
+            f"{w['n_workers_startup_s']:.1f} s, apart)"
         )
         m = results["eval_memory"] = scale.memory(RUN)
         print(

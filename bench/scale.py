@@ -23,11 +23,13 @@ def _eval(run_dir: Path, methods: list[str], episodes: int, workers: int) -> tup
             if (run_dir / stage).is_dir():
                 shutil.copytree(run_dir / stage, results / run_dir.name / stage)
         config = Path(tmp) / "bench.toml"
+        methods_toml = ", ".join(f'"{m}"' for m in methods)
         config.write_text(
             f'[run]\nname = "{run_dir.name}"\nresults_dir = "{results}"\n'
             f'scenarios_dir = "{ROOT / "sumo_scenarios"}"\n'
-            f"[eval]\nmethods = {methods!r}\nscenarios = ['single_left']\nepisodes = {episodes}\n"
-        ).replace("'", '"')
+            f'[eval]\nmethods = [{methods_toml}]\nscenarios = ["single_left"]\n'
+            f"episodes = {episodes}\n"
+        )
         cli = [sys.executable, "-m", "aif_sumo.cli", "eval", "--config", str(config),
                "--workers", str(workers)]  # fmt: skip
         start = time.perf_counter()
@@ -47,13 +49,20 @@ print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
 """
 
 
-def workers(run_dir: Path, episodes: int = 300) -> dict[str, float]:
-    """(d) eval episodes/s of the AFP agent with 1 and with N workers."""
+def workers(run_dir: Path, small: int = 100, large: int = 700) -> dict[str, float]:
+    """(d) eval episodes/s of the AFP agent with 1 and with N workers: the slope between a
+    run of `small` and one of `large` episodes, so that starting the processes (importing
+    numpy, scipy, pyarrow, libsumo, numba per worker) is counted once, apart."""
     n = os.cpu_count() or 1
-    one, _ = _eval(run_dir, ["afp"], episodes, 1)
-    many, _ = _eval(run_dir, ["afp"], episodes, n)
-    return {"workers": n, "one_worker_episodes_per_s": episodes / one,
-            "n_workers_episodes_per_s": episodes / many, "speedup": one / many}  # fmt: skip
+    out = {"workers": n}
+    for label, count in (("one_worker", 1), ("n_workers", n)):
+        t_small, _ = _eval(run_dir, ["afp"], small, count)
+        t_large, _ = _eval(run_dir, ["afp"], large, count)
+        rate = (large - small) / (t_large - t_small)
+        out[f"{label}_episodes_per_s"] = rate
+        out[f"{label}_startup_s"] = t_small - small / rate
+    out["speedup"] = out["n_workers_episodes_per_s"] / out["one_worker_episodes_per_s"]
+    return out
 
 
 def memory(run_dir: Path, small: int = 1_000, large: int = 10_000) -> dict[str, float]:

@@ -33,6 +33,7 @@ from aif_sumo.stages import baselines, online
 from aif_sumo.stats import wilson
 
 OUTCOMES = ("overtake", "collision", "off_road", "timeout")
+SUMMARY_KEYS = ["method", "scenario", "outcome"]
 EPISODE_SCHEMA = pa.schema([
     ("method", pa.string()), ("scenario", pa.string()), ("seed", pa.int64()),
     ("outcome", pa.string()), ("steps", pa.int64()), ("time_to_overtake_s", pa.float64()),
@@ -59,8 +60,8 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
     meta = {"stage": "eval", "seed": config.run.seed, "config": config.path,
             "config_hash": config.section_hash("run", "eval"), "inputs": fingerprint}  # fmt: skip
     if store.read_meta(out / "summary.parquet").get("inputs") == fingerprint:  # up to date
-        episodes = pq.read_table(out / "episodes.parquet")
-        return EvalSummary(episodes.num_rows, pq.read_table(out / "summary.parquet"), str(out))
+        rows = pq.read_metadata(out / "episodes.parquet").num_rows
+        return EvalSummary(rows, pq.read_table(out / "summary.parquet"), str(out))
     parts = out / f".parts-{fingerprint}"  # finished episodes of this config and these models
     for stale in out.glob(".parts-*"):
         if stale != parts:
@@ -76,12 +77,11 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
             chunks.append((config, str(parts), method, name, left[i : i + CHUNK], meta))
     with tqdm(total=len(wanted), initial=len(wanted) - len(todo), desc="eval", unit="ep") as bar:
         executor.map(_run_chunk, chunks, done=bar.update)
-    episodes = pq.read_table([_part(parts, *w) for w in wanted], schema=EPISODE_SCHEMA)
-    summary = summarise(episodes)
-    store.write_table(out / "episodes.parquet", episodes, meta)
-    store.write_table(out / "summary.parquet", summary, meta)
+    store.gather([_part(parts, *w) for w in wanted], out / "episodes.parquet", EPISODE_SCHEMA, meta)
     shutil.rmtree(parts)  # everything is in episodes.parquet now
-    return EvalSummary(episodes.num_rows, summary, str(out))
+    summary = summarise(pq.read_table(out / "episodes.parquet", columns=SUMMARY_KEYS))
+    store.write_table(out / "summary.parquet", summary, meta)
+    return EvalSummary(len(wanted), summary, str(out))
 
 
 CHUNK = 25  # episodes per task: one SUMO start per chunk, enough chunks to keep workers busy
@@ -177,7 +177,7 @@ def min_gap(result: Episode, scenario: Scenario) -> float:
 def summarise(episodes: pa.Table) -> pa.Table:
     """Per method and scenario: episodes, and for each outcome its % and 95% Wilson interval."""
     rows = []
-    df = episodes.select(["method", "scenario", "outcome"]).to_pandas()
+    df = episodes.select(SUMMARY_KEYS).to_pandas()
     for (method, scenario), group in df.groupby(["method", "scenario"], sort=False):
         n = len(group)
         row = {"method": method, "scenario": scenario, "episodes": n}

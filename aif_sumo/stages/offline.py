@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-from aif_sumo import figures, store
+from aif_sumo import store
 from aif_sumo.config import Config
 from aif_sumo.models.gng import GNGUParams
 from aif_sumo.models.situation import GS_NAMES, DemoLabels, SituationModel, learn_situation_model
@@ -45,6 +45,8 @@ def gng_params(config: Config) -> GNGUParams:
 
 
 def run(config: Config) -> OfflineSummary:
+    from aif_sumo import figures  # matplotlib: slow to import, so only where it draws
+
     demos_dir = config.run_dir / "demos"
     rows = store.read_table(demos_dir / "demos.parquet", DEMO_COLUMNS, stage="demos").to_pandas()
     outcomes = store.read_table(

@@ -21,7 +21,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import figures, store, training
+from aif_sumo import store, training
 from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
 from aif_sumo.agents.incremental import incremental_learning
 from aif_sumo.config import Config
@@ -85,11 +85,13 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
     tasks = [(config, n, str(parts), i) for i, n in enumerate(counts)]
     learned = dict(zip([DIFFICULTY[n] for n in counts], executor.map(_train, tasks), strict=True))
     meta = _meta(config)
-    steps = pq.read_table(sorted(parts.glob("steps-*.parquet")))
-    episodes = pq.read_table(sorted(parts.glob("episode-*.parquet")))
-    store.write_table(out / "steps.parquet", steps, meta)
-    store.write_table(out / "episodes.parquet", episodes, meta)
+    for kind, path in (("steps", "steps.parquet"), ("episode", "episodes.parquet")):
+        done = sorted(parts.glob(f"{kind}-*.parquet"))
+        store.gather(done, out / path, pq.read_schema(done[0]).remove_metadata(), meta)
     shutil.rmtree(parts)
+    episodes = pq.read_table(out / "episodes.parquet")
+    from aif_sumo import figures  # matplotlib: slow to import, so only where it draws
+
     df = episodes.to_pandas()
     figures.fig3_training(df, out / "fig3.png")
     figures.fig5_learning(df, out / "fig5.png")
@@ -145,6 +147,8 @@ def _train(config: Config, n_objects: int, parts: str, bar_position: int = 0) ->
     )
     model = incremental_learning(agent, gng, derive_rng(config.run.seed, "incremental", name))
     model.save(out / f"afp_{name}.json")
+    from aif_sumo import figures
+
     before, after = agent.configs.TM, model.configurations(params).TM
     figures.fig4_transitions(
         before, f"a) TM of the situation model ({name})", out / f"fig4a_{name}.png"
