@@ -199,17 +199,20 @@ class NovelSituations:
 
 
 @njit(cache=True)
-def _relative(seen: np.ndarray, road_width_m: float) -> np.ndarray:
-    """z: the objects' (Δs, Δd) from the observed (s, d) of the learner (row 0) and the
-    objects, then the learner's distances to both road edges."""
+def _relative(seen: np.ndarray, noise: np.ndarray, std: np.ndarray, road_width_m: float):
+    """(z, rel): the (s, d) of the learner (row 0) and the objects seen through sensor noise
+    (`noise`: standard normal draws, `std`: per axis) as z — the objects' (Δs, Δd), then the
+    learner's distances to both road edges — and the objects' rows of it, (n, 2)."""
     n = len(seen) - 1
     z = np.empty(2 * n + EDGE_DIMS)
+    own_s = seen[0, 0] + std[0] * noise[0, 0]
+    own_d = seen[0, 1] + std[1] * noise[0, 1]
     for i in range(n):
-        z[2 * i] = seen[i + 1, 0] - seen[0, 0]
-        z[2 * i + 1] = seen[i + 1, 1] - seen[0, 1]
-    z[2 * n] = seen[0, 1]
-    z[2 * n + 1] = road_width_m - seen[0, 1]
-    return z
+        z[2 * i] = seen[i + 1, 0] + std[0] * noise[i + 1, 0] - own_s
+        z[2 * i + 1] = seen[i + 1, 1] + std[1] * noise[i + 1, 1] - own_d
+    z[2 * n] = own_d
+    z[2 * n + 1] = road_width_m - own_d
+    return z, z[: 2 * n].copy().reshape(n, 2)
 
 
 @njit(cache=True)
@@ -288,9 +291,8 @@ class AFPAgent:
         """(z, z̃): observed FP positions and the generalized observation."""
         me = states[self.learner]
         seen = np.array([(v.s, v.d) for v in (me, *(states[o] for o in self.objects))])
-        seen += self._sensor_std * self.rng.standard_normal(seen.shape)
-        z = _relative(seen, me.road_width_m)
-        rel = z[:-EDGE_DIMS].reshape(-1, 2)
+        noise = self.rng.standard_normal(seen.shape)
+        z, rel = _relative(seen, noise, self._sensor_std, me.road_width_m)
         if self.nff is None:  # one NFF per object, side by side
             self.nff = NullForceFilter(rel, 2 * self.R_m2, self.params.nff_Q_m2, self._nff_gains)
             return z, _generalized(z, rel, np.zeros_like(rel), self.model.dt_s)

@@ -12,7 +12,7 @@ Each particle holds a configuration D_n and a continuous First-Person state X̃_
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -109,8 +109,7 @@ def _filter_step(m, x, u, TM_cumulative, object_velocity, own, dt_s, obs, z, z_t
     return new_m, new_x, m_pred, predicted, log_w, pi_mean, pi_cov
 
 
-@dataclass(frozen=True)
-class FilterStep:
+class FilterStep(NamedTuple):
     predicted: np.ndarray  # (N, D) X̃_{k,n} before the observation
     configuration: np.ndarray  # (N,) D_n after the π message, the configuration of each row
     log_weight: np.ndarray  # (N,) log λ(D_n), up to a constant

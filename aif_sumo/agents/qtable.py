@@ -9,6 +9,7 @@ configurations are met while exploring.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 def eq8(
@@ -19,6 +20,18 @@ def eq8(
     new = row.copy()
     new[action] = (1 - eta) * row[action] + eta * ((1 - F) + gamma * next_best)
     return new / new.sum()
+
+
+@njit(cache=True)
+def _argmax(row: np.ndarray) -> tuple[int, int]:
+    """(the first best index, how many share the best value): the greedy choice every step."""
+    best, ties = 0, 1
+    for a in range(1, len(row)):
+        if row[a] > row[best]:
+            best, ties = a, 1
+        elif row[a] == row[best]:
+            ties += 1
+    return best, ties
 
 
 class QTable:
@@ -42,8 +55,8 @@ class QTable:
     def best(self, row: int, rng: np.random.Generator) -> int:
         """argmax_a P(a | D), ties broken at random."""
         r = self._rows[row]
-        a = int(r.argmax())
-        if r[a] > np.partition(r, -2)[-2]:  # the common case: one best action
+        a, ties = _argmax(r)
+        if ties == 1:  # the common case, without a draw
             return a
         return int(rng.choice(np.flatnonzero(r == r[a])))
 
