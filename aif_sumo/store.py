@@ -32,9 +32,10 @@ def atomic_path(path: Path):
     return Path(tmp)
 
 
-def commit(tmp: Path, path: Path) -> None:
-    with open(tmp, "rb") as f:
-        os.fsync(f.fileno())
+def commit(tmp: Path, path: Path, durable: bool = True) -> None:
+    if durable:
+        with open(tmp, "rb") as f:
+            os.fsync(f.fileno())
     os.replace(tmp, path)
 
 
@@ -82,13 +83,16 @@ def _with_meta(schema: pa.Schema, meta: dict[str, object]) -> pa.Schema:
     })  # fmt: skip
 
 
-def write_table(path: Path, table: pa.Table, meta: dict[str, object]) -> None:
-    """Write `table` to `path` (zstd) with `meta` as JSON key/value metadata, atomically."""
+def write_table(path: Path, table: pa.Table, meta: dict[str, object], durable=True) -> None:
+    """Write `table` to `path` (zstd) with `meta` as JSON key/value metadata, atomically.
+
+    `durable=False` skips the fsync: for a stage's per-episode parts, which outlive a killed
+    process (the rename is atomic) but not a power cut, at a third of the cost."""
     table = table.replace_schema_metadata(_with_meta(table.schema, meta).metadata)
     tmp = atomic_path(path)
     try:
         pq.write_table(table, tmp, compression="zstd")
-        commit(tmp, path)
+        commit(tmp, path, durable)
     finally:
         tmp.unlink(missing_ok=True)
 

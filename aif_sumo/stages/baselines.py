@@ -134,7 +134,9 @@ def _train(config: Config, method: str, n_objects: int, bar_position: int = 0) -
                         "duration_s": result.duration_s,
                     }
                     table = pa.Table.from_pylist([row])
-                    store.write_table(parts / f"episode-{episode:07d}.parquet", table, meta)
+                    store.write_table(
+                        parts / f"episode-{episode:07d}.parquet", table, meta, durable=False
+                    )
                     bar.update()
     if method == "irl":
         agent.fit()  # the policy for the reward learned from every transition met

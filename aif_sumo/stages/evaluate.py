@@ -99,7 +99,7 @@ def _run_chunk(config: Config, parts: str, method: str, scenario_name: str, seed
         for seed in seeds:
             row = _episode(config, sim, method, agent, seed)
             table = pa.Table.from_pylist([row], EPISODE_SCHEMA)
-            store.write_table(_part(parts, method, scenario_name, seed), table, meta)
+            store.write_table(_part(parts, method, scenario_name, seed), table, meta, durable=False)
     return len(seeds)
 
 

@@ -139,8 +139,12 @@ def _train(config: Config, n_objects: int, parts: str, bar_position: int = 0) ->
                         "seed": seed,
                     }
                     steps, summary = _rows(key, result, agent, scenario)
-                    store.write_table(Path(parts) / f"steps-{episode:07d}.parquet", steps, meta)
-                    store.write_table(Path(parts) / f"episode-{episode:07d}.parquet", summary, meta)
+                    store.write_table(
+                        Path(parts) / f"steps-{episode:07d}.parquet", steps, meta, False
+                    )
+                    store.write_table(
+                        Path(parts) / f"episode-{episode:07d}.parquet", summary, meta, False
+                    )
                     bar.update()
     gng = dataclasses.replace(
         gng_params(config), max_units=c.incremental_max_units, min_error=c.novel_radius**2
