@@ -46,6 +46,7 @@ class MaxEntIRL(TabularAgent):
         self.transitions: dict[tuple, dict] = {}  # (state, action) -> {next (state | outcome): n}
         self.theta = np.zeros(self._n_features())
         self.episodes = 0
+        self._outcome = "timeout"  # how the episode being recorded ended, set by `finish`
 
     # --- features ------------------------------------------------------------------------
 

@@ -54,7 +54,7 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in e.scenarios]
     for method in e.methods:  # a missing or foreign model fails here, before any folder is made
         for n in sorted({len(s.objects) for s in scenarios}):
-            _driver(config, method, n)
+            _load(config, method, n)
     inputs = [p for m in e.methods for p in _model_files(config, m, scenarios)]
     fingerprint = _fingerprint(config, inputs)
     meta = {"stage": "eval", "seed": config.run.seed, "config": config.path,
@@ -94,7 +94,7 @@ def _part(parts, method: str, scenario: str, seed: int) -> Path:
 def _run_chunk(config: Config, parts: str, method: str, scenario_name: str, seeds, meta) -> int:
     """Run and write the test episodes `seeds` of one method in one scenario (in a worker)."""
     scenario = find_scenario(config.run.scenarios_dir, scenario_name)
-    agent = _driver(config, method, len(scenario.objects))
+    agent = _driver(config, method, len(scenario.objects), meta["inputs"])
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in seeds:
             row = _episode(config, sim, method, agent, seed)
@@ -125,7 +125,12 @@ def _fingerprint(config: Config, inputs: list[Path]) -> str:
 
 
 @functools.lru_cache(maxsize=8)
-def _driver(config: Config, method: str, n_objects: int):
+def _driver(config: Config, method: str, n_objects: int, inputs: str):
+    """`_load`, once per worker for the same config and model files (`inputs`: their hash)."""
+    return _load(config, method, n_objects)
+
+
+def _load(config: Config, method: str, n_objects: int):
     """The frozen agent of `method` for `n_objects` objects; None for SUMO's driver."""
     if method == "sumo":
         return None
