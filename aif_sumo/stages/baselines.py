@@ -26,9 +26,9 @@ from aif_sumo.agents.self_learning import SelfLearning
 from aif_sumo.agents.tabular import EpisodeLog, TabularAgent, TabularParams, discretise
 from aif_sumo.config import Config
 from aif_sumo.executor import IN_PROCESS, Executor
-from aif_sumo.rollout import Episode, run_episode
+from aif_sumo.rollout import Episode
 from aif_sumo.scenario import Scenario, find_scenario
-from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
+from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import Simulation
 
 METHODS: dict[str, type[TabularAgent]] = {
@@ -103,41 +103,25 @@ def _train(config: Config, method: str, n_objects: int, bar_position: int = 0) -
     c, b, meta = config.online, config.baselines, _meta(config, method)
     total = c.start_positions * c.attempts
     name = DIFFICULTY[n_objects]
-    with tqdm(total=round(total * len(mine) / len(scenarios)), desc=f"{method} {name}",
-              unit="episode", position=bar_position) as bar:  # fmt: skip
-        for position, scenario, seed, start in training.start_positions(config, scenarios):
-            if len(scenario.objects) != n_objects:
-                continue
-            with Simulation(scenario, seed=config.run.seed) as sim:
-                for attempt in range(c.attempts):
-                    episode = position * c.attempts + attempt
-                    rng = derive_rng(config.run.seed, method, scenario.name, seed, attempt)
-                    agent.epsilon = qlearning.epsilon(
-                        episode, total, b.explore_share, b.epsilon_min
-                    )
-                    agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
-                    result = run_episode(sim, start, driver=agent.act)
-                    agent.finish(result.outcome)
-                    row = {
-                        "method": method,
-                        "scenario": scenario.name,
-                        "agent": name,
-                        "episode": episode,
-                        "start_position": position,
-                        "attempt": attempt,
-                        "seed": seed,
-                        "outcome": result.outcome,
-                        "steps": len(result.steps),
-                        "actions": len(agent.log.actions),
-                        "exploration_share": _mean(agent.log.explored),
-                        "epsilon": agent.epsilon,
-                        "duration_s": result.duration_s,
-                    }
-                    table = pa.Table.from_pylist([row])
-                    store.write_table(
-                        parts / f"episode-{episode:07d}.parquet", table, meta, durable=False
-                    )
-                    bar.update()
+
+    def prepare(ep: training.TrainingEpisode) -> None:  # ε by the protocol's episode number
+        agent.epsilon = qlearning.epsilon(ep.episode, total, b.explore_share, b.epsilon_min)
+
+    for ep, result in training.train(
+        config, n_objects, method, agent, prepare, f"{method} {name}", bar_position
+    ):
+        row = {
+            "method": method,
+            **ep.key(agent=name),
+            "outcome": result.outcome,
+            "steps": len(result.steps),
+            "actions": len(agent.log.actions),
+            "exploration_share": _mean(agent.log.explored),
+            "epsilon": agent.epsilon,
+            "duration_s": result.duration_s,
+        }
+        table = pa.Table.from_pylist([row])
+        store.write_table(parts / f"episode-{ep.episode:07d}.parquet", table, meta, durable=False)
     if method == "irl":
         agent.fit()  # the policy for the reward learned from every transition met
     agent.save(model_path(config, method, n_objects))

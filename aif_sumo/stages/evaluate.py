@@ -108,7 +108,7 @@ def _model_files(config: Config, method: str, scenarios: list[Scenario]) -> list
     if method == "sumo":
         return []
     if method == "afp":
-        return [config.run_dir / "online" / f"afp_{online.DIFFICULTY[n]}.json" for n in counts]
+        return [online.model_path(config, n) for n in counts]
     return [baselines.model_path(config, method, n) for n in counts]
 
 
@@ -135,8 +135,8 @@ def _load(config: Config, method: str, n_objects: int):
     if method == "sumo":
         return None
     if method == "afp":
-        path = config.run_dir / "online" / f"afp_{online.DIFFICULTY[n_objects]}.json"
-        return AFPAgent(AFPModel.load(path), online.agent_params(config), frozen=True)
+        model = AFPModel.load(online.model_path(config, n_objects))
+        return AFPAgent(model, online.agent_params(config), frozen=True)
     return baselines.load_agent(config, method, n_objects)
 
 

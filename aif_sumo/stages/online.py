@@ -19,7 +19,6 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
-from tqdm import tqdm
 
 from aif_sumo import store, training
 from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
@@ -28,10 +27,8 @@ from aif_sumo.config import Config
 from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.models.situation import SituationModel
-from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import derive_rng
-from aif_sumo.sim import Simulation
 from aif_sumo.stages.offline import gng_params
 
 DIFFICULTY = {1: "single", 2: "multi"}
@@ -51,6 +48,11 @@ def agent_params(config: Config) -> AFPParams:
     fields = {f.name for f in dataclasses.fields(AFPParams)}
     values = {k: v for k, v in dataclasses.asdict(c).items() if k in fields}
     return AFPParams(**values, nff_Q_m2=config.offline.nff_Q_m2)
+
+
+def model_path(config: Config, n_objects: int) -> Path:
+    """The learned AFP model for `n_objects` objects."""
+    return config.run_dir / "online" / f"afp_{DIFFICULTY[n_objects]}.json"
 
 
 def offline_models(config: Config) -> dict[int, SituationModel]:
@@ -115,42 +117,22 @@ def _train(config: Config, n_objects: int, parts: str, bar_position: int = 0) ->
     params = agent_params(config)
     situation = offline_models(config)[n_objects]
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
-    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     c, meta, name = config.online, _meta(config), DIFFICULTY[n_objects]
-    mine = sum(len(s.objects) == n_objects for s in scenarios) / len(scenarios)
-    with tqdm(total=round(c.start_positions * c.attempts * mine), desc=f"online {name}",
-              unit="episode", position=bar_position) as bar:  # fmt: skip
-        for position, scenario, seed, start in training.start_positions(config, scenarios):
-            if len(scenario.objects) != n_objects:
-                continue
-            with Simulation(scenario, seed=config.run.seed) as sim:
-                for attempt in range(c.attempts):
-                    rng = derive_rng(config.run.seed, "online", scenario.name, seed, attempt)
-                    agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
-                    result = run_episode(sim, start, driver=agent.act)
-                    agent.finish(result.outcome)
-                    episode = position * c.attempts + attempt
-                    key = {
-                        "scenario": scenario.name,
-                        "agent": name,
-                        "episode": episode,
-                        "start_position": position,
-                        "attempt": attempt,
-                        "seed": seed,
-                    }
-                    steps, summary = _rows(key, result, agent, scenario)
-                    store.write_table(
-                        Path(parts) / f"steps-{episode:07d}.parquet", steps, meta, False
-                    )
-                    store.write_table(
-                        Path(parts) / f"episode-{episode:07d}.parquet", summary, meta, False
-                    )
-                    bar.update()
+    for ep, result in training.train(
+        config, n_objects, "online", agent, desc=f"online {name}", bar_position=bar_position
+    ):
+        steps, summary = _rows(ep.key(agent=name), result, agent, ep.scenario)
+        store.write_table(
+            Path(parts) / f"steps-{ep.episode:07d}.parquet", steps, meta, durable=False
+        )
+        store.write_table(
+            Path(parts) / f"episode-{ep.episode:07d}.parquet", summary, meta, durable=False
+        )
     gng = dataclasses.replace(
         gng_params(config), max_units=c.incremental_max_units, min_error=c.novel_radius**2
     )
     model = incremental_learning(agent, gng, derive_rng(config.run.seed, "incremental", name))
-    model.save(out / f"afp_{name}.json")
+    model.save(model_path(config, n_objects))
     from aif_sumo import figures
 
     before, after = agent.configs.TM, model.configurations(params).TM
