@@ -34,6 +34,14 @@ def _argmax(row: np.ndarray) -> tuple[int, int]:
     return best, ties
 
 
+def greedy(row: np.ndarray, rng: np.random.Generator) -> int:
+    """The index of the largest value in `row`, ties broken at random (no draw without one)."""
+    a, ties = _argmax(row)
+    if ties == 1:  # the common case
+        return a
+    return int(rng.choice(np.flatnonzero(row == row[a])))
+
+
 class QTable:
     """rows: (n_configurations, n_actions); each row sums to 1."""
 
@@ -54,11 +62,7 @@ class QTable:
 
     def best(self, row: int, rng: np.random.Generator) -> int:
         """argmax_a P(a | D), ties broken at random."""
-        r = self._rows[row]
-        a, ties = _argmax(r)
-        if ties == 1:  # the common case, without a draw
-            return a
-        return int(rng.choice(np.flatnonzero(r == r[a])))
+        return greedy(self._rows[row], rng)
 
     def max(self, row: int) -> float:
         return float(self._rows[row].max())

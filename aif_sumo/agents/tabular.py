@@ -16,6 +16,7 @@ import numpy as np
 
 from aif_sumo import store
 from aif_sumo.agents import compass
+from aif_sumo.agents.qtable import greedy
 from aif_sumo.sim import VehicleState
 
 # bin edges: Δs object − learner [m], Δd [m] (a lane is 3.2 m), the learner's d from the right
@@ -97,8 +98,7 @@ class TabularAgent:
         if explore:
             a = int(self.rng.integers(len(q)))
         else:
-            best = np.flatnonzero(q == q.max())
-            a = int(best[0] if len(best) == 1 else self.rng.choice(best))
+            a = greedy(q, self.rng)
         self.log.states.append(state)
         self.log.actions.append(a)
         self.log.explored.append(explore)
