@@ -90,8 +90,12 @@ class OnlineConfig:
         default=(1.0, 0.3), metadata=_range(0.0, 1e3, length=2)
     )
     sigma_units: float = field(default=2.0, metadata=_range(1e-6, 1e3))
-    novel_radius: float = field(default=0.3, metadata=_range(1e-6, 1e3))
-    incremental_max_units: int = field(default=50, metadata=_range(2, 10_000))
+    # D^+ size with one object and with two: the same distance covers less of a larger space
+    novel_radius: tuple[float, ...] = field(
+        default=(0.3, 0.6), metadata=_range(1e-6, 1e3, length=2)
+    )
+    novel_eta: float = field(default=0.5, metadata=_range(0.0, 1.0))  # D^+ rows' outcome rate
+    novel_gamma: float = field(default=0.99, metadata=_range(0.0, 1.0))  # and discount
 
 
 @dataclass(frozen=True)

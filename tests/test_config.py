@@ -63,5 +63,6 @@ def test_online_defaults_are_the_agents_defaults():
         f.name for f in dataclasses.fields(OnlineConfig)
     }
     assert len(shared) >= 10
-    for name in shared:
+    for name in shared - {"novel_radius"}:
         assert getattr(config, name) == getattr(agent, name), name
+    assert config.novel_radius[0] == agent.novel_radius  # one radius per object count

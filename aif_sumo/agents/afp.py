@@ -9,8 +9,18 @@ Each decision step:
 3. measure the free energy F_k of the last action (Eq. 7, `free_energy`) and update the
    Q-table entry of the last (configuration, action) by Eq. 8 (`qtable`);
 4. act by Eq. 6: if ε_k < ρ exploit argmax_a P(a | D̊_k) over A = A^E ∪ A^+, else explore a
-   random compass direction of A^+ and record the novel pair (D^+, a^+) — D^+ the novel
-   configuration the observation falls in, or a new one.
+   compass direction of A^+ and record the novel pair (D^+, a^+) — D^+ the novel situation
+   the observation falls in, or a new one.
+
+Our reading where Eq. 8 alone does not learn (see the README): Eq. 8 rewards how well an
+action predicted, not where it led, and bootstraps on max P, which is 1/8 in any fresh D^+
+row whatever it is worth. So Eq. 8 updates the expert's configurations' rows, and a D^+ row
+learns from how its episode ended: at the end, every pair (D^+_k, a_k) of the episode moves
+P(a_k | D^+_k) a share `novel_eta` towards (1 − F_T) γ⁺^(T−1−k), F_T the prior preference's
+score of the outcome. Exploring in a D^+ draws a^+ from its row, so what was learned there
+guides the next visit. After training every D^+ becomes a configuration (`incremental`);
+the particle filter still runs over the expert's configurations only — they say what is
+normal — and a situation abnormal for them is acted on in the nearest learned one.
 
 A frozen agent (test time) runs the same policy and makes no update at all: no Q-table
 change, no new or moved configuration, no transition counted.
@@ -26,7 +36,11 @@ from numba import njit
 from aif_sumo import store
 from aif_sumo.agents import abnormality, compass, free_energy
 from aif_sumo.agents.compass import COMPASS
-from aif_sumo.agents.configurations import ConfigurationSet, from_first_person
+from aif_sumo.agents.configurations import (
+    ConfigurationSet,
+    from_first_person,
+    transition_matrix,
+)
 from aif_sumo.agents.particle_filter import ParticleFilter, observation_indices
 from aif_sumo.agents.qtable import QTable
 from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
@@ -35,7 +49,7 @@ from aif_sumo.models.situation import SituationModel
 from aif_sumo.sim import VehicleState
 
 SCHEMA = "afp_model"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: configurations past n_offline are learned D^+ (not GNG-U clusters)
 
 
 @dataclass(frozen=True)
@@ -59,6 +73,9 @@ class AFPParams:
     # a novel situation within this distance (in units of each feature's spread over the
     # demonstrations) of one met before is the same D^+
     novel_radius: float = 0.3
+    # a D^+ row moves this share towards the episode's outcome, discounted per step back
+    novel_eta: float = 0.5
+    novel_gamma: float = 0.99
 
     def floor(self, n_objects: int) -> np.ndarray:
         """The floor per observed dimension (see `observation_indices`)."""
@@ -68,8 +85,8 @@ class AFPParams:
 
 @dataclass
 class AFPModel:
-    """What the agent knows: configurations (the offline ones first), their transition
-    counts and the probabilistic Q-table.
+    """What the agent knows: configurations (the `n_offline` offline ones, then the learned
+    ones, one per D^+), their transition counts and the probabilistic Q-table.
 
     mean: (M, D); cov: (M, D, D); object_velocity: (M, n, 2); counts: (M, M); q: (M, A);
     expert_actions: (n_offline, 2) A^E as [accel_s [m/s²], speed_d [m/s]]; scale: (D,) the
@@ -118,22 +135,33 @@ class AFPModel:
             scale,
         )
 
+    @property
+    def TM(self) -> np.ndarray:
+        """The TM over every configuration, learned ones included (Fig. 4b)."""
+        return transition_matrix(self.counts)
+
     def configurations(self, params: AFPParams) -> ConfigurationSet:
+        """The expert's configurations: the dictionary the particle filter runs over."""
+        M = self.n_offline
         return ConfigurationSet(
-            self.mean,
-            self.cov,
-            self.object_velocity,
-            self.counts,
+            self.mean[:M],
+            self.cov[:M],
+            self.object_velocity[:M],
+            self.counts[:M, :M],
             observation_indices(self.n_objects),
             params.floor(self.n_objects),
             params.sigma_units,
         )
 
     def save(self, path) -> None:
+        # the counts as (from, to, count) triples: with a configuration per D^+ the matrix is
+        # thousands wide and nearly empty
+        i, j = np.nonzero(self.counts)
         store.write_model(path, SCHEMA, SCHEMA_VERSION, {
             "n_objects": self.n_objects, "dt_s": self.dt_s, "R_m2": list(self.R_m2),
             "n_offline": self.n_offline, "mean": self.mean, "cov": self.cov,
-            "object_velocity": self.object_velocity, "counts": self.counts, "q": self.q,
+            "object_velocity": self.object_velocity,
+            "transitions": np.column_stack([i, j, self.counts[i, j]]), "q": self.q,
             "expert_actions": self.expert_actions, "scale": self.scale,
         })  # fmt: skip
 
@@ -141,9 +169,13 @@ class AFPModel:
     def load(cls, path) -> AFPModel:
         data = store.read_model(path, SCHEMA, SCHEMA_VERSION, stage="online")
         scalars = {"n_objects", "dt_s", "n_offline"}
-        return cls(**{
+        M = len(data["mean"])
+        counts = np.zeros((M, M))
+        for i, j, n in data.pop("transitions"):
+            counts[int(i), int(j)] = n
+        return cls(counts=counts, **{
             k: (data[k] if k in scalars else tuple(data[k]) if k == "R_m2" else np.array(data[k]))
-            for k in cls.__dataclass_fields__
+            for k in cls.__dataclass_fields__ if k != "counts"
         })  # fmt: skip
 
 
@@ -174,26 +206,28 @@ class Experience:
 
 
 class NovelSituations:
-    """The D^+ met while exploring, as leaders: an observation within `radius` (scaled
-    Euclidean distance over the position dimensions) of one met before is the same one.
-    They live in the Q-table only; they join the model's configurations after training,
-    through incremental learning."""
+    """The D^+, as leaders: an observation within `radius` (scaled Euclidean distance over the
+    position dimensions) of one met before is the same one. A model's learned configurations
+    are the D^+ of its training, led by their means."""
 
-    def __init__(self, dims: np.ndarray, scale: np.ndarray, radius: float):
+    def __init__(self, dims: np.ndarray, scale: np.ndarray, radius: float, learned: np.ndarray):
         self.dims, self.scale, self.radius = dims, scale[dims], radius
-        self.leaders = np.zeros((0, len(dims)))
+        self.leaders = learned[:, dims] / self.scale
 
     def __len__(self) -> int:
         return len(self.leaders)
 
-    def assign(self, z_tilde: np.ndarray) -> tuple[int, bool]:
-        """(index, is_new) of the D^+ the observation falls in."""
+    def assign(self, z_tilde: np.ndarray, grow: bool = True) -> tuple[int | None, bool]:
+        """(index, is_new) of the D^+ the observation falls in; without `grow`, the nearest
+        one however far (None if there is none)."""
         x = z_tilde[self.dims] / self.scale
         if len(self.leaders):
             d = np.linalg.norm(self.leaders - x, axis=1)
             j = int(d.argmin())
-            if d[j] <= self.radius:
+            if d[j] <= self.radius or not grow:
                 return j, False
+        if not grow:
+            return None, False
         self.leaders = np.vstack([self.leaders, x])
         return len(self.leaders) - 1, True
 
@@ -240,7 +274,9 @@ class AFPAgent:
         n = model.n_objects
         # relative positions carry the noise of two sensors, the edges that of one
         self.R_obs = np.concatenate([np.tile(2 * self.R_m2, n), [self.R_m2[1]] * EDGE_DIMS])
-        self.novel = NovelSituations(observation_indices(n), model.scale, params.novel_radius)
+        self.novel = NovelSituations(
+            observation_indices(n), model.scale, params.novel_radius, model.mean[model.n_offline :]
+        )
         self.experience = Experience()
         self.episodes = 0
         self._nff_gains: list[np.ndarray] = []  # shared by every episode's NFFs
@@ -285,6 +321,7 @@ class AFPAgent:
         self.last: tuple[int, int] | None = None  # (D̊_{k−1}, a_{k−1})
         self.last_velocity = (0.0, 0.0)
         self.records: list[StepRecord] = []
+        self.novel_pairs: list[tuple[int, int, int]] = []  # (decision, D^+ row, a^+)
         self.terminal_free_energy: float | None = None
 
     def _observe(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
@@ -324,17 +361,22 @@ class AFPAgent:
         alpha = abnormality.alpha(cos, typical[active])
         epsilon = 1.0 - alpha
         explore = epsilon >= p.rho  # Eq. 6
+        M = self.model.n_offline
         row = active
-        if explore and not self.frozen:
-            row = self._novel_row(z_tilde)  # the pair (D^+, a^+) goes into the Q-table
+        if explore:  # the pair (D^+, a^+) goes into the Q-table
+            row = self._novel_row(z_tilde, active)
         if not self.frozen:
-            if self.last is not None:
+            if self.last is not None and self.last[0] < M:
                 self.q.update(*self.last, F, row, p.eta, p.gamma)  # Eq. 8
             self._remember(z_tilde, me, row, explore)
-        if explore:
-            a = self.model.n_offline + int(self.rng.integers(len(COMPASS)))
-        else:
+        if not explore:
             a = self.q.best(row, self.rng)
+        elif row >= M:
+            a = self.q.sample(row, self.rng)
+            if not self.frozen:
+                self.novel_pairs.append((len(self.records), row, a))
+        else:  # a frozen agent that learned no D^+
+            a = M + int(self.rng.integers(len(COMPASS)))
         velocity = self.velocity(a, me.speed_s)
         self.records.append(
             StepRecord(
@@ -351,14 +393,17 @@ class AFPAgent:
         self.last_velocity = velocity
         return velocity
 
-    def _novel_row(self, z_tilde: np.ndarray) -> int:
-        """The Q-table row of the novel situation D^+ the observation falls in."""
-        j, new = self.novel.assign(z_tilde)
+    def _novel_row(self, z_tilde: np.ndarray, active: int) -> int:
+        """The Q-table row of the D^+ the observation falls in (new while learning, the
+        nearest learned one when frozen), or the active configuration's if there is none."""
+        j, new = self.novel.assign(z_tilde, grow=not self.frozen)
+        if j is None:
+            return active
         if new:
             prior = np.zeros(self.n_actions)
             prior[self.model.n_offline :] = 1.0  # a novel situation starts from A^+ alone
             self.q.add_row(prior)
-        return len(self.configs) + j
+        return self.model.n_offline + j
 
     def _remember(self, z_tilde: np.ndarray, me: VehicleState, row: int, explored: bool) -> None:
         e = self.experience
@@ -377,10 +422,16 @@ class AFPAgent:
         e.explored.append(explored)
 
     def finish(self, outcome: str) -> None:
-        """End the episode: the prior preference scores it (F = 0 overtake, 1 otherwise) and
-        Eq. 8 updates the last pair with nothing after it."""
+        """End the episode: the prior preference scores it (F = 0 overtake, 1 otherwise);
+        Eq. 8 updates the last pair with nothing after it if it was the expert's, and every
+        D^+ pair of the episode learns the outcome, discounted by how far back it was."""
+        p = self.params
         F = 0.0 if outcome == "overtake" else 1.0
         self.terminal_free_energy = F
         if not self.frozen and self.last is not None:
-            self.q.update(*self.last, F, None, self.params.eta, self.params.gamma)
+            if self.last[0] < self.model.n_offline:
+                self.q.update(*self.last, F, None, p.eta, p.gamma)
+            T = len(self.records)
+            for k, row, a in self.novel_pairs:
+                self.q.reinforce(row, a, (1 - F) * p.novel_gamma ** (T - 1 - k), p.novel_eta)
         self.episodes += 1

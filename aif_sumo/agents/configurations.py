@@ -32,6 +32,13 @@ def from_first_person(model: SituationModel) -> tuple[np.ndarray, ...]:
     return fp.rel_mean, fp.rel_cov, object_velocity, model.transition_counts
 
 
+def transition_matrix(counts: np.ndarray) -> np.ndarray:
+    """The TM from transition counts (M, M); a configuration never left stays where it is,
+    so every row is a distribution."""
+    totals = counts.sum(axis=1, keepdims=True)
+    return np.where(totals > 0, counts / np.maximum(totals, 1), np.eye(len(counts)))
+
+
 class ConfigurationSet:
     """mean: (M, D); cov: (M, D, D); object_velocity: (M, n, 2); counts: (M, M);
     dims: the position dimensions configurations are told by; floor: (len(dims),) [m]."""
@@ -48,10 +55,7 @@ class ConfigurationSet:
         self.logdet = np.linalg.slogdet(marginal)[1]
         self.sigma_units = sigma_units
         self._typicality_inv = self.cov_inv / sigma_units**2
-        totals = self.counts.sum(axis=1, keepdims=True)
-        M = len(self.mean)
-        # a configuration never left stays where it is, so every row is a distribution
-        self.TM = np.where(totals > 0, self.counts / np.maximum(totals, 1), np.eye(M))
+        self.TM = transition_matrix(self.counts)
         self.TM_cumulative = np.cumsum(self.TM, axis=1)
 
     def __len__(self) -> int:

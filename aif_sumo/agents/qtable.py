@@ -3,7 +3,8 @@
 Rows are P(a | D). Eq. 8 gives the new value of the entry just used,
 Q* = (1 − η) P(a_{k−1} | D_{k−1}) + η [(1 − F_k) + γ max_a P(a | D_k)],
 and the row is renormalised so it stays a distribution. Rows are added as novel
-configurations are met while exploring.
+configurations are met while exploring; those learn from how their episode ended
+(`QTable.reinforce`, see `afp`).
 """
 
 from __future__ import annotations
@@ -12,14 +13,20 @@ import numpy as np
 from numba import njit
 
 
+def move_towards(row: np.ndarray, action: int, target: float, eta: float) -> np.ndarray:
+    """The row with P(action) moved a share `eta` of the way to `target`, renormalised.
+    row: (A,) a distribution; returns a distribution."""
+    new = row.copy()
+    new[action] = (1 - eta) * row[action] + eta * target
+    return new / new.sum()
+
+
 def eq8(
     row: np.ndarray, action: int, F: float, next_best: float, eta: float, gamma: float
 ) -> np.ndarray:
     """The row P(· | D_{k−1}) after Eq. 8 for `action`; next_best = max_a P(a | D_k), 0 at the
-    end of an episode. row: (A,) a distribution; returns a distribution."""
-    new = row.copy()
-    new[action] = (1 - eta) * row[action] + eta * ((1 - F) + gamma * next_best)
-    return new / new.sum()
+    end of an episode."""
+    return move_towards(row, action, (1 - F) + gamma * next_best, eta)
 
 
 @njit(cache=True)
@@ -72,3 +79,11 @@ class QTable:
     ) -> None:
         next_best = 0.0 if next_row is None else self.max(next_row)
         self._rows[row] = eq8(self._rows[row], action, F, next_best, eta, gamma)
+
+    def reinforce(self, row: int, action: int, target: float, eta: float) -> None:
+        self._rows[row] = move_towards(self._rows[row], action, target, eta)
+
+    def sample(self, row: int, rng: np.random.Generator) -> int:
+        """An action drawn from P(a | D)."""
+        r = self._rows[row]
+        return int(rng.choice(len(r), p=r))

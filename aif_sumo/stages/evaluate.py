@@ -136,7 +136,7 @@ def _load(config: Config, method: str, n_objects: int):
         return None
     if method == "afp":
         model = AFPModel.load(online.model_path(config, n_objects))
-        return AFPAgent(model, online.agent_params(config), frozen=True)
+        return AFPAgent(model, online.agent_params(config, n_objects), frozen=True)
     return baselines.load_agent(config, method, n_objects)
 
 

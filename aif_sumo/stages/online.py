@@ -4,7 +4,7 @@ One agent per object count (Table 1's difficulty I and II), each starting from t
 model of its object count. Training visits `start_positions` start states, cycling over the
 training scenarios (training seeds only), and tries each `attempts` times. Every episode's
 rows go to disk as it ends (`online/.parts/`), and are gathered into `steps.parquet` and
-`episodes.parquet` when the stage finishes. Then incremental learning clusters the novel
+`episodes.parquet` when the stage finishes. Then incremental learning turns the novel
 situations into new configurations, and the learned models are saved as
 `online/afp_single.json` / `afp_multi.json` (`AFPModel.load`), with the figures.
 """
@@ -28,8 +28,6 @@ from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.models.situation import SituationModel
 from aif_sumo.scenario import find_scenario
-from aif_sumo.seeds import derive_rng
-from aif_sumo.stages.offline import gng_params
 
 DIFFICULTY = {1: "single", 2: "multi"}
 STATE_FIELDS = ("s", "d", "speed_s", "speed_d")
@@ -43,10 +41,11 @@ class OnlineSummary:
     path: str
 
 
-def agent_params(config: Config) -> AFPParams:
+def agent_params(config: Config, n_objects: int) -> AFPParams:
     c = config.online
     fields = {f.name for f in dataclasses.fields(AFPParams)}
     values = {k: v for k, v in dataclasses.asdict(c).items() if k in fields}
+    values["novel_radius"] = c.novel_radius[n_objects - 1]
     return AFPParams(**values, nff_Q_m2=config.offline.nff_Q_m2)
 
 
@@ -114,10 +113,10 @@ def _train(config: Config, n_objects: int, parts: str, bar_position: int = 0) ->
     stay those of the whole protocol), then learn its new configurations; the learned model
     and its Fig. 4 are written under online/."""
     out = config.run_dir / "online"
-    params = agent_params(config)
+    params = agent_params(config, n_objects)
     situation = offline_models(config)[n_objects]
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
-    c, meta, name = config.online, _meta(config), DIFFICULTY[n_objects]
+    meta, name = _meta(config), DIFFICULTY[n_objects]
     for ep, result in training.train(
         config, n_objects, "online", agent, desc=f"online {name}", bar_position=bar_position
     ):
@@ -128,14 +127,11 @@ def _train(config: Config, n_objects: int, parts: str, bar_position: int = 0) ->
         store.write_table(
             Path(parts) / f"episode-{ep.episode:07d}.parquet", summary, meta, durable=False
         )
-    gng = dataclasses.replace(
-        gng_params(config), max_units=c.incremental_max_units, min_error=c.novel_radius**2
-    )
-    model = incremental_learning(agent, gng, derive_rng(config.run.seed, "incremental", name))
+    model = incremental_learning(agent)
     model.save(model_path(config, n_objects))
     from aif_sumo import figures
 
-    before, after = agent.configs.TM, model.configurations(params).TM
+    before, after = agent.configs.TM, model.TM
     figures.fig4_transitions(
         before, f"a) TM of the situation model ({name})", out / f"fig4a_{name}.png"
     )

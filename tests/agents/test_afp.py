@@ -3,6 +3,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.compass import COMPASS
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_rng
@@ -93,3 +94,56 @@ def test_learning_agent_records_novel_pairs_and_updates_by_eq8(smoke):
     assert len(agent.q) > rows_before == len(agent.configs)
     assert agent.q.P.sum(axis=1) == pytest.approx(np.ones(len(agent.q)))
     assert agent.experience.explored.count(True) > 0
+
+
+def _right_side_pass():
+    """Passing the object on its right: never seen in the demonstrations, so it explores."""
+    return [
+        (
+            _vehicle("ego", "learner", 100 + 2.6 * k, 1.6, 13.0),
+            _vehicle("obj0", "object", 98 + 1.4 * k, 4.8, 7.0),
+        )
+        for k in range(12)
+    ]
+
+
+def test_novel_rows_learn_from_how_the_episode_ended(smoke):
+    import copy
+
+    _, situation = smoke
+    params = AFPParams()
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
+    _feed(agent, _right_side_pass())
+    assert agent.novel_pairs  # it explored in D^+
+    won, lost = copy.deepcopy(agent), copy.deepcopy(agent)
+    won.finish("overtake")
+    lost.finish("collision")
+    for _, row, a in agent.novel_pairs:
+        assert won.q.P[row, a] > lost.q.P[row, a]
+    # the expert's rows learn by Eq. 8 only: the outcome trace leaves them alone
+    M = situation.first_person.count.size
+    assert np.array_equal(won.q.P[:M], lost.q.P[:M])
+
+
+def test_each_novel_situation_becomes_a_configuration_the_frozen_agent_acts_in(smoke):
+    from aif_sumo.agents.incremental import incremental_learning
+
+    _, situation = smoke
+    params = AFPParams()
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
+    _feed(agent, _right_side_pass())
+    agent.finish("overtake")
+    model = incremental_learning(agent)
+    M = model.n_offline
+    assert len(model.mean) == M + len(agent.novel) and len(agent.novel) > 0
+    assert np.array_equal(model.q, agent.q.P)
+    assert model.TM.shape == (len(model.mean),) * 2
+    assert model.TM.sum(axis=1) == pytest.approx(np.ones(len(model.mean)))
+    frozen = AFPAgent(model, params, frozen=True)
+    assert len(frozen.configs) == M  # the particle filter runs over the expert's ones
+    records = _feed(frozen, _right_side_pass())
+    explored = [r for r in records if r.mode == "explore"]
+    assert explored and all(r.configuration >= M for r in explored)
+    for r in explored:  # drawn from the learned row
+        assert model.q[r.configuration, M + COMPASS.index(r.action)] > 0
+    assert len(frozen.novel) == len(agent.novel)  # no D^+ added at test time

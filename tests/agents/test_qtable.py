@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aif_sumo.agents.qtable import QTable, eq8
+from aif_sumo.agents.qtable import QTable, eq8, move_towards
 
 
 def test_eq8_on_a_hand_worked_example():
@@ -12,6 +12,11 @@ def test_eq8_on_a_hand_worked_example():
     # renormalised over 0.5 + 0.384 + 0.2 = 1.084
     row = eq8(np.array([0.5, 0.3, 0.2]), 1, F=0.4, next_best=0.6, eta=0.1, gamma=0.9)
     assert row == pytest.approx(np.array([0.5, 0.384, 0.2]) / 1.084)
+
+
+def test_move_towards_on_a_hand_worked_example():
+    # P = [0.5, 0.5]; P(0) moves half way to 0.9: 0.7, renormalised over 1.2
+    assert move_towards(np.array([0.5, 0.5]), 0, 0.9, 0.5) == pytest.approx([0.7 / 1.2, 0.5 / 1.2])
 
 
 def test_a_failure_lowers_the_action_it_ends():
@@ -33,7 +38,10 @@ def test_rows_stay_distributions_after_any_updates(seq, eta, gamma, extra_rows):
         q.add_row(np.r_[np.zeros(2), np.ones(4)])
     for row, action, F, terminal in seq:
         row %= len(q)
-        q.update(row, action, F, None if terminal else (row + 1) % len(q), eta, gamma)
+        if terminal:  # the outcome trace of a D^+ row
+            q.reinforce(row, action, F * gamma, eta)
+        else:
+            q.update(row, action, F, (row + 1) % len(q), eta, gamma)
     P = q.P
     assert np.all(P >= 0) and np.all(np.isfinite(P))
     assert P.sum(axis=1) == pytest.approx(np.ones(len(q)))

@@ -47,9 +47,10 @@ def test_outputs_figures_and_learned_models(smoke):
     for name, model in summary.models.items():
         loaded = AFPModel.load(str(out / f"afp_{name}.json"))  # a str path works too
         assert np.array_equal(loaded.q, model.q)
+        assert np.array_equal(loaded.counts, model.counts)
         # incremental learning added configurations; every TM row is a distribution
         assert len(loaded.mean) > loaded.n_offline
-        TM = loaded.configurations(online.agent_params(config)).TM
+        TM = loaded.TM
         assert TM.shape == (len(loaded.mean),) * 2
         assert TM.sum(axis=1) == pytest.approx(np.ones(len(TM)))
         assert loaded.q.sum(axis=1) == pytest.approx(np.ones(len(loaded.q)))
