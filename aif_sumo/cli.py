@@ -7,6 +7,7 @@ import json
 import sys
 import time
 
+from aif_sumo import store
 from aif_sumo.config import load_config
 from aif_sumo.errors import InputError, SimulationError
 from aif_sumo.executor import Executor, default_workers
@@ -101,8 +102,6 @@ STAGES = {
 
 def _record_time(config, stage: str, seconds: float, executor: Executor) -> None:
     """Each stage's last wall time, in results/<run>/timings.json (read by `make bench`)."""
-    from aif_sumo import store
-
     path = config.run_dir / "timings.json"
     try:
         timings = json.loads(path.read_text())
@@ -128,6 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         config = load_config(args.config)
+        store.check_writable(config.run_dir)
         executor = Executor(args.executor, args.workers, args.address)
         start = time.perf_counter()
         status = STAGES[args.stage](config, executor)

@@ -12,11 +12,13 @@ Everything per scenario is a `<param>` too, never Python: on the learner vehicle
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.etree import ElementTree
 
 import numpy as np
+import sumolib
 
 from aif_sumo.errors import InputError
 
@@ -163,7 +165,54 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
     for spec in scenario.vehicles:  # fail now, not in the middle of a run
         _range_param(scenario, spec, "aif.start.speed_mps")
         _range_param(scenario, spec, "aif.start.pos_m" if spec is learner else "aif.start.gap_m")
+    _check_network(scenario, files)
     return scenario
+
+
+@functools.lru_cache(maxsize=16)
+def _read_net(path: Path, mtime_ns: int):
+    return sumolib.net.readNet(str(path))
+
+
+def _check_network(scenario: Scenario, files: str) -> None:
+    """The role vehicles' routes exist in the network, lead from edge to edge and have the
+    lanes the vehicles depart on; the start ranges fit on the learner's route."""
+    net_file = scenario.net_file
+    try:
+        net = _read_net(net_file, net_file.stat().st_mtime_ns)
+    except Exception as e:  # sumolib raises whatever its SAX parser does
+        raise InputError(f"{net_file}: not a readable SUMO network ({e})") from None
+    for spec in scenario.vehicles:
+        edges = scenario.route_edges[spec.route]
+        if not edges:
+            raise InputError(f"{files}: route {spec.route!r} of vehicle {spec.id!r} has no edges")
+        for e in edges:
+            if not net.hasEdge(e):
+                raise InputError(
+                    f"{files}: route {spec.route!r} uses edge {e!r}, which {net_file} does not have"
+                )
+        for a, b in zip(edges, edges[1:], strict=False):
+            if net.getEdge(b) not in net.getEdge(a).getOutgoing():
+                raise InputError(
+                    f"{files}: route {spec.route!r} goes from edge {a!r} to {b!r}, which are not "
+                    f"connected in {net_file}"
+                )
+        lanes = net.getEdge(edges[0]).getLaneNumber()
+        if spec.depart_lane >= lanes:
+            raise InputError(
+                f"{files}: vehicle {spec.id!r} departLane={spec.depart_lane}, but edge "
+                f"{edges[0]!r} of {net_file} has {lanes} lanes (0 to {lanes - 1})"
+            )
+    learner = scenario.learner
+    route_m = sum(net.getEdge(e).getLength() for e in scenario.route_edges[learner.route])
+    furthest = _range_param(scenario, learner, "aif.start.pos_m")[1] + max(
+        _range_param(scenario, o, "aif.start.gap_m")[1] for o in scenario.objects
+    )
+    if furthest >= route_m:
+        raise InputError(
+            f"{files}: the start ranges place vehicles up to {furthest:g} m along the learner's "
+            f"route, which is {route_m:g} m long in {net_file}"
+        )
 
 
 def _parse(path: Path) -> ElementTree.Element:

@@ -24,6 +24,18 @@ def versions() -> dict[str, str]:
     return {p: metadata.version(p) for p in _PACKAGES}
 
 
+def check_writable(folder: Path) -> None:
+    """Fail before any work starts if results cannot be written under `folder` (creating
+    nothing)."""
+    p = Path(folder).absolute()
+    while not p.exists():
+        p = p.parent
+    if not p.is_dir():
+        raise InputError(f"{folder}: cannot write results there ({p} is not a folder)")
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise InputError(f"{folder}: cannot write results there ({p} is not writable)")
+
+
 def atomic_path(path: Path):
     """A temporary name beside `path`; `commit` renames it into place (after fsync)."""
     path.parent.mkdir(parents=True, exist_ok=True)

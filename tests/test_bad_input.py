@@ -1,0 +1,174 @@
+"""The README's bad-input table, one test per row: one line on stderr naming the file, key or
+value and what was expected, exit status 2, and no output left behind."""
+
+import json
+import re
+import shutil
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from aif_sumo.cli import main
+
+from .conftest import SCENARIOS
+
+ROUTES = "single_left/single_left.rou.xml"
+
+
+def _scenarios(tmp_path, edit=None):
+    """A copy of the bundled scenarios, with `edit(text) -> text` applied to single_left's
+    route file."""
+    out = tmp_path / "scenarios"
+    shutil.copytree(SCENARIOS, out)
+    if edit:
+        path = out / ROUTES
+        path.write_text(edit(path.read_text()))
+    return out
+
+
+def _config(tmp_path, extra="", scenarios=SCENARIOS):
+    path = tmp_path / "c.toml"
+    path.write_text(
+        f"[run]\nname = 'bad'\nresults_dir = '{tmp_path / 'results'}'\n"
+        f"scenarios_dir = '{scenarios}'\n{extra}"
+    )
+    return path
+
+
+def _no_role(role):
+    return lambda text: text.replace(f'<param key="aif.role" value="{role}"/>', "")
+
+
+def _route_edges(text):
+    return text.replace('<route id="ahead" edges="road"/>', '<route id="ahead" edges="road ramp"/>')
+
+
+def _lane(text):
+    ego = 'id="ego" type="learner" route="ahead" depart="0" departLane='
+    return text.replace(ego + '"0"', ego + '"5"')
+
+
+def _far_start(text):
+    return text.replace(
+        'key="aif.start.gap_m" value="20 40"', 'key="aif.start.gap_m" value="20 4000"'
+    )
+
+
+def _results_in_a_file(tmp_path):
+    (tmp_path / "results").write_text("not a folder")
+
+
+def _truncate(text):
+    return text[: len(text) // 2]
+
+
+def _write_demos(tmp_path, table):
+    path = tmp_path / "results" / "bad" / "demos" / "demos.parquet"
+    path.parent.mkdir(parents=True)
+    pq.write_table(table, path)
+    return path
+
+
+def _truncated_demos(tmp_path):
+    path = _write_demos(tmp_path, pa.table({"scenario": ["single_left"] * 100}))
+    path.write_bytes(path.read_bytes()[:-20])
+
+
+def _foreign_demos(tmp_path):
+    _write_demos(tmp_path, pa.table({"x": [1, 2, 3]}))
+
+
+def _old_model(tmp_path):
+    path = tmp_path / "results" / "bad" / "offline" / "model_single_left.json"
+    path.parent.mkdir(parents=True)
+    path.write_text(json.dumps({"schema": "situation_model", "schema_version": 0}))
+
+
+# (stage, scenario edit, config lines, files made beforehand, what stderr must say)
+ROWS = {
+    "malformed scenario XML": (
+        "demos", _truncate, "", None, rf"{ROUTES}:\d+:\d+: malformed XML",
+    ),
+    "no learner": (
+        "demos", _no_role("learner"), "", None, r"expected one vehicle with role 'learner'",
+    ),
+    "no object": (
+        "demos", _no_role("object"), "", None, r"expected at least one vehicle with role 'object'",
+    ),
+    "unknown scenario": (
+        "demos", None, "[demos]\nscenarios = ['single_lefty']\n", None,
+        r"no scenario 'single_lefty'",
+    ),
+    "route not in the network": (
+        "demos", _route_edges, "", None,
+        r"route 'ahead' uses edge 'ramp', which .*two_lane.net.xml does not have",
+    ),
+    "lane not in the network": (
+        "demos", _lane, "", None,
+        r"vehicle 'ego' departLane=5, but edge 'road' of .*two_lane.net.xml has 2 lanes",
+    ),
+    "start beyond the route's end": (
+        "demos", _far_start, "", None,
+        r"start ranges place vehicles up to 4030 m along the learner's route, which is \d+ m",
+    ),
+    "unwritable results folder": (
+        "demos", None, "", _results_in_a_file,
+        r"results/bad: cannot write results there .* not a folder",
+    ),
+    "unknown config key": (
+        "demos", None, "[online]\nparticle = 10\n", None, r"unknown key \[online\] particle",
+    ),
+    "wrong type": (
+        "demos", None, "[online]\nparticles = 'many'\n", None,
+        r"\[online\] particles = 'many': expected int",
+    ),
+    "negative particle count": (
+        "demos", None, "[online]\nparticles = -5\n", None,
+        r"\[online\] particles = -5: expected a value in \[1, ",
+    ),
+    "rho outside [0, 1]": (
+        "demos", None, "[online]\nrho = 1.5\n", None,
+        r"\[online\] rho = 1.5: expected a value in \[0.0, 1.0\]",
+    ),
+    "zero episodes": (
+        "demos", None, "[eval]\nepisodes = 0\n", None, r"\[eval\] episodes = 0: expected a value",
+    ),
+    "missing input": (
+        "offline", None, "", None, r"demos.parquet: not found; run `aif-sumo demos` first",
+    ),
+    "truncated Parquet": (
+        "offline", None, "", _truncated_demos,
+        r"demos.parquet: not a readable Parquet file .*; rerun `aif-sumo demos`",
+    ),
+    "foreign Parquet": (
+        "offline", None, "", _foreign_demos,
+        r"demos.parquet: missing columns .*rerun `aif-sumo demos`",
+    ),
+    "model of another schema version": (
+        "online", None, "", _old_model,
+        r"model_single_left.json: situation_model schema version 0, expected 1; "
+        r"rerun `aif-sumo offline`",
+    ),
+}  # fmt: skip
+
+
+def _files(root):
+    return sorted(p.relative_to(root) for p in root.rglob("*")) if root.is_dir() else []
+
+
+@pytest.mark.parametrize("row", ROWS, ids=list(ROWS))
+def test_bad_input_is_one_line_exit_2_and_no_output(row, tmp_path, capsys):
+    stage, edit, extra, before, message = ROWS[row]
+    scenarios = _scenarios(tmp_path, edit) if edit else SCENARIOS
+    config = _config(tmp_path, extra, scenarios)
+    if before:
+        before(tmp_path)
+    existing = _files(tmp_path / "results")
+    status = main([stage, "--config", str(config), "--workers", "1"])
+    err = capsys.readouterr().err
+    assert status == 2, err
+    assert len(err.strip().splitlines()) == 1, err
+    assert err.startswith("aif-sumo: error: ") and "Traceback" not in err
+    assert re.search(message, err), err
+    assert _files(tmp_path / "results") == existing  # nothing half-written
