@@ -9,7 +9,7 @@ import time
 
 from aif_sumo import store
 from aif_sumo.config import load_config
-from aif_sumo.errors import InputError, SimulationError
+from aif_sumo.errors import InputError, SimulationError, WorkerError
 from aif_sumo.executor import Executor, default_workers
 
 
@@ -139,6 +139,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except SimulationError as e:
         print(f"aif-sumo: SUMO error: {e}", file=sys.stderr)
+        return 1
+    except WorkerError as e:
+        print(f"aif-sumo: error: {e}; run the stage again to finish it", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("aif-sumo: interrupted", file=sys.stderr)

@@ -7,3 +7,7 @@ class InputError(Exception):
 
 class SimulationError(Exception):
     """SUMO could not do what was asked (start, step, a vanished vehicle)."""
+
+
+class WorkerError(Exception):
+    """Worker processes kept dying (killed, out of memory): the stage cannot finish."""

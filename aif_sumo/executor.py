@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
-from aif_sumo.errors import InputError
+from aif_sumo.errors import InputError, WorkerError
 
 KINDS = ("local", "ray")
 
@@ -43,14 +45,36 @@ class Executor:
                 results.append(fn(*task))
                 done(results[-1])
             return results
-        results = [None] * len(tasks)
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(self.workers, mp_context=context) as pool:
-            futures = {pool.submit(fn, *task): i for i, task in enumerate(tasks)}
-            for future in as_completed(futures):
-                results[futures[future]] = future.result()
-                done(results[futures[future]])
-        return results
+        return _pool_map(fn, tasks, done, self.workers)
+
+
+DEATHS = 3  # pools broken in a row, with no task finished in between, before giving up
+
+
+def _pool_map(fn: Callable, tasks: Sequence[tuple], done: Callable, workers: int) -> list:
+    """A spawn pool over `tasks`. A worker that dies (SIGKILL, the OOM killer) breaks the
+    pool: the tasks it left unfinished run again in a new one, so a task must be safe to run
+    twice (the stages' tasks skip the episodes already on disk)."""
+    results, todo, deaths = [None] * len(tasks), set(range(len(tasks))), 0
+    context = multiprocessing.get_context("spawn")
+    while todo:
+        with ProcessPoolExecutor(workers, mp_context=context) as pool:
+            futures = {pool.submit(fn, *tasks[i]): i for i in sorted(todo)}
+            try:
+                for future in as_completed(futures):
+                    results[futures[future]] = future.result()
+                    todo.discard(futures[future])
+                    deaths = 0
+                    done(results[futures[future]])
+            except BrokenProcessPool:
+                deaths += 1
+                if deaths >= DEATHS:
+                    raise WorkerError(
+                        f"worker processes died {DEATHS} times in a row; {len(todo)} tasks left"
+                    ) from None
+                print(f"aif-sumo: a worker process died; rerunning {len(todo)} unfinished tasks",
+                      file=sys.stderr)  # fmt: skip
+    return results
 
 
 def default_workers() -> int:

@@ -426,6 +426,9 @@ class AFPAgent:
         Eq. 8 updates the last pair with nothing after it if it was the expert's, and every
         D^+ pair of the episode learns the outcome, discounted by how far back it was."""
         p = self.params
+        self.episodes += 1
+        if outcome == "error":  # SUMO's failure, not the agent's: nothing to learn
+            return
         F = 0.0 if outcome == "overtake" else 1.0
         self.terminal_free_energy = F
         if not self.frozen and self.last is not None:
@@ -434,4 +437,3 @@ class AFPAgent:
             T = len(self.records)
             for k, row, a in self.novel_pairs:
                 self.q.reinforce(row, a, (1 - F) * p.novel_gamma ** (T - 1 - k), p.novel_eta)
-        self.episodes += 1

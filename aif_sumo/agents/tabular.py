@@ -106,7 +106,7 @@ class TabularAgent:
         return compass.velocity(a, me.speed_s, p.speed_step_mps, p.lateral_mps)
 
     def finish(self, outcome: str) -> None:
-        if self.frozen or not self.log.states:
+        if self.frozen or not self.log.states or outcome == "error":  # SUMO failed: not learned
             return
         reward = TERMINAL_REWARD[outcome] - self.params.step_cost
         self._learn(self.log.states[-1], self.log.actions[-1], reward, None)

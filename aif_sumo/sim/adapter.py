@@ -89,6 +89,7 @@ class Simulation:
         )
         self._roles = {v.id: v.role for v in scenario.vehicles}
         self._dims: dict[str, tuple[float, float]] = {}
+        self._arrived: set[str] = set()  # role vehicles that reached their route's end
         self._off_road = False
         self._tmp = Path(tempfile.mkdtemp(prefix="aif_sumo_"))
         cmd = [sumo_binary(gui), "-c", str(scenario.sumocfg), "--seed", str(seed), *_SUMO_OPTIONS]
@@ -176,6 +177,7 @@ class Simulation:
                 departSpeed="0",
             )
         api.simulationStep()
+        self._arrived = set()
         present = set(api.vehicle.getIDList())
         missing = [v.id for v in starts if v.id not in present]
         if missing:
@@ -208,12 +210,24 @@ class Simulation:
     def step(self) -> None:
         try:
             self.api.simulationStep()
+            self._arrived.update(self.api.simulation.getArrivedIDList())
         except Exception as e:  # libsumo.TraCIException | traci.TraCIException
             raise SimulationError(f"{self.scenario.name}: SUMO step failed ({e})") from None
 
     def states(self) -> dict[str, VehicleState]:
-        """Road-frame state of every role vehicle still in the simulation."""
-        return {vid: self._state(vid) for vid in self.api.vehicle.getIDList() if vid in self._roles}
+        """Road-frame state of every role vehicle still in the simulation; one that left it
+        other than by reaching its route's end (removed, teleported away) is an error."""
+        states = {
+            vid: self._state(vid) for vid in self.api.vehicle.getIDList() if vid in self._roles
+        }
+        if len(states) < len(self._roles):
+            vanished = set(self._roles) - set(states) - self._arrived
+            if vanished:
+                raise SimulationError(
+                    f"{self.scenario.name}: vehicle {', '.join(sorted(vanished))} left the "
+                    f"simulation at {self.time_s:g} s before the end of its route"
+                )
+        return states
 
     def _state(self, vid: str) -> VehicleState:
         vehicle = self.api.vehicle

@@ -25,19 +25,19 @@ from aif_sumo.agents import sumo_driver
 from aif_sumo.agents.afp import AFPAgent, AFPModel
 from aif_sumo.config import Config
 from aif_sumo.executor import IN_PROCESS, Executor
-from aif_sumo.rollout import Episode, run_episode
+from aif_sumo.rollout import OUTCOMES, Episode, run_episode
 from aif_sumo.scenario import Scenario, find_scenario
 from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
 from aif_sumo.sim import Simulation, collision
 from aif_sumo.stages import baselines, online
 from aif_sumo.stats import wilson
 
-OUTCOMES = ("overtake", "collision", "off_road", "timeout")
 SUMMARY_KEYS = ["method", "scenario", "outcome"]
 EPISODE_SCHEMA = pa.schema([
     ("method", pa.string()), ("scenario", pa.string()), ("seed", pa.int64()),
     ("outcome", pa.string()), ("steps", pa.int64()), ("time_to_overtake_s", pa.float64()),
     ("min_gap_m", pa.float64()), ("actions", pa.int64()), ("collision_type", pa.string()),
+    ("error", pa.string()),
 ])  # fmt: skip
 
 
@@ -92,8 +92,13 @@ def _part(parts, method: str, scenario: str, seed: int) -> Path:
 
 
 def _run_chunk(config: Config, parts: str, method: str, scenario_name: str, seeds, meta) -> int:
-    """Run and write the test episodes `seeds` of one method in one scenario (in a worker)."""
+    """Run and write the test episodes `seeds` of one method in one scenario (in a worker),
+    but for those already on disk (a chunk run again after its worker died); returns how
+    many it ran."""
     scenario = find_scenario(config.run.scenarios_dir, scenario_name)
+    seeds = [k for k in seeds if not _part(parts, method, scenario_name, k).is_file()]
+    if not seeds:
+        return 0
     agent = _driver(config, method, len(scenario.objects), meta["inputs"])
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in seeds:
@@ -161,6 +166,7 @@ def _episode(config: Config, sim: Simulation, method: str, agent, seed: int) -> 
         "min_gap_m": min_gap(result, scenario),
         "actions": actions,
         "collision_type": result.collisions[0].kind if result.collisions else None,
+        "error": result.error,
     }
 
 

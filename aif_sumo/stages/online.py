@@ -158,7 +158,8 @@ def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Ta
                 row[f"{names[vid]}_{f}"] = getattr(v, f)
         rows.append(row)
     F = [r.free_energy for r in agent.records if r.free_energy is not None]
-    F.append(agent.terminal_free_energy)
+    if agent.terminal_free_energy is not None:
+        F.append(agent.terminal_free_energy)
     explored = [r.mode == "explore" for r in agent.records]
     summary = {
         **key,
@@ -166,7 +167,7 @@ def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Ta
         "steps": len(result.steps),
         "actions": sum(r.mode != "start" for r in agent.records),
         "exploration_share": float(np.mean(explored)) if explored else 0.0,
-        "mean_free_energy": float(np.mean(F)),
+        "mean_free_energy": float(np.mean(F)) if F else None,
         "duration_s": result.duration_s,
     }
     return pa.Table.from_pylist(rows, schema=_steps_schema()), pa.Table.from_pylist([summary])

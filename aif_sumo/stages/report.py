@@ -12,7 +12,7 @@ from pathlib import Path
 
 from aif_sumo import store
 from aif_sumo.config import Config
-from aif_sumo.stages.evaluate import OUTCOMES
+from aif_sumo.rollout import OUTCOMES
 
 # Table 1 of the paper: overtake % per row (its collision % is 100 minus it)
 PAPER = {

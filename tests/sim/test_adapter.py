@@ -152,3 +152,25 @@ def test_an_episode_does_not_depend_on_the_episodes_before_it():
         for k in range(1, 519, 2):
             expert(sim, k)
         assert trace(expert(sim, 519)) == fresh
+
+
+def test_a_vehicle_vanishing_mid_episode_is_an_error_episode_and_the_next_one_runs():
+    scenario = find_scenario(SCENARIOS, "single_left")
+    start = scenario.sample_start(episode_rng(0, scenario.name, 1), "expert")
+    with Simulation(scenario) as sim:
+        clean = run_episode(sim, start)
+        steps = 0
+
+        def vanish(states):  # SUMO loses the object on the fourth step
+            nonlocal steps
+            steps += 1
+            if steps == 4:
+                sim.api.vehicle.remove("obj0")
+            me = states[scenario.learner.id]
+            return me.speed_s, 0.0
+
+        broken = run_episode(sim, scenario.sample_start(episode_rng(0, scenario.name, 1)), vanish)
+        assert broken.outcome == "error" and len(broken.steps) == 4
+        assert "obj0 left the simulation at" in broken.error
+        after = run_episode(sim, start)  # the same SUMO goes on as if nothing had happened
+    assert after.outcome == clean.outcome == "overtake" and after.steps == clean.steps
