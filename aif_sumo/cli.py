@@ -7,7 +7,7 @@ import json
 import sys
 import time
 
-from aif_sumo import store
+from aif_sumo import manifest, store
 from aif_sumo.config import load_config
 from aif_sumo.errors import InputError, SimulationError, WorkerError
 from aif_sumo.executor import Executor, default_workers
@@ -129,9 +129,13 @@ def main(argv: list[str] | None = None) -> int:
         config = load_config(args.config)
         store.check_writable(config.run_dir)
         executor = Executor(args.executor, args.workers, args.address)
+        if manifest.up_to_date(config, args.stage):
+            print(f"{args.stage}: up to date ({manifest.path(config, args.stage)}); nothing to do")
+            return 0
         start = time.perf_counter()
         status = STAGES[args.stage](config, executor)
         if status == 0:
+            manifest.record(config, args.stage)
             _record_time(config, args.stage, time.perf_counter() - start, executor)
         return status
     except InputError as e:

@@ -9,14 +9,17 @@ order.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
+from aif_sumo import interrupts
 from aif_sumo.errors import InputError, WorkerError
 
 KINDS = ("local", "ray")
@@ -58,7 +61,8 @@ def _pool_map(fn: Callable, tasks: Sequence[tuple], done: Callable, workers: int
     results, todo, deaths = [None] * len(tasks), set(range(len(tasks))), 0
     context = multiprocessing.get_context("spawn")
     while todo:
-        with ProcessPoolExecutor(workers, mp_context=context) as pool:
+        pool = ProcessPoolExecutor(workers, mp_context=context, initializer=interrupts.worker_init)
+        with pool:
             futures = {pool.submit(fn, *tasks[i]): i for i in sorted(todo)}
             try:
                 for future in as_completed(futures):
@@ -66,6 +70,14 @@ def _pool_map(fn: Callable, tasks: Sequence[tuple], done: Callable, workers: int
                     todo.discard(futures[future])
                     deaths = 0
                     done(results[futures[future]])
+            except KeyboardInterrupt:
+                # Ctrl-C reached this process (and maybe not the workers): each worker ends
+                # its episode, writes it and stops; queued tasks never start
+                for process in list(pool._processes.values()):
+                    with contextlib.suppress(OSError):
+                        os.kill(process.pid, signal.SIGINT)
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
             except BrokenProcessPool:
                 deaths += 1
                 if deaths >= DEATHS:

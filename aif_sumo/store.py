@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import json
 import os
+import shutil
 import tempfile
 from importlib import metadata
 from pathlib import Path
@@ -36,6 +37,17 @@ def check_writable(folder: Path) -> None:
         raise InputError(f"{folder}: cannot write results there ({p} is not writable)")
 
 
+def work_folder(out: Path, fingerprint: str) -> Path:
+    """`out/.parts-<fingerprint>`: a stage's finished work for these inputs, kept across
+    interruptions; the work folders of other inputs are stale and go."""
+    folder = out / f".parts-{fingerprint}"
+    for stale in out.glob(".parts-*"):
+        if stale != folder:
+            shutil.rmtree(stale)
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
 def atomic_path(path: Path):
     """A temporary name beside `path`; `commit` renames it into place (after fsync)."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -53,9 +65,14 @@ def commit(tmp: Path, path: Path, durable: bool = True) -> None:
 
 def write_text(path: Path, text: str) -> None:
     """Write `text` to `path` atomically."""
+    write_bytes(path, text.encode())
+
+
+def write_bytes(path: Path, data: bytes) -> None:
+    """Write `data` to `path` atomically."""
     tmp = atomic_path(path)
     try:
-        tmp.write_text(text)
+        tmp.write_bytes(data)
         commit(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

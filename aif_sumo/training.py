@@ -1,13 +1,17 @@
 """The paper's training protocol, shared by every learner: `start_positions` start states,
-cycling over the training scenarios (training seeds only), each tried `attempts` times."""
+cycling over the training scenarios (training seeds only), each tried `attempts` times;
+a learner stopped halfway resumes from its checkpoint with the same rows."""
 
 from __future__ import annotations
 
+import pickle
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 from tqdm import tqdm
 
+from aif_sumo import interrupts, store
 from aif_sumo.config import Config
 from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.scenario import Scenario, VehicleStart, find_scenario
@@ -53,6 +57,28 @@ class TrainingEpisode:
         }
 
 
+CHECKPOINT_EVERY = 100  # episodes: the most a killed learner has to run again
+
+
+class Checkpoint:
+    """A learner between episodes, pickled whole (its tables, experience and generators),
+    with the protocol episode it goes on from: a work file in its stage's hidden parts
+    folder, gone when the stage finishes. Never a result: learned models are JSON."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+
+    def load(self):
+        """(agent, next episode), or None when there is no checkpoint."""
+        try:
+            return pickle.loads(self.path.read_bytes())
+        except FileNotFoundError:
+            return None
+
+    def save(self, agent, next_episode: int) -> None:
+        store.write_bytes(self.path, pickle.dumps((agent, next_episode)))
+
+
 def train(
     config: Config,
     n_objects: int,
@@ -61,23 +87,37 @@ def train(
     prepare: Callable[[TrainingEpisode], None] | None = None,
     desc: str = "",
     bar_position: int = 0,
+    checkpoint: Checkpoint | None = None,
+    first: int = 0,
 ) -> Iterator[tuple[TrainingEpisode, Episode]]:
     """Run `agent` (begin, act, finish) on its share of the protocol, the episodes of the
     training scenarios with `n_objects` objects, in protocol order; yields each episode once
     the agent has finished it. `stream` names the episodes' generators; `prepare` is called
-    before each episode begins; `desc` and `bar_position` place its progress bar."""
+    before each episode begins; `desc` and `bar_position` place its progress bar.
+
+    Resuming: episodes numbered below `first` are skipped (the checkpoint's agent has them).
+    Once the caller has written each episode, `checkpoint` is saved every `CHECKPOINT_EVERY`
+    episodes, and at once after Ctrl-C, which then stops the training (KeyboardInterrupt)."""
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     c = config.online
     share = sum(len(s.objects) == n_objects for s in scenarios) / len(scenarios)
-    with tqdm(total=round(c.start_positions * c.attempts * share), desc=desc or stream,
-              unit="episode", position=bar_position) as bar:  # fmt: skip
+    done = 0
+    with interrupts.deferred(), tqdm(total=round(c.start_positions * c.attempts * share),
+              desc=desc or stream, unit="episode", position=bar_position) as bar:  # fmt: skip
         for position, scenario, seed, start in start_positions(config, scenarios):
             if len(scenario.objects) != n_objects:
                 continue
+            if (position + 1) * c.attempts <= first:  # trained on before the checkpoint
+                bar.update(c.attempts)
+                continue
+            interrupts.check()
             with Simulation(scenario, seed=config.run.seed) as sim:
                 for attempt in range(c.attempts):
                     ep = TrainingEpisode(position * c.attempts + attempt, position, attempt,
                                          scenario, seed)  # fmt: skip
+                    if ep.episode < first:
+                        bar.update()
+                        continue
                     if prepare is not None:
                         prepare(ep)
                     rng = derive_rng(config.run.seed, stream, scenario.name, seed, attempt)
@@ -86,3 +126,9 @@ def train(
                     agent.finish(result.outcome)
                     yield ep, result
                     bar.update()
+                    done += 1
+                    if checkpoint and (interrupts.requested() or done % CHECKPOINT_EVERY == 0):
+                        checkpoint.save(agent, ep.episode + 1)
+                    interrupts.check()
+        if checkpoint and done:  # trained to the end: a rerun only does what follows
+            checkpoint.save(agent, c.start_positions * c.attempts)

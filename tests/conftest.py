@@ -10,3 +10,15 @@ DATA = Path(__file__).resolve().parent / "data"
 @pytest.fixture
 def scenarios_dir() -> Path:
     return SCENARIOS
+
+
+def smoke_config_file(folder: Path, results: Path, extra: str = "") -> Path:
+    """pipelines/smoke.toml writing under `results`, with `extra` TOML lines appended."""
+    text = (
+        (ROOT / "pipelines" / "smoke.toml")
+        .read_text()
+        .replace("[run]\n", f"[run]\nresults_dir = '{results}'\nscenarios_dir = '{SCENARIOS}'\n", 1)
+    )
+    path = folder / "smoke.toml"
+    path.write_text(text + extra)
+    return path

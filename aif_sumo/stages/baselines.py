@@ -13,12 +13,13 @@ from __future__ import annotations
 import itertools
 import shutil
 from dataclasses import dataclass
+from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import store, training
+from aif_sumo import manifest, store, training
 from aif_sumo.agents import compass, qlearning, sumo_driver
 from aif_sumo.agents.irl import MaxEntIRL
 from aif_sumo.agents.qlearning import QLearning
@@ -66,19 +67,24 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
     counts = sorted({len(s.objects) for s in scenarios})
     methods = config.baselines.methods
     for method in methods:
-        shutil.rmtree(out / method / ".parts", ignore_errors=True)
-        (out / method / ".parts").mkdir(parents=True)
+        _parts(config, method)
     tasks = [(config, m, n, i) for i, (m, n) in enumerate((m, n) for m in methods for n in counts)]
     executor.map(_train, tasks)
     shares = {}
     for method in methods:
-        parts = out / method / ".parts"
+        parts = _parts(config, method)
         episodes = pq.read_table(sorted(parts.glob("episode-*.parquet")))
         store.write_table(out / method / "episodes.parquet", episodes, _meta(config, method))
         shutil.rmtree(parts)
         outcomes = episodes.column("outcome").to_pylist()
         shares[method] = outcomes.count("overtake") / len(outcomes)
     return BaselinesSummary(shares, str(out))
+
+
+def _parts(config: Config, method: str) -> Path:
+    """`method`'s work folder for this config: finished episodes and checkpoints."""
+    fingerprint = manifest.fingerprint(config, "baselines")
+    return store.work_folder(config.run_dir / "baselines" / method, fingerprint)
 
 
 def _meta(config: Config, method: str) -> dict:
@@ -96,20 +102,24 @@ def _train(config: Config, method: str, n_objects: int, bar_position: int = 0) -
     numbers and ε stay those of the whole protocol) and save it."""
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     mine = [s for s in scenarios if len(s.objects) == n_objects]
-    agent = METHODS[method](n_objects, params(config))
-    if method == "irl":
-        _demonstrate(config, mine, agent)
-    parts = config.run_dir / "baselines" / method / ".parts"
+    parts = _parts(config, method)
     c, b, meta = config.online, config.baselines, _meta(config, method)
     total = c.start_positions * c.attempts
     name = DIFFICULTY[n_objects]
+    checkpoint = training.Checkpoint(parts / f"agent-{name}.pickle")
+    agent, first = checkpoint.load() or (None, 0)
+    if agent is None:
+        agent = METHODS[method](n_objects, params(config))
+        if method == "irl":
+            _demonstrate(config, mine, agent)
 
     def prepare(ep: training.TrainingEpisode) -> None:  # ε by the protocol's episode number
         agent.epsilon = qlearning.epsilon(ep.episode, total, b.explore_share, b.epsilon_min)
 
     for ep, result in training.train(
-        config, n_objects, method, agent, prepare, f"{method} {name}", bar_position
-    ):
+        config, n_objects, method, agent, prepare, f"{method} {name}", bar_position,
+        checkpoint, first,
+    ):  # fmt: skip
         row = {
             "method": method,
             **ep.key(agent=name),

@@ -4,13 +4,16 @@ outcomes.parquet (per demonstration)."""
 from __future__ import annotations
 
 import dataclasses
+import shutil
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import expert, store
+from aif_sumo import expert, interrupts, manifest, store
 from aif_sumo.config import Config
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.scenario import find_scenario
@@ -45,32 +48,41 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> DemosSummary:
     out = config.run_dir / "demos"
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.demos.scenarios]
     n = config.demos.per_scenario
-    with tqdm(total=n * len(scenarios), desc="demos", unit="demo") as bar:
-        results = executor.map(
-            _demonstrate, [(config, s.name) for s in scenarios], done=lambda r: bar.update(n)
-        )
-    rows = [row for r, _ in results for row in r]
-    outcomes = [o for _, os in results for o in os]
     meta = {"stage": "demos", "seed": config.run.seed, "config": config.path,
             "config_hash": config.section_hash("run", "sensor", "demos")}  # fmt: skip
-    store.write_table(out / "demos.parquet", pa.Table.from_pylist(rows, DEMO_SCHEMA), meta)
-    store.write_table(
-        out / "outcomes.parquet", pa.Table.from_pylist(outcomes, OUTCOME_SCHEMA), meta
-    )
-    overtakes = sum(o["outcome"] == "overtake" for o in outcomes)
-    return DemosSummary(len(outcomes), overtakes, str(out))
+    parts = store.work_folder(out, manifest.fingerprint(config, "demos"))
+    with tqdm(total=n * len(scenarios), desc="demos", unit="demo") as bar:
+        executor.map(
+            _demonstrate, [(config, s.name, str(parts), meta) for s in scenarios],
+            done=lambda _: bar.update(n),
+        )  # fmt: skip
+    done = [_part(parts, s.name, demo) for s in scenarios for demo in range(n)]
+    store.gather([p.with_suffix(".steps.parquet") for p in done], out / "demos.parquet",
+                 DEMO_SCHEMA, meta)  # fmt: skip
+    store.gather(done, out / "outcomes.parquet", OUTCOME_SCHEMA, meta)
+    shutil.rmtree(parts)
+    outcomes = pq.read_table(out / "outcomes.parquet", columns=["outcome"]).column(0).to_pylist()
+    return DemosSummary(len(outcomes), outcomes.count("overtake"), str(out))
 
 
-def _demonstrate(config: Config, name: str) -> tuple[list[dict], list[dict]]:
-    """(step rows, outcome rows) of one scenario's demonstrations."""
+def _part(parts: Path, scenario: str, demo: int) -> Path:
+    """A finished demonstration's outcome row; its step rows are beside it (`.steps`)."""
+    return parts / f"{scenario}-{demo:05d}.parquet"
+
+
+def _demonstrate(config: Config, name: str, parts: str, meta: dict) -> None:
+    """Write one scenario's demonstrations, but for those already on disk."""
     scenario = find_scenario(config.run.scenarios_dir, name)
     R_std = np.sqrt(np.asarray(config.sensor.R_m2))
-    rows, outcomes = [], []
     with Simulation(scenario, seed=config.run.seed) as sim:
         for demo, seed in enumerate(episode_seeds("train", config.demos.per_scenario)):
+            part = _part(Path(parts), name, demo)
+            if part.is_file():
+                continue
             rng = episode_rng(config.run.seed, scenario.name, seed)
             episode = expert.demonstrate(sim, rng)
             key = {"scenario": scenario.name, "demo": demo, "seed": seed}
+            rows = []
             for step, (time_s, states) in enumerate(episode.steps):
                 for v in states.values():
                     z_s, z_d = np.array([v.s, v.d]) + R_std * rng.standard_normal(2)
@@ -79,6 +91,11 @@ def _demonstrate(config: Config, name: str) -> tuple[list[dict], list[dict]]:
                         **key, **dataclasses.asdict(v), "step": step, "time_s": time_s,
                         "vehicle": v.id, "role": role, "z_s": z_s, "z_d": z_d,
                     })  # fmt: skip
-            outcomes.append({**key, "outcome": episode.outcome, "steps": len(episode.steps),
-                             "duration_s": episode.duration_s})  # fmt: skip
-    return rows, outcomes
+            outcome = {**key, "outcome": episode.outcome, "steps": len(episode.steps),
+                       "duration_s": episode.duration_s}  # fmt: skip
+            steps = pa.Table.from_pylist(rows, DEMO_SCHEMA)
+            store.write_table(part.with_suffix(".steps.parquet"), steps, meta, durable=False)
+            # the outcome last: it marks the demonstration as done
+            store.write_table(part, pa.Table.from_pylist([outcome], OUTCOME_SCHEMA), meta,
+                              durable=False)  # fmt: skip
+            interrupts.check()

@@ -20,7 +20,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import store
+from aif_sumo import interrupts, store
 from aif_sumo.agents import sumo_driver
 from aif_sumo.agents.afp import AFPAgent, AFPModel
 from aif_sumo.config import Config
@@ -59,14 +59,7 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
     fingerprint = _fingerprint(config, inputs)
     meta = {"stage": "eval", "seed": config.run.seed, "config": config.path,
             "config_hash": config.section_hash("run", "eval"), "inputs": fingerprint}  # fmt: skip
-    if store.read_meta(out / "summary.parquet").get("inputs") == fingerprint:  # up to date
-        rows = pq.read_metadata(out / "episodes.parquet").num_rows
-        return EvalSummary(rows, pq.read_table(out / "summary.parquet"), str(out))
-    parts = out / f".parts-{fingerprint}"  # finished episodes of this config and these models
-    for stale in out.glob(".parts-*"):
-        if stale != parts:
-            shutil.rmtree(stale)
-    parts.mkdir(parents=True, exist_ok=True)
+    parts = store.work_folder(out, fingerprint)  # finished episodes of these inputs
     seeds = episode_seeds("test", e.episodes)
     wanted = [(m, s.name, k) for m in e.methods for s in scenarios for k in seeds]
     todo = [w for w in wanted if not _part(parts, *w).is_file()]
@@ -105,6 +98,7 @@ def _run_chunk(config: Config, parts: str, method: str, scenario_name: str, seed
             row = _episode(config, sim, method, agent, seed)
             table = pa.Table.from_pylist([row], EPISODE_SCHEMA)
             store.write_table(_part(parts, method, scenario_name, seed), table, meta, durable=False)
+            interrupts.check()
     return len(seeds)
 
 

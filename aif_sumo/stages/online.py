@@ -3,7 +3,8 @@
 One agent per object count (Table 1's difficulty I and II), each starting from the offline
 model of its object count. Training visits `start_positions` start states, cycling over the
 training scenarios (training seeds only), and tries each `attempts` times. Every episode's
-rows go to disk as it ends (`online/.parts/`), and are gathered into `steps.parquet` and
+rows go to disk as it ends (`online/.parts-<inputs>/`, with the agents' checkpoints: a
+stopped stage resumes there), and are gathered into `steps.parquet` and
 `episodes.parquet` when the stage finishes. Then incremental learning turns the novel
 situations into new configurations, and the learned models are saved as
 `online/afp_single.json` / `afp_multi.json` (`AFPModel.load`), with the figures.
@@ -20,7 +21,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from aif_sumo import store, training
+from aif_sumo import manifest, store, training
 from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
 from aif_sumo.agents.incremental import incremental_learning
 from aif_sumo.config import Config
@@ -79,9 +80,7 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
                 f"{s.sumocfg}: {len(s.objects)} objects, but no offline model was "
                 f"learned for that many (have: {sorted(models)})"
             )
-    parts = out / ".parts"
-    shutil.rmtree(parts, ignore_errors=True)
-    parts.mkdir(parents=True)
+    parts = _parts(config)
     counts = sorted({len(s.objects) for s in scenarios})
     tasks = [(config, n, str(parts), i) for i, n in enumerate(counts)]
     learned = dict(zip([DIFFICULTY[n] for n in counts], executor.map(_train, tasks), strict=True))
@@ -99,6 +98,12 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
     return OnlineSummary(len(df), float((df.outcome == "overtake").mean()), learned, str(out))
 
 
+def _parts(config: Config) -> Path:
+    """The work folder of this config's training: finished episodes and checkpoints, kept
+    when the stage is stopped (a run with other inputs clears it)."""
+    return store.work_folder(config.run_dir / "online", manifest.fingerprint(config, "online"))
+
+
 def _meta(config: Config) -> dict:
     return {
         "stage": "online",
@@ -114,12 +119,16 @@ def _train(config: Config, n_objects: int, parts: str, bar_position: int = 0) ->
     and its Fig. 4 are written under online/."""
     out = config.run_dir / "online"
     params = agent_params(config, n_objects)
-    situation = offline_models(config)[n_objects]
-    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     meta, name = _meta(config), DIFFICULTY[n_objects]
+    checkpoint = training.Checkpoint(Path(parts) / f"agent-{name}.pickle")
+    agent, first = checkpoint.load() or (None, 0)
+    if agent is None:
+        situation = offline_models(config)[n_objects]
+        agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     for ep, result in training.train(
-        config, n_objects, "online", agent, desc=f"online {name}", bar_position=bar_position
-    ):
+        config, n_objects, "online", agent, desc=f"online {name}", bar_position=bar_position,
+        checkpoint=checkpoint, first=first,
+    ):  # fmt: skip
         steps, summary = _rows(ep.key(agent=name), result, agent, ep.scenario)
         store.write_table(
             Path(parts) / f"steps-{ep.episode:07d}.parquet", steps, meta, durable=False

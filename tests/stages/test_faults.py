@@ -10,9 +10,12 @@ import time
 from pathlib import Path
 
 import pyarrow.parquet as pq
+import pytest
 
-from ..conftest import ROOT, SCENARIOS
-from .test_pipeline import pipeline  # noqa: F401  (the fixture)
+from aif_sumo import expert, training
+from aif_sumo.cli import main
+
+from ..conftest import ROOT, smoke_config_file
 
 
 def _workers(pid: int) -> list[int]:
@@ -24,23 +27,14 @@ def _workers(pid: int) -> list[int]:
     ]  # fmt: skip
 
 
-def _config_file(tmp_path, results) -> Path:
-    text = (ROOT / "pipelines" / "smoke.toml").read_text().replace(
-        "[run]\n", f"[run]\nresults_dir = '{results}'\nscenarios_dir = '{SCENARIOS}'\n", 1
-    )
-    path = tmp_path / "smoke.toml"
-    path.write_text(text)
-    return path
-
-
-def test_a_worker_killed_mid_eval_has_its_episodes_rerun(pipeline, tmp_path):  # noqa: F811
+def test_a_worker_killed_mid_eval_has_its_episodes_rerun(pipeline, tmp_path):
     results = tmp_path / "results"
     shutil.copytree(pipeline.run_dir, results / pipeline.run.name)
     out = results / pipeline.run.name / "eval"
     expected = pq.read_table(out / "episodes.parquet")
     for f in ("episodes.parquet", "summary.parquet"):
         (out / f).unlink()
-    config = _config_file(tmp_path, results)
+    config = smoke_config_file(tmp_path, results)
     cmd = [sys.executable, "-m", "aif_sumo.cli", "eval", "--config", str(config), "--workers", "2"]
     run = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     killed = None
@@ -58,3 +52,61 @@ def test_a_worker_killed_mid_eval_has_its_episodes_rerun(pipeline, tmp_path):  #
     assert "a worker process died; rerunning" in stderr
     after = pq.read_table(out / "episodes.parquet")
     assert after.equals(expected)  # every episode exactly once, the same rows
+
+
+def _interrupt_after(monkeypatch, module, name, n):
+    """Ctrl-C (a real SIGINT to this process) during the `n`-th call of `module.name`."""
+    real, calls = getattr(module, name), []
+
+    def interrupting(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == n:
+            os.kill(os.getpid(), signal.SIGINT)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(module, name, interrupting)
+    return calls
+
+
+# (stage, its outputs, where its episodes run, how many are left after Ctrl-C in the 5th:
+# the learners finish it and resume after it; a demonstration stops in it)
+INTERRUPTED = [
+    ("online", ["episodes.parquet", "steps.parquet"], (training, "run_episode"), 24 - 5),
+    ("baselines", ["qlearning/episodes.parquet", "irl/episodes.parquet",
+                   "self_learning/episodes.parquet"], (training, "run_episode"), 72 - 5),
+    ("demos", ["demos.parquet", "outcomes.parquet"], (expert, "run_episode"), 10 - 4),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "stage, outputs, patch, left", INTERRUPTED, ids=[r[0] for r in INTERRUPTED]
+)
+def test_an_interrupted_stage_run_again_finishes_with_every_episode_once(
+    pipeline,
+    tmp_path,
+    monkeypatch,
+    stage,
+    outputs,
+    patch,
+    left,
+):
+    results = tmp_path / "results"
+    shutil.copytree(pipeline.run_dir, results / pipeline.run.name)
+    out = results / pipeline.run.name / stage
+    expected = {f: pq.read_table(out / f) for f in outputs}
+    for f in outputs:
+        (out / f).unlink()
+    config = str(smoke_config_file(tmp_path, results))
+    with monkeypatch.context() as m:
+        calls = _interrupt_after(m, *patch, 5)
+        assert main([stage, "--config", config, "--workers", "1"]) == 130
+    assert len(calls) == 5  # it stopped after the episode under way
+    assert not any((out / f).exists() for f in outputs)
+    assert list(out.rglob(".parts-*/*.parquet"))  # the finished episodes are kept
+    with monkeypatch.context() as m:
+        calls = _interrupt_after(m, *patch, 0)  # counting only
+        assert main([stage, "--config", config, "--workers", "1"]) == 0
+    assert len(calls) == left  # only what was missing
+    for f in outputs:  # every episode exactly once, the rows of an uninterrupted run
+        assert pq.read_table(out / f).equals(expected[f]), f
+    assert not list(out.rglob(".parts-*"))

@@ -6,18 +6,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from aif_sumo.executor import Executor
-from aif_sumo.stages import baselines, demos, evaluate, offline, online, report
+from aif_sumo.stages import evaluate, report
 from aif_sumo.stages.evaluate import OUTCOMES
-
-from .test_offline import _config
-
-
-@pytest.fixture(scope="module")
-def pipeline(tmp_path_factory):
-    config = _config(tmp_path_factory.mktemp("pipeline"))
-    for stage in (demos, offline, online, baselines, evaluate, report):
-        stage.run(config)
-    return config
 
 
 def test_the_report_names_every_method_and_scenario(pipeline):
@@ -69,12 +59,6 @@ def _counting(monkeypatch, stop_after=None):
 
     monkeypatch.setattr(evaluate, "_episode", counted)
     return calls
-
-
-def test_an_up_to_date_eval_runs_nothing(pipeline, monkeypatch):
-    calls = _counting(monkeypatch)
-    evaluate.run(pipeline)
-    assert calls == []
 
 
 def test_an_interrupted_eval_run_again_finishes_only_what_is_missing(pipeline, monkeypatch):

@@ -1,0 +1,14 @@
+import pytest
+
+from aif_sumo.stages import baselines, demos, evaluate, offline, online, report
+
+from .test_offline import _config
+
+
+@pytest.fixture(scope="module")
+def pipeline(tmp_path_factory):
+    """The smoke pipeline run end to end by the library (no manifests), once per module."""
+    config = _config(tmp_path_factory.mktemp("pipeline"))
+    for stage in (demos, offline, online, baselines, evaluate, report):
+        stage.run(config)
+    return config
