@@ -6,7 +6,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from aif_sumo.executor import Executor
-from aif_sumo.stages import evaluate, report
+from aif_sumo.stages import baselines, demos, evaluate, offline, online, report
 from aif_sumo.stages.evaluate import OUTCOMES
 
 
@@ -78,27 +78,31 @@ def test_an_interrupted_eval_run_again_finishes_only_what_is_missing(pipeline, m
     assert not list(out.glob(".parts-*"))
 
 
-def test_eval_gives_the_same_rows_with_two_workers(pipeline, tmp_path):
-    config = dataclasses.replace(pipeline, eval=dataclasses.replace(pipeline.eval, episodes=2,
-                                 methods=("afp", "qlearning", "sumo")))  # fmt: skip
-    out = config.run_dir / "eval"
-    evaluate.run(config)
-    one = pq.read_table(out / "episodes.parquet")
-    (out / "summary.parquet").unlink()
-    evaluate.run(config, Executor(workers=2))
-    two = pq.read_table(out / "episodes.parquet")
-    assert one.num_rows == 3 * 2 * len(config.eval.scenarios)
-    assert two.equals(one)
+def _rows(config) -> dict:
+    """Every Parquet output of the run, by path under the run folder."""
+    return {
+        str(p.relative_to(config.run_dir)): pq.read_table(p)
+        for p in sorted(config.run_dir.rglob("*.parquet"))
+    }
 
 
-@pytest.mark.slow
-def test_eval_gives_the_same_rows_on_ray(pipeline):
-    pytest.importorskip("ray", reason="the optional extra aif_sumo[ray] is not installed")
-    config = dataclasses.replace(pipeline, eval=dataclasses.replace(pipeline.eval, episodes=2,
-                                 methods=("afp", "sumo")))  # fmt: skip
-    out = config.run_dir / "eval"
-    evaluate.run(config)
-    here = pq.read_table(out / "episodes.parquet")
-    (out / "summary.parquet").unlink()
-    evaluate.run(config, Executor("ray"))
-    assert pq.read_table(out / "episodes.parquet").equals(here)
+EXECUTORS = [
+    pytest.param(Executor(workers=2), id="2 workers"),
+    pytest.param(Executor("ray"), id="ray", marks=pytest.mark.slow),
+]
+
+
+@pytest.mark.parametrize("executor", EXECUTORS)
+def test_the_same_seed_gives_the_same_rows_whatever_runs_the_tasks(pipeline, tmp_path, executor):
+    if executor.kind == "ray":
+        pytest.importorskip("ray", reason="the optional extra aif_sumo[ray] is not installed")
+    config = dataclasses.replace(pipeline, run=dataclasses.replace(pipeline.run,
+                                 results_dir=str(tmp_path)))  # fmt: skip
+    demos.run(config, executor)
+    offline.run(config)  # one process: nothing to share out
+    for stage in (online, baselines, evaluate):
+        stage.run(config, executor)
+    here, there = _rows(pipeline), _rows(config)
+    assert sorted(there) == sorted(here) and len(here) >= 13
+    for path, table in here.items():  # the fixture ran every task in its own process
+        assert there[path].equals(table), path
