@@ -52,4 +52,5 @@ def _mahalanobis2(Z, dims, mean, cov_inv):
 def alpha(cos: float, typical: float) -> float:
     """α in [0, 1] for the particle of highest weight, from its Eq. 5 similarity and the
     typicality of the observation under its configuration."""
+    cos = min(max(cos, -1.0), 1.0)  # rounding can put a cosine a hair outside [-1, 1]
     return float(0.5 * (1 + cos) * typical)

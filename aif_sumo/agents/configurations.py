@@ -36,7 +36,7 @@ def transition_matrix(counts: np.ndarray) -> np.ndarray:
     """The TM from transition counts (M, M); a configuration never left stays where it is,
     so every row is a distribution."""
     totals = counts.sum(axis=1, keepdims=True)
-    return np.where(totals > 0, counts / np.maximum(totals, 1), np.eye(len(counts)))
+    return np.where(totals > 0, counts / np.where(totals > 0, totals, 1), np.eye(len(counts)))
 
 
 class ConfigurationSet:

@@ -85,7 +85,7 @@ def _filter_step(m, x, u, TM_cumulative, object_velocity, own, dt_s, obs, z, z_t
     # the π message in observation space: the particles' mean, their spread plus S
     pi_mean = hx.sum(axis=0) / N
     spread = hx - pi_mean
-    pi_cov = S + spread.T @ spread / (N - 1)
+    pi_cov = S + spread.T @ spread / max(N - 1, 1)  # one particle: no spread
     # systematic resampling, then each survivor corrected with the shared Kalman gain
     w = np.exp(log_w - log_w.max())
     cumulative = np.cumsum(w / w.sum())
