@@ -65,8 +65,7 @@ def main() -> None:
         parts = ", ".join(f"{k} {v['seconds']:.0f} s" for k, v in stages.items())
         print(f"(e) the paper protocol, last make run: {total / 60:.1f} min ({parts})")
     out = Path("results") / "bench.json"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
+    store.write_text(out, json.dumps(results, indent=2) + "\n")
     print(f"written to {out}")
 
 
