@@ -110,3 +110,37 @@ def test_an_interrupted_stage_run_again_finishes_with_every_episode_once(
     for f in outputs:  # every episode exactly once, the rows of an uninterrupted run
         assert pq.read_table(out / f).equals(expected[f]), f
     assert not list(out.rglob(".parts-*"))
+
+
+def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_path):
+    # a terminal's Ctrl-C: SIGINT to the whole process group, the pool's workers included
+    results = tmp_path / "results"
+    shutil.copytree(pipeline.run_dir, results / pipeline.run.name)
+    out = results / pipeline.run.name / "online"
+    shutil.rmtree(out)
+    config = smoke_config_file(tmp_path, results)
+    config.write_text(config.read_text().replace("start_positions = 12", "start_positions = 100"))
+    cmd = [
+        sys.executable,
+        "-m",
+        "aif_sumo.cli",
+        "online",
+        "--config",
+        str(config),
+        "--workers",
+        "2",
+    ]
+    run = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True, start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while len(list(out.glob(".parts-*/episode-*.parquet"))) < 20 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(run.pid, signal.SIGINT)
+    _, stderr = run.communicate(timeout=120)
+    assert run.returncode == 130, stderr
+    kept = {p.name for p in out.glob(".parts-*/episode-*.parquet")}
+    assert 20 <= len(kept) < 200 and len(list(out.glob(".parts-*/agent-*.pickle"))) == 2
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    episodes = pq.read_table(out / "episodes.parquet").column("episode").to_pylist()
+    assert sorted(episodes) == list(range(200))  # every episode exactly once
