@@ -56,27 +56,62 @@ def judge(
     return None
 
 
+class Rollout:
+    """One episode, stepped by its caller: `advance(velocity)` drives the learner one step
+    (None: SUMO drives it) and `outcome` is set once the episode has ended. SUMO failing
+    inside the episode ends it with the outcome "error" and `error`, the reason; the next
+    `reset` starts afresh. (A start SUMO cannot insert is an error of the scenario: raised.)"""
+
+    def __init__(self, sim: Simulation, starts: list[VehicleStart]):
+        sim.reset(starts)
+        self.sim, self.start_s = sim, sim.time_s
+        self.steps: list[tuple[float, dict[str, VehicleState]]] = []
+        self.collisions: list[Collision] = []
+        self.outcome: str | None = None
+        self.error: str | None = None
+        self._observe()
+
+    @property
+    def states(self) -> dict[str, VehicleState]:
+        """Every role vehicle's state after the last step."""
+        return self.steps[-1][1] if self.steps else {}
+
+    def advance(self, velocity: tuple[float, float] | None = None) -> None:
+        if self.outcome is not None:
+            raise RuntimeError("the episode has ended")
+        try:
+            if velocity is not None:
+                learner = self.sim.scenario.learner.id
+                self.sim.drive_learner(*velocity, self.states[learner])
+            self.sim.step()
+        except SimulationError as e:
+            self.outcome, self.error = "error", str(e)
+            return
+        self._observe()
+
+    def _observe(self) -> None:
+        sim = self.sim
+        try:
+            states = sim.states()
+        except SimulationError as e:
+            self.outcome, self.error = "error", str(e)
+            return
+        time_s = sim.time_s - self.start_s
+        self.steps.append((time_s, states))
+        self.collisions = sim.collisions(states)
+        self.outcome = judge(sim.scenario, states, self.collisions, sim.learner_off_road, time_s)
+
+    def episode(self) -> Episode:
+        duration_s = self.steps[-1][0] if self.steps else 0.0
+        collisions = [] if self.outcome == "error" else self.collisions
+        return Episode(self.outcome, duration_s, collisions, self.steps, self.error)
+
+
 def run_episode(
     sim: Simulation, starts: list[VehicleStart], driver: Driver | None = None
 ) -> Episode:
-    """Run one episode from `starts`; `driver=None` leaves the learner car to SUMO (the expert).
-    SUMO failing inside the episode ends it with the outcome "error" and the reason; the next
-    `reset` starts afresh. (A start SUMO cannot insert is an error of the scenario: raised.)"""
-    sim.reset(starts)
-    scenario = sim.scenario
-    start_s = sim.time_s
-    steps = []
-    try:
-        while True:
-            states = sim.states()
-            time_s = sim.time_s - start_s
-            steps.append((time_s, states))
-            collisions = sim.collisions(states)
-            outcome = judge(scenario, states, collisions, sim.learner_off_road, time_s)
-            if outcome is not None:
-                return Episode(outcome, time_s, collisions, steps)
-            if driver is not None:
-                sim.drive_learner(*driver(states), states[scenario.learner.id])
-            sim.step()
-    except SimulationError as e:
-        return Episode("error", steps[-1][0] if steps else 0.0, [], steps, error=str(e))
+    """Run one episode from `starts`; `driver=None` leaves the learner car to SUMO (the expert)."""
+    rollout = Rollout(sim, starts)
+    while rollout.outcome is None:
+        rollout.advance(None if driver is None else driver(rollout.states))
+    return rollout.episode()

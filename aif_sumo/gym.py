@@ -1,0 +1,111 @@
+"""`OvertakeEnv`: a scenario as a Gymnasium environment, for any RL library.
+
+The same scenarios, the same 8 compass actions (A^+) and the same outcomes as the pipeline's
+learners. An observation is the learner's own view in the road frame: per object its
+position and velocity relative to the learner (Δs, Δd, Δspeed_s, Δspeed_d), then the
+learner's speed along and across the road and its distances to both road edges. The reward
+is the baselines': +1 for an overtake, −1 for a collision or leaving the road, 0 for running
+out of time, minus `step_cost` every step. An overtake, a collision or leaving the road
+terminates the episode; the scenario's time limit truncates it. SUMO failing inside the
+episode terminates it with `info["error"]`.
+
+Starts come from the scenario's `aif.start.*` ranges, drawn with the environment's
+generator, so `reset(seed=k)` gives the same episode every time. libsumo runs one SUMO per
+process: run several environments in subprocesses, `gymnasium.vector.AsyncVectorEnv(...,
+context="spawn")`. `gymnasium.make(ENV_ID)` finds it from any process: the id names this
+module, which registers it when imported.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from aif_sumo.agents import compass
+from aif_sumo.agents.tabular import TERMINAL_REWARD
+from aif_sumo.rollout import Rollout
+from aif_sumo.scenario import find_scenario
+from aif_sumo.sim import Simulation
+
+ENV_ID = "aif_sumo.gym:aif_sumo/Overtake-v0"  # module:id, so a fresh process imports us
+
+
+POSITION_M, SPEED_MPS = 1e4, 100.0
+
+
+class OvertakeEnv(gymnasium.Env):
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        scenario: str = "single_left",
+        scenarios_dir: str = "sumo_scenarios",
+        speed_step_mps: float = 1.0,
+        lateral_mps: float = 1.5,
+        step_cost: float = 0.01,
+        backend: str = "libsumo",
+    ):
+        self.scenario = find_scenario(scenarios_dir, scenario)
+        self.speed_step_mps, self.lateral_mps = speed_step_mps, lateral_mps
+        self.step_cost, self.backend = step_cost, backend
+        n = len(self.scenario.objects)
+        self.action_space = spaces.Discrete(len(compass.COMPASS))
+        # physical limits, not the scenario's: positions within 10 km, speeds within 100 m/s
+        per_object = [POSITION_M, POSITION_M, SPEED_MPS, SPEED_MPS]
+        high = np.array(per_object * n + [SPEED_MPS, SPEED_MPS, POSITION_M, POSITION_M])
+        self.observation_space = spaces.Box(-high, high, dtype=np.float64)
+        self._sim: Simulation | None = None  # opened at the first reset
+        self._rollout: Rollout | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if self._sim is None:
+            self._sim = Simulation(self.scenario, backend=self.backend)
+        self._rollout = Rollout(self._sim, self.scenario.sample_start(self.np_random))
+        return self._observation(), {}
+
+    def step(self, action):
+        if self._rollout is None or self._rollout.outcome is not None:
+            raise RuntimeError("step() after the episode ended: call reset() first")
+        me = self._rollout.states[self.scenario.learner.id]
+        self._rollout.advance(
+            compass.velocity(int(action), me.speed_s, self.speed_step_mps, self.lateral_mps)
+        )
+        outcome = self._rollout.outcome
+        reward = -self.step_cost
+        info = {}
+        if outcome is not None:
+            info["outcome"] = outcome
+            if outcome == "error":
+                info["error"] = self._rollout.error
+            else:
+                reward += TERMINAL_REWARD[outcome]
+        terminated = outcome in ("overtake", "collision", "off_road", "error")
+        truncated = outcome == "timeout"
+        return self._observation(), reward, terminated, truncated, info
+
+    def _observation(self) -> np.ndarray:
+        states = self._rollout.states
+        me = states.get(self.scenario.learner.id)
+        if me is None:  # the learner is gone (its route ended, or SUMO lost it)
+            return np.zeros(self.observation_space.shape)
+        out = []
+        for o in self.scenario.objects:
+            v = states.get(o.id)
+            out += (
+                [0.0] * 4
+                if v is None
+                else [v.s - me.s, v.d - me.d, v.speed_s - me.speed_s, v.speed_d - me.speed_d]
+            )
+        out += [me.speed_s, me.speed_d, me.d, me.road_width_m - me.d]
+        high = self.observation_space.high
+        return np.clip(np.array(out, dtype=np.float64), -high, high)
+
+    def close(self):
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+
+
+gymnasium.register(ENV_ID.split(":")[1], entry_point=OvertakeEnv)
