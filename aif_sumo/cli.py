@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 from aif_sumo import manifest, store
 from aif_sumo.config import load_config
@@ -112,7 +113,35 @@ def _record_time(config, stage: str, seconds: float, executor: Executor) -> None
     store.write_text(path, json.dumps(timings, indent=2) + "\n")
 
 
-def main(argv: list[str] | None = None) -> int:
+def _stage(args) -> int:
+    config = load_config(args.config)
+    store.check_writable(config.run_dir)
+    executor = Executor(args.executor, args.workers, args.address)
+    if manifest.up_to_date(config, args.stage):
+        print(f"{args.stage}: up to date ({manifest.path(config, args.stage)}); nothing to do")
+        return 0
+    start = time.perf_counter()
+    status = STAGES[args.stage](config, executor)
+    if status == 0:
+        manifest.record(config, args.stage)
+        _record_time(config, args.stage, time.perf_counter() - start, executor)
+    return status
+
+
+def _scenario(args) -> int:
+    from aif_sumo.authoring import new_scenario
+
+    route = [e for e in args.route.split(",") if e]
+    scenario = new_scenario(Path(args.net), route, args.objects, args.side, Path(args.out))
+    side = "either side" if args.side == "both" else f"the {args.side}"
+    print(
+        f"scenario: {scenario.name}: {len(scenario.objects)} object(s) to pass on {side} "
+        f"along {' '.join(route)}; written to {scenario.sumocfg}"
+    )
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="aif-sumo", description=__doc__)
     sub = parser.add_subparsers(dest="stage", required=True)
     for name, fn in STAGES.items():
@@ -124,20 +153,23 @@ def main(argv: list[str] | None = None) -> int:
         )  # fmt: skip
         p.add_argument("--executor", default="local", help="local (a process pool) or ray")
         p.add_argument("--address", help="with --executor ray: a running Ray cluster to join")
-    args = parser.parse_args(argv)
+    scenario = sub.add_parser("scenario", help="write a scenario on an existing SUMO network")
+    new = scenario.add_subparsers(dest="action", required=True).add_parser(
+        "new", help="one of the bundled families on your network and route"
+    )
+    new.add_argument("--net", required=True, help="NET.net.xml")
+    new.add_argument("--route", required=True, help="EDGE[,EDGE...], in driving order")
+    new.add_argument("--objects", type=int, default=1, help="1 or 2 slower objects")
+    new.add_argument("--side", default="left", help="left, right or both")
+    new.add_argument("--out", required=True, help="DIR: writes DIR/<DIR's name>.sumocfg")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    command = _scenario if args.stage == "scenario" else _stage
     try:
-        config = load_config(args.config)
-        store.check_writable(config.run_dir)
-        executor = Executor(args.executor, args.workers, args.address)
-        if manifest.up_to_date(config, args.stage):
-            print(f"{args.stage}: up to date ({manifest.path(config, args.stage)}); nothing to do")
-            return 0
-        start = time.perf_counter()
-        status = STAGES[args.stage](config, executor)
-        if status == 0:
-            manifest.record(config, args.stage)
-            _record_time(config, args.stage, time.perf_counter() - start, executor)
-        return status
+        return command(args)
     except InputError as e:
         print(f"aif-sumo: error: {e}", file=sys.stderr)
         return 2

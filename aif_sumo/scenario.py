@@ -205,9 +205,9 @@ def _check_network(scenario: Scenario, files: str) -> None:
             )
     learner = scenario.learner
     route_m = sum(net.getEdge(e).getLength() for e in scenario.route_edges[learner.route])
-    furthest = _range_param(scenario, learner, "aif.start.pos_m")[1] + max(
+    furthest = _range_param(scenario, learner, "aif.start.pos_m")[1] + sum(
         _range_param(scenario, o, "aif.start.gap_m")[1] for o in scenario.objects
-    )
+    )  # each gap is ahead of the vehicle listed before
     if furthest >= route_m:
         raise InputError(
             f"{files}: the start ranges place vehicles up to {furthest:g} m along the learner's "

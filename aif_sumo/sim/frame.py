@@ -5,7 +5,7 @@ Agents and models see only (s, d), never SUMO's x/y, so that any multi-lane netw
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import sumolib
@@ -18,13 +18,19 @@ class RoadFrame:
     edge_start_m: dict[str, float]  # s at the start of each edge of the route
     lane_right_m: dict[str, tuple[float, ...]]  # d of each lane's right border, per edge
     lane_width_m: dict[str, tuple[float, ...]]
+    # a junction's internal lanes between two route edges: (the edge they leave, the lane of
+    # it each internal lane leaves from), so a car crossing keeps its lane's d
+    internal: dict[str, tuple[str, tuple[int, ...]]] = field(default_factory=dict)
 
     @classmethod
     def from_net(cls, net_file: Path, edges: tuple[str, ...]) -> RoadFrame:
-        net = sumolib.net.readNet(str(net_file))
-        start, right, width = {}, {}, {}
+        """The frame of the route `edges`: s runs along the edges and the junctions between
+        them (curves included: s is the distance along the lane), d across from the right
+        edge of the road."""
+        net = sumolib.net.readNet(str(net_file), withInternal=True)
+        start, right, width, internal = {}, {}, {}, {}
         s = 0.0
-        for edge_id in edges:
+        for k, edge_id in enumerate(edges):
             if not net.hasEdge(edge_id):
                 raise InputError(f"{net_file}: the route's edge {edge_id!r} is not in the network")
             edge = net.getEdge(edge_id)
@@ -33,15 +39,44 @@ class RoadFrame:
             width[edge_id] = widths
             right[edge_id] = tuple(sum(widths[:i]) for i in range(len(widths)))
             s += edge.getLength()
-        return cls(start, right, width)
+            if k + 1 < len(edges):  # the junction to the next edge
+                s += _junction(net, edge, edges[k + 1], s, start, internal)
+        return cls(start, right, width, internal)
 
     def road_width_m(self, edge: str) -> float:
+        edge = self.internal[edge][0] if edge in self.internal else edge
         return self.lane_right_m[edge][-1] + self.lane_width_m[edge][-1]
 
     def to_road(self, edge: str, lane: int, lane_pos_m: float, lat_m: float) -> tuple[float, float]:
-        """(s, d) of a point `lane_pos_m` along lane `lane` of `edge`, `lat_m` left of the
-        lane's centre line (SUMO's lateral lane position)."""
+        """(s, d) of a point `lane_pos_m` along lane `lane` of `edge` (a route edge or a
+        junction's internal edge on the route), `lat_m` left of the lane's centre line
+        (SUMO's lateral lane position)."""
         if edge not in self.edge_start_m:
             raise KeyError(edge)
-        d = self.lane_right_m[edge][lane] + self.lane_width_m[edge][lane] / 2 + lat_m
+        on = edge
+        if edge in self.internal:
+            on, from_lanes = self.internal[edge]
+            lane = from_lanes[min(lane, len(from_lanes) - 1)]
+        d = self.lane_right_m[on][lane] + self.lane_width_m[on][lane] / 2 + lat_m
         return self.edge_start_m[edge] + lane_pos_m, d
+
+
+def _junction(net, edge, next_id: str, s: float, start: dict, internal: dict) -> float:
+    """Enter the internal edges from `edge` to `next_id` (starting at `s`) into the frame;
+    returns the junction's length along the route (0 for a network without internal links)."""
+    connections = edge.getConnections(net.getEdge(next_id)) if net.hasEdge(next_id) else []
+    if not connections:
+        raise InputError(f"the route goes from edge {edge.getID()!r} to {next_id!r}, which are "
+                         "not connected")  # fmt: skip
+    length, lanes = 0.0, {}
+    for c in connections:
+        via = c.getViaLaneID()
+        if not via:
+            continue
+        internal_edge, index = via.rsplit("_", 1)
+        lanes.setdefault(internal_edge, {})[int(index)] = c.getFromLane().getIndex()
+        length = max(length, net.getLane(via).getLength())
+    for internal_edge, from_lane in lanes.items():
+        start[internal_edge] = s
+        internal[internal_edge] = (edge.getID(), tuple(from_lane[i] for i in sorted(from_lane)))
+    return length
