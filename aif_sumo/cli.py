@@ -141,6 +141,27 @@ def _scenario(args) -> int:
     return 0
 
 
+def _replay(args) -> int:
+    from aif_sumo import replay
+
+    run = Path(args.run)
+    if not run.is_dir() and (Path("results") / run).is_dir():  # a run's name
+        run = Path("results") / run
+    config = replay.run_config(run)
+    row = replay.recorded(config, args.method, args.scenario, args.seed)
+    gif = Path(args.gif) if args.gif else None
+    episode = replay.replay(config, args.method, args.scenario, args.seed, args.gui, gif)
+    print(
+        f"replay: {args.method} in {args.scenario}, test seed {args.seed}: {episode.outcome} "
+        f"after {episode.duration_s:.1f} s (eval recorded: {row['outcome']}, {row['steps']} "
+        f"steps)" + (f"; GIF written to {gif}" if gif else "")
+    )
+    if (episode.outcome, len(episode.steps)) != (row["outcome"], row["steps"]):
+        print("aif-sumo: error: the replay differs from the eval row", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="aif-sumo", description=__doc__)
     sub = parser.add_subparsers(dest="stage", required=True)
@@ -162,12 +183,22 @@ def _parser() -> argparse.ArgumentParser:
     new.add_argument("--objects", type=int, default=1, help="1 or 2 slower objects")
     new.add_argument("--side", default="left", help="left, right or both")
     new.add_argument("--out", required=True, help="DIR: writes DIR/<DIR's name>.sumocfg")
+    replay = sub.add_parser("replay", help="play a test episode of a run again")
+    replay.add_argument("--run", required=True, help="results/<run> (or the run's name)")
+    replay.add_argument("--method", required=True, help="afp, qlearning, irl, self_learning, sumo")
+    replay.add_argument("--scenario", required=True)
+    replay.add_argument("--seed", type=int, required=True, help="the test seed (eval's seed)")
+    replay.add_argument("--gui", action="store_true", help="watch it in sumo-gui")
+    replay.add_argument("--gif", help="OUT.gif: sumo-gui's view of every step (needs a display)")
     return parser
+
+
+COMMANDS = {"scenario": _scenario, "replay": _replay}
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    command = _scenario if args.stage == "scenario" else _stage
+    command = COMMANDS.get(args.stage, _stage)
     try:
         return command(args)
     except InputError as e:

@@ -132,3 +132,30 @@ def fig5_learning(episodes, path: Path) -> None:
         xlabel="AFP agent", ylabel="share of training episodes [%]", title="c) training outcomes"
     )
     _save(fig, path)
+
+
+def replay_still(episode, learner: str, title: str, path: Path) -> None:
+    """A replay as one picture, in the road frame: every car's path along the road (s) and
+    across it (d), its footprint drawn every second, darker as time goes on; the road's
+    edges as lines."""
+    steps = episode.steps
+    fig, ax = plt.subplots(figsize=(10, 2.6))
+    every = max(1, round(1.0 / max(steps[1][0] - steps[0][0], 1e-9))) if len(steps) > 1 else 1
+    others = sorted({vid for _, states in steps for vid in states} - {learner})
+    palette = ["tab:red", "tab:orange", "tab:brown"]
+    colours = {learner: "tab:blue", **dict(zip(others, palette, strict=False))}
+    vehicles = [learner, *others]
+    width = max(v.road_width_m for _, states in steps for v in states.values())
+    for vid in vehicles:
+        path_ = [states[vid] for _, states in steps if vid in states]
+        colour = colours.get(vid, "tab:gray")
+        ax.plot([v.s for v in path_], [v.d for v in path_], color=colour, lw=1, label=vid)
+        for k, v in enumerate(path_[::every]):
+            shade = 0.15 + 0.85 * k / max(1, len(path_[::every]) - 1)
+            ax.add_patch(plt.Rectangle((v.s - v.length / 2, v.d - v.width / 2), v.length,
+                                       v.width, color=colour, alpha=0.5 * shade, lw=0))  # fmt: skip
+    ax.axhline(0, color="k", lw=1)
+    ax.axhline(width, color="k", lw=1)
+    ax.set(xlabel="s along the road [m]", ylabel="d [m]", title=title, ylim=(-1, width + 1))
+    ax.legend(loc="upper left", fontsize=8, ncol=len(vehicles))
+    _save(fig, path)

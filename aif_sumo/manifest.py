@@ -42,9 +42,10 @@ def path(config: Config, stage: str) -> Path:
 
 
 def outputs(config: Config, stage: str) -> list[Path]:
-    """The files a stage writes: its folder (hidden work files aside), the report's two."""
-    if stage == "report":
-        return [config.run_dir / "report.md", config.run_dir / "report.html"]
+    """The files a stage writes: its folder (hidden work files aside); the report's."""
+    if stage == "report":  # and its replays' stills
+        stills = sorted((config.run_dir / "replays").glob("*.png"))
+        return [config.run_dir / "report.md", config.run_dir / "report.html", *stills]
     folder = config.run_dir / stage
     return sorted(
         p for p in folder.rglob("*")

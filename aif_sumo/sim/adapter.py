@@ -29,6 +29,7 @@ _libsumo_owner: Simulation | None = None
 
 # Collision reporting the adapter relies on, whatever the scenario's sumocfg says:
 # keep colliding vehicles in place (reported, not teleported) and count only real contact.
+GUI_VIEW = "View #0"  # sumo-gui's one view
 _SUMO_OPTIONS = [
     "--collision.action",
     "warn",
@@ -93,6 +94,9 @@ class Simulation:
         self._off_road = False
         self._tmp = Path(tempfile.mkdtemp(prefix="aif_sumo_"))
         cmd = [sumo_binary(gui), "-c", str(scenario.sumocfg), "--seed", str(seed), *_SUMO_OPTIONS]
+        if gui:  # run at once, as fast as it can, and close with the simulation
+            cmd += ["--start", "--quit-on-end", "--delay", "0", "--window-size", "900,420"]
+        self._frames: Path | None = None
         self.command = cmd
         self._proc = None
         try:
@@ -197,6 +201,10 @@ class Simulation:
             if v.lat_alignment:
                 api.vehicle.setLateralAlignment(v.id, v.lat_alignment)
         learner = self.scenario.learner.id
+        if self._frames is not None:
+            self._frames.mkdir(parents=True, exist_ok=True)
+            api.gui.trackVehicle(GUI_VIEW, learner)
+            api.gui.setZoom(GUI_VIEW, 1500)
         if next(v.type for v in starts if v.id == learner) != self.scenario.expert_type:
             # The learner is ours: no SUMO safety checks, so that collisions really happen.
             api.vehicle.setSpeedMode(learner, 0)
@@ -207,7 +215,16 @@ class Simulation:
     def time_s(self) -> float:
         return self.api.simulation.getTime()
 
+    def record_frames(self, folder: Path | None) -> None:
+        """sumo-gui only: from the next episode on, a screenshot of the view following the
+        learner after every step, `folder/00000.png` on (None stops)."""
+        self._frames = None if folder is None else Path(folder)
+        self._frame = 0
+
     def step(self) -> None:
+        if self._frames is not None:  # sumo-gui saves it at the end of the coming step
+            self.api.gui.screenshot(GUI_VIEW, str(self._frames / f"{self._frame:05d}.png"))
+            self._frame += 1
         try:
             self.api.simulationStep()
             self._arrived.update(self.api.simulation.getArrivedIDList())

@@ -54,7 +54,7 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in e.scenarios]
     for method in e.methods:  # a missing or foreign model fails here, before any folder is made
         for n in sorted({len(s.objects) for s in scenarios}):
-            _load(config, method, n)
+            load(config, method, n)
     inputs = [p for m in e.methods for p in _model_files(config, m, scenarios)]
     fingerprint = _fingerprint(config, inputs)
     meta = {"stage": "eval", "seed": config.run.seed, "config": config.path,
@@ -125,11 +125,11 @@ def _fingerprint(config: Config, inputs: list[Path]) -> str:
 
 @functools.lru_cache(maxsize=8)
 def _driver(config: Config, method: str, n_objects: int, inputs: str):
-    """`_load`, once per worker for the same config and model files (`inputs`: their hash)."""
-    return _load(config, method, n_objects)
+    """`load`, once per worker for the same config and model files (`inputs`: their hash)."""
+    return load(config, method, n_objects)
 
 
-def _load(config: Config, method: str, n_objects: int):
+def load(config: Config, method: str, n_objects: int):
     """The frozen agent of `method` for `n_objects` objects; None for SUMO's driver."""
     if method == "sumo":
         return None
@@ -139,17 +139,24 @@ def _load(config: Config, method: str, n_objects: int):
     return baselines.load_agent(config, method, n_objects)
 
 
-def _episode(config: Config, sim: Simulation, method: str, agent, seed: int) -> dict:
+def play(config: Config, sim: Simulation, method: str, agent, seed: int) -> Episode:
+    """Test episode `seed` of `method` (its frozen `agent`; None for SUMO's driver) in the
+    scenario `sim` runs: the same episode every time, wherever it runs."""
     scenario = sim.scenario
     rng = episode_rng(config.run.seed, scenario.name, seed)
     if agent is None:
-        result, actions = sumo_driver.drive(sim, rng), None
-    else:
-        start = scenario.sample_start(rng)
-        agent_rng = derive_rng(config.run.seed, "eval", method, scenario.name, seed)
-        agent.begin(scenario.learner.id, [o.id for o in scenario.objects], agent_rng)
-        result = run_episode(sim, start, driver=agent.act)
-        actions = len(result.steps) - 1  # the agent decides on every step but the last
+        return sumo_driver.drive(sim, rng)
+    start = scenario.sample_start(rng)
+    agent_rng = derive_rng(config.run.seed, "eval", method, scenario.name, seed)
+    agent.begin(scenario.learner.id, [o.id for o in scenario.objects], agent_rng)
+    return run_episode(sim, start, driver=agent.act)
+
+
+def _episode(config: Config, sim: Simulation, method: str, agent, seed: int) -> dict:
+    scenario = sim.scenario
+    result = play(config, sim, method, agent, seed)
+    # the agent decides on every step but the last
+    actions = None if agent is None else len(result.steps) - 1
     return {
         "method": method,
         "scenario": scenario.name,

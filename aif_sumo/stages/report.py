@@ -13,6 +13,7 @@ from pathlib import Path
 from aif_sumo import store
 from aif_sumo.config import Config
 from aif_sumo.rollout import OUTCOMES
+from aif_sumo.scenario import find_scenario
 
 # Table 1 of the paper: overtake % per row (its collision % is 100 minus it)
 PAPER = {
@@ -63,6 +64,11 @@ def run(config: Config) -> ReportSummary:
         "## Figures", "",
         *[f"### {title}\n\n![{title}]({path})\n" for title, path in FIGURES
           if (out / path).is_file()],
+        "## Replays", "",
+        "One test episode each method passed and one it did not (the first by scenario and "
+        "seed), played again headless; footprints every second, darker as time goes on. "
+        "Watch one in sumo-gui, or make a GIF of it, with the command under it.", "",
+        *replays(config),
         "## How these numbers were made", "",
         f"- command: `aif-sumo report --config {config.path}` after "
         "`demos`, `offline`, `online`, `baselines` and `eval` with the same config",
@@ -73,6 +79,36 @@ def run(config: Config) -> ReportSummary:
     store.write_text(out / "report.md", md)
     store.write_text(out / "report.html", to_html(md, out))
     return ReportSummary(table, str(out / "report.md"))
+
+
+def replays(config: Config) -> list[str]:
+    """Markdown for one success and one failure per method, with their stills drawn from
+    headless replays into results/<run>/replays/."""
+    from aif_sumo import figures, replay
+
+    rows = store.read_table(config.run_dir / "eval" / "episodes.parquet",
+                            ["method", "scenario", "seed", "outcome"], stage="eval")  # fmt: skip
+    df = rows.to_pandas()
+    order = {s: i for i, s in enumerate(config.eval.scenarios)}
+    df = df.assign(rank=df.scenario.map(order)).sort_values(["rank", "seed"], kind="stable")
+    lines = []
+    for method in config.eval.methods:
+        mine = df[df.method == method]
+        for passed in (True, False):
+            pick = mine[(mine.outcome == "overtake") == passed].head(1)
+            if pick.empty:
+                lines += [f"- {NAMES[method]} {'passed' if passed else 'failed'} no episode", ""]
+                continue
+            scenario, seed = pick.scenario.iloc[0], int(pick.seed.iloc[0])
+            episode = replay.replay(config, method, scenario, seed)
+            learner = find_scenario(config.run.scenarios_dir, scenario).learner.id
+            title = f"{NAMES[method]} in {scenario}, test seed {seed}: {episode.outcome}"
+            still = f"replays/{method}-{scenario}-{seed}.png"
+            figures.replay_still(episode, learner, title, config.run_dir / still)
+            command = (f"aif-sumo replay --run {config.run_dir} --method {method} "
+                       f"--scenario {scenario} --seed {seed} --gui")  # fmt: skip
+            lines += [f"### {title}", "", f"![{title}]({still})", "", f"`{command}`", ""]
+    return lines
 
 
 def _config_text(config: Config) -> str:

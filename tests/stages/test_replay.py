@@ -1,0 +1,71 @@
+"""Replays: a test episode played again is the episode eval recorded; the GIF writer under
+sumo-gui on a virtual display; the report's stills."""
+
+import os
+import shutil
+import subprocess
+import time
+
+import pyarrow.parquet as pq
+import pytest
+
+from aif_sumo import replay
+from aif_sumo.cli import main
+
+
+def test_a_replay_is_the_episode_eval_recorded(pipeline):
+    rows = pq.read_table(pipeline.run_dir / "eval" / "episodes.parquet").to_pandas()
+    for method in pipeline.eval.methods:
+        for _, row in rows[rows.method == method].head(2).iterrows():
+            episode = replay.replay(pipeline, method, row.scenario, int(row.seed))
+            assert (episode.outcome, len(episode.steps)) == (row.outcome, row.steps), method
+
+
+def test_the_report_shows_a_replay_of_every_method(pipeline):
+    md = (pipeline.run_dir / "report.md").read_text()
+    stills = sorted((pipeline.run_dir / "replays").glob("*.png"))
+    assert "## Replays" in md and len(stills) >= len(pipeline.eval.methods)
+    for still in stills:
+        assert f"](replays/{still.name})" in md and still.stat().st_size > 5_000
+
+
+def test_a_run_without_eval_is_refused(tmp_path, capsys):
+    args = ["replay", "--run", str(tmp_path), "--method", "afp", "--scenario", "single_left"]
+    assert main([*args, "--seed", "1"]) == 2
+    assert "eval/episodes.parquet: no evaluated run" in capsys.readouterr().err
+
+
+def _xvfb() -> str:
+    """Xvfb's path, installed with apt if it is missing; skips the test if it cannot be."""
+    if not shutil.which("Xvfb") and shutil.which("apt-get"):
+        subprocess.run(["apt-get", "install", "-y", "-q", "xvfb"], capture_output=True,
+                       timeout=600, check=False)  # fmt: skip
+    path = shutil.which("Xvfb")
+    if path is None:
+        pytest.skip("no Xvfb, and apt-get could not install it: no display for sumo-gui")
+    return path
+
+
+@pytest.fixture
+def display(monkeypatch):
+    xvfb, number = _xvfb(), 90 + os.getpid() % 9
+    server = subprocess.Popen([xvfb, f":{number}", "-screen", "0", "1024x768x24"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    time.sleep(1)
+    if server.poll() is not None:
+        pytest.skip(f"Xvfb could not start display :{number}")
+    monkeypatch.setenv("DISPLAY", f":{number}")
+    yield
+    server.terminate()
+    server.wait()
+
+
+def test_the_gif_has_a_frame_per_step(pipeline, tmp_path, display):
+    from PIL import Image
+
+    gif = tmp_path / "replay.gif"
+    episode = replay.replay(pipeline, "sumo", "single_left", 1, gif=gif)
+    assert episode.outcome == "overtake"
+    with Image.open(gif) as image:
+        assert image.n_frames == len(episode.steps) - 1 > 5  # one per simulation step
+        assert image.size[0] > 400
