@@ -39,7 +39,7 @@ def _xvfb() -> str:
     """Xvfb's path, installed with apt if it is missing; skips the test if it cannot be."""
     if not shutil.which("Xvfb") and shutil.which("apt-get"):
         subprocess.run(["apt-get", "install", "-y", "-q", "xvfb"], capture_output=True,
-                       timeout=600, check=False)  # fmt: skip
+                       timeout=180, check=False)  # fmt: skip
     path = shutil.which("Xvfb")
     if path is None:
         pytest.skip("no Xvfb, and apt-get could not install it: no display for sumo-gui")
