@@ -82,6 +82,7 @@ class OnlineConfig:
     gamma: float = field(default=0.9, metadata=_range(0.0, 1.0))  # Eq. 8
     fe_scale_nats: float = field(default=10.0, metadata=_range(1e-9, 1e9))  # Eq. 7 → [0, 1]
     expert_prior: float = field(default=0.9, metadata=_range(0.0, 1.0))
+    position_gain_per_s: float = field(default=1.0, metadata=_range(0.0, 100.0))
     speed_step_mps: float = field(default=1.0, metadata=_range(0.0, 100.0))
     lateral_mps: float = field(default=1.5, metadata=_range(0.0, 100.0))
     velocity_sigma_mps: float = field(default=1.0, metadata=_range(1e-6, 100.0))

@@ -64,6 +64,9 @@ class AFPParams:
     speed_step_mps: float = 1.0  # forward / back change the speed by this much
     lateral_mps: float = 1.5  # left / right lateral speed
     expert_prior: float = 0.9  # initial P(a^E_m | D_m)
+    # imitating A^E_m also closes the learner's lateral offset from the expert's mean
+    # position in D_m at this rate [1/s]: the expert's mean lateral speed alone is open loop
+    position_gain_per_s: float = 1.0
     nff_Q_m2: tuple[float, float] = (1.0, 1.0)
     # floor under a configuration's spread of relative s, and of d (relative and to the edges)
     position_floor_m: tuple[float, float] = (1.0, 0.3)
@@ -271,6 +274,8 @@ class AFPAgent:
         self.R_m2 = np.asarray(model.R_m2, dtype=float)
         self._sensor_std = np.sqrt(self.R_m2)
         self._expert_actions = [tuple(map(float, a)) for a in model.expert_actions]
+        # where the expert was across the road in each of its configurations
+        self._expert_d = model.mean[: model.n_offline, OBJECT_DIMS * model.n_objects].tolist()
         n = model.n_objects
         # relative positions carry the noise of two sensors, the edges that of one
         self.R_obs = np.concatenate([np.tile(2 * self.R_m2, n), [self.R_m2[1]] * EDGE_DIMS])
@@ -300,13 +305,14 @@ class AFPAgent:
     def action_name(self, a: int) -> str:
         return f"E{a}" if a < self.model.n_offline else COMPASS[a - self.model.n_offline]
 
-    def velocity(self, a: int, speed_mps: float) -> tuple[float, float]:
+    def velocity(self, a: int, speed_mps: float, d_m: float) -> tuple[float, float]:
         """The target road-frame velocity (along s, across d) [m/s] of action a at the current
-        speed."""
+        speed and distance from the road's right edge."""
+        p = self.params
         if a < self.model.n_offline:
             accel_s, speed_d = self._expert_actions[a]
+            speed_d += p.position_gain_per_s * (self._expert_d[a] - d_m)
             return max(speed_mps + accel_s * self.model.dt_s, 0.0), speed_d
-        p = self.params
         return compass.velocity(
             a - self.model.n_offline, speed_mps, p.speed_step_mps, p.lateral_mps
         )
@@ -377,7 +383,7 @@ class AFPAgent:
                 self.novel_pairs.append((len(self.records), row, a))
         else:  # a frozen agent that learned no D^+
             a = M + int(self.rng.integers(len(COMPASS)))
-        velocity = self.velocity(a, me.speed_s)
+        velocity = self.velocity(a, me.speed_s, me.d)
         self.records.append(
             StepRecord(
                 row,

@@ -147,3 +147,15 @@ def test_each_novel_situation_becomes_a_configuration_the_frozen_agent_acts_in(s
     for r in explored:  # drawn from the learned row
         assert model.q[r.configuration, M + COMPASS.index(r.action)] > 0
     assert len(frozen.novel) == len(agent.novel)  # no D^+ added at test time
+
+
+def test_imitating_the_expert_closes_the_offset_from_where_the_expert_was(smoke):
+    _, situation = smoke
+    params = AFPParams()
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
+    m = int(np.argmax(agent.model.expert_actions[:, 1]))  # the expert pulling out fastest
+    expert_d = agent.model.mean[m, 4]  # the first person's distance from the right edge
+    _, on_line = agent.velocity(m, 10.0, expert_d)
+    _, further_left = agent.velocity(m, 10.0, expert_d + 1.0)
+    assert on_line == pytest.approx(agent.model.expert_actions[m, 1])
+    assert further_left == pytest.approx(on_line - params.position_gain_per_s * 1.0)
