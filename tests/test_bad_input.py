@@ -44,6 +44,10 @@ def _route_edges(text):
     return text.replace('<route id="ahead" edges="road"/>', '<route id="ahead" edges="road ramp"/>')
 
 
+def _disconnected(text):
+    return text.replace('<route id="ahead" edges="road"/>', '<route id="ahead" edges="road road"/>')
+
+
 def _lane(text):
     ego = 'id="ego" type="learner" route="ahead" depart="0" departLane='
     return text.replace(ego + '"0"', ego + '"5"')
@@ -103,6 +107,10 @@ ROWS = {
     "route not in the network": (
         "demos", _route_edges, "", None,
         r"route 'ahead' uses edge 'ramp', which .*two_lane.net.xml does not have",
+    ),
+    "route edges that do not connect": (
+        "demos", _disconnected, "", None,
+        r"route 'ahead' goes from edge 'road' to 'road', which are not connected in .*two_lane",
     ),
     "lane not in the network": (
         "demos", _lane, "", None,
