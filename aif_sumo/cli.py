@@ -85,10 +85,14 @@ def _report(config, executor) -> int:
     from aif_sumo.stages import report
 
     summary = report.run(config)
-    print("Table 1 — overtake % (95% Wilson interval) [the paper's figure]")
-    print(summary.table)
+    _print_table(summary.table)
     print(f"report: written to {summary.path} and report.html")
     return 0
+
+
+def _print_table(table: str) -> None:
+    print("Table 1 — overtake % (95% Wilson interval) [the paper's figure]")
+    print(table)
 
 
 STAGES = {
@@ -119,6 +123,10 @@ def _stage(args) -> int:
     executor = Executor(args.executor, args.workers, args.address)
     if manifest.up_to_date(config, args.stage):
         print(f"{args.stage}: up to date ({manifest.path(config, args.stage)}); nothing to do")
+        if args.stage == "report":  # `make run` ends with Table 1 all the same
+            from aif_sumo.stages import report
+
+            _print_table(report.table1(report.summary(config)))
         return 0
     start = time.perf_counter()
     status = STAGES[args.stage](config, executor)

@@ -47,12 +47,17 @@ class ReportSummary:
     path: str
 
 
-def run(config: Config) -> ReportSummary:
-    out = config.run_dir
+def summary(config: Config):
+    """eval's summary as a DataFrame, one row per method and scenario."""
     columns = ["method", "scenario", "episodes"] + [f"{o}_{k}" for o in OUTCOMES
                                                      for k in ("pct", "lo", "hi")]  # fmt: skip
-    summary = store.read_table(out / "eval" / "summary.parquet", columns, stage="eval")
-    df = summary.to_pandas()
+    path = config.run_dir / "eval" / "summary.parquet"
+    return store.read_table(path, columns, stage="eval").to_pandas()
+
+
+def run(config: Config) -> ReportSummary:
+    out = config.run_dir
+    df = summary(config)
     table = table1(df)
     md = "\n".join([
         f"# aif_sumo report — run `{config.run.name}`", "",

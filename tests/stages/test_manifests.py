@@ -29,7 +29,9 @@ def test_up_to_date_stages_do_nothing_and_a_change_reruns_what_follows(
     for stage in STAGES:  # as if `aif-sumo <stage>` had made the copied results
         manifest.record(config, stage)
     for stage in STAGES:
-        assert "up to date" in _run(config_file, stage, capsys), stage
+        out = _run(config_file, stage, capsys)
+        assert "up to date" in out, stage
+    assert "Table 1" in out  # `make run` ends with it, up to date or not
     assert not (config.run_dir / "timings.json").exists()  # nothing ran
 
     # more test episodes: only eval and the report are out of date
