@@ -14,10 +14,8 @@ import os
 from pathlib import Path
 from xml.etree import ElementTree
 
-import sumolib
-
 from aif_sumo.errors import InputError
-from aif_sumo.scenario import Scenario, load_scenario
+from aif_sumo.scenario import Scenario, load_scenario, read_net
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "sumo_scenarios"
 SIDES = ("left", "right", "both")
@@ -84,10 +82,7 @@ def _lanes(net_file: Path, route: list[str]) -> list[int]:
     """The lane count of each route edge; the edges must exist and follow each other."""
     if not net_file.is_file():
         raise InputError(f"{net_file}: network file not found")
-    try:
-        net = sumolib.net.readNet(str(net_file))
-    except Exception as e:  # sumolib raises whatever its SAX parser does
-        raise InputError(f"{net_file}: not a readable SUMO network ({e})") from None
+    net = read_net(net_file)
     if not route:
         raise InputError("--route: expected at least one edge")
     for e in route:

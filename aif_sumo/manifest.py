@@ -59,12 +59,17 @@ def fingerprint(config: Config, stage: str) -> str:
     for up in UPSTREAM[stage]:
         p = path(config, up)
         h.update(p.read_bytes() if p.is_file() else f"no manifest of {up}".encode())
-    scenarios = Path(config.run.scenarios_dir)
-    files = sorted(_PACKAGE.rglob("*.py")) + sorted(scenarios.rglob("*.xml"))
-    files += sorted(scenarios.rglob("*.sumocfg"))
-    for f in files:
+    for f in sources(config):
         h.update(f.read_bytes())
     return h.hexdigest()[:16]
+
+
+def sources(config: Config) -> list[Path]:
+    """What every stage reads besides its config and data: this package's code and the
+    scenario files."""
+    scenarios = Path(config.run.scenarios_dir)
+    files = sorted(_PACKAGE.rglob("*.py")) + sorted(scenarios.rglob("*.xml"))
+    return files + sorted(scenarios.rglob("*.sumocfg"))
 
 
 def _digest(p: Path) -> str:

@@ -169,6 +169,14 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
     return scenario
 
 
+def read_net(net_file: Path):
+    """The sumolib network of `net_file` (read once while the file stays the same)."""
+    try:
+        return _read_net(net_file, net_file.stat().st_mtime_ns)
+    except Exception as e:  # sumolib raises whatever its SAX parser does
+        raise InputError(f"{net_file}: not a readable SUMO network ({e})") from None
+
+
 @functools.lru_cache(maxsize=16)
 def _read_net(path: Path, mtime_ns: int):
     return sumolib.net.readNet(str(path))
@@ -178,10 +186,7 @@ def _check_network(scenario: Scenario, files: str) -> None:
     """The role vehicles' routes exist in the network, lead from edge to edge and have the
     lanes the vehicles depart on; the start ranges fit on the learner's route."""
     net_file = scenario.net_file
-    try:
-        net = _read_net(net_file, net_file.stat().st_mtime_ns)
-    except Exception as e:  # sumolib raises whatever its SAX parser does
-        raise InputError(f"{net_file}: not a readable SUMO network ({e})") from None
+    net = read_net(net_file)
     for spec in scenario.vehicles:
         edges = scenario.route_edges[spec.route]
         if not edges:

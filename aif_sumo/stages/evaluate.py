@@ -20,7 +20,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import interrupts, store
+from aif_sumo import interrupts, manifest, store
 from aif_sumo.agents import sumo_driver
 from aif_sumo.agents.afp import AFPAgent, AFPModel
 from aif_sumo.config import Config
@@ -115,10 +115,7 @@ def _fingerprint(config: Config, inputs: list[Path]) -> str:
     """What the episodes depend on: the eval and agent settings, every model file, the
     scenarios and this package's code."""
     h = hashlib.sha256(config.section_hash("run", "sensor", "online", "eval").encode())
-    code = sorted(Path(__file__).resolve().parents[1].rglob("*.py"))
-    scenarios = sorted(Path(config.run.scenarios_dir).rglob("*.xml"))
-    scenarios += sorted(Path(config.run.scenarios_dir).rglob("*.sumocfg"))
-    for path in [*inputs, *code, *scenarios]:
+    for path in [*inputs, *manifest.sources(config)]:
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
 
