@@ -124,6 +124,10 @@ class EvalConfig:
     )
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
     episodes: int = field(default=500, metadata=_range(1, 10_000_000))  # test seeds each
+    # the frozen AFP agent draws from a learned D^+ row as P(a | D^+)^afp_precision: 1 is the
+    # training's draw (it collides), the greedy choice gets stuck behind the objects (it
+    # times out); chosen on held-out training seeds (`python -m bench.precision`)
+    afp_precision: float = field(default=4.0, metadata=_range(0.0, 1e3))
 
 
 @dataclass(frozen=True)

@@ -41,9 +41,9 @@ def main() -> None:
             f"particles) {c['afp_steps_per_s']:.0f} steps/s, b/a {c['afp_over_bare']:.2f}; the "
             f"agent adds {c['agent_ms_per_step']:.3f} ms to a {c['sumo_ms_per_step']:.3f} ms step"
         )
-        t = results["afp_single_left"] = afp.test_success(LEARNED)
+        t = results["afp_single_left"] = afp.test_success(RUN)
         print(
-            f"AFP ({LEARNED}) on {t['episodes']} single_left test paths: "
+            f"AFP ({RUN}) on its {t['episodes']} single_left test paths: "
             f"{t['overtake_pct']:.2f}% overtakes {t['outcomes']}"
         )
         w = results["eval_workers"] = scale.workers(RUN)

@@ -11,11 +11,13 @@ import collections
 import time
 from pathlib import Path
 
+from aif_sumo import replay
 from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import Simulation
+from aif_sumo.stages import evaluate
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -75,19 +77,19 @@ def step_cost(model_path: Path, episodes: int = 60) -> dict[str, float]:
     }
 
 
-def test_success(model_path: Path, family: str = "single_left", episodes: int = 500) -> dict:
-    """The learned AFP model, frozen, over `episodes` test paths of one family."""
-    scenario = find_scenario(ROOT / "sumo_scenarios", family)
-    agent = AFPAgent(AFPModel.load(model_path), AFPParams(), frozen=True)
+def test_success(run_dir: Path, family: str = "single_left") -> dict:
+    """The run's AFP agent, frozen, on its test paths of one family, played as eval plays
+    them: the figure should be eval's own."""
+    config = replay.run_config(run_dir)
+    scenario = find_scenario(config.run.scenarios_dir, family)
+    agent = evaluate.load(config, "afp", len(scenario.objects))
     outcomes = collections.Counter()
-    with Simulation(scenario) as sim:
-        for seed in episode_seeds("test", episodes):
-            rng = episode_rng(0, family, seed)
-            agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
-            outcomes[run_episode(sim, scenario.sample_start(rng), driver=agent.act).outcome] += 1
+    with Simulation(scenario, seed=config.run.seed) as sim:
+        for seed in episode_seeds("test", config.eval.episodes):
+            outcomes[evaluate.play(config, sim, "afp", agent, seed).outcome] += 1
     return {
         "family": family,
-        "episodes": episodes,
-        "overtake_pct": 100 * outcomes["overtake"] / episodes,
+        "episodes": config.eval.episodes,
+        "overtake_pct": 100 * outcomes["overtake"] / config.eval.episodes,
         "outcomes": dict(outcomes),
     }

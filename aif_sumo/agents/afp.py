@@ -20,7 +20,8 @@ P(a_k | D^+_k) a share `novel_eta` towards (1 − F_T) γ⁺^(T−1−k), F_T th
 score of the outcome. Exploring in a D^+ draws a^+ from its row, so what was learned there
 guides the next visit. After training every D^+ becomes a configuration (`incremental`);
 the particle filter still runs over the expert's configurations only — they say what is
-normal — and a situation abnormal for them is acted on in the nearest learned one.
+normal — and a situation abnormal for them is acted on in the nearest learned one, its row
+drawn from with the test's action precision (`AFPParams.action_precision`).
 
 A frozen agent (test time) runs the same policy and makes no update at all: no Q-table
 change, no new or moved configuration, no transition counted.
@@ -79,6 +80,10 @@ class AFPParams:
     # a D^+ row moves this share towards the episode's outcome, discounted per step back
     novel_eta: float = 0.5
     novel_gamma: float = 0.99
+    # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
+    # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy
+    # choice
+    action_precision: float = 1.0
 
     def floor(self, n_objects: int) -> np.ndarray:
         """The floor per observed dimension (see `observation_indices`)."""
@@ -378,7 +383,7 @@ class AFPAgent:
         if not explore:
             a = self.q.best(row, self.rng)
         elif row >= M:
-            a = self.q.sample(row, self.rng)
+            a = self.q.sample(row, self.rng, p.action_precision)
             if not self.frozen:
                 self.novel_pairs.append((len(self.records), row, a))
         else:  # a frozen agent that learned no D^+

@@ -83,7 +83,11 @@ class QTable:
     def reinforce(self, row: int, action: int, target: float, eta: float) -> None:
         self._rows[row] = move_towards(self._rows[row], action, target, eta)
 
-    def sample(self, row: int, rng: np.random.Generator) -> int:
-        """An action drawn from P(a | D)."""
+    def sample(self, row: int, rng: np.random.Generator, precision: float = 1.0) -> int:
+        """An action drawn from P(a | D)^precision, renormalised: P itself at precision 1,
+        nearer the greedy choice above it."""
         r = self._rows[row]
+        if precision != 1.0:
+            r = r**precision
+            r = r / r.sum()
         return int(rng.choice(len(r), p=r))

@@ -9,6 +9,7 @@ from the run seed, the scenario and k alone. Each finished episode is written at
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import itertools
@@ -132,7 +133,9 @@ def load(config: Config, method: str, n_objects: int):
         return None
     if method == "afp":
         model = AFPModel.load(online.model_path(config, n_objects))
-        return AFPAgent(model, online.agent_params(config, n_objects), frozen=True)
+        params = online.agent_params(config, n_objects)
+        params = dataclasses.replace(params, action_precision=config.eval.afp_precision)
+        return AFPAgent(model, params, frozen=True)
     return baselines.load_agent(config, method, n_objects)
 
 

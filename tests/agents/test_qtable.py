@@ -51,3 +51,15 @@ def test_best_breaks_ties_at_random_among_the_best():
     q = QTable(np.array([[0.4, 0.4, 0.2]]))
     picks = {q.best(0, np.random.default_rng(s)) for s in range(30)}
     assert picks == {0, 1}
+
+
+def test_precision_sharpens_the_draw_towards_the_best_action():
+    q = QTable(np.array([[0.5, 0.3, 0.2]]))
+
+    def shares(precision: float) -> np.ndarray:
+        rng = np.random.default_rng(7)
+        return np.bincount([q.sample(0, rng, precision) for _ in range(4000)], minlength=3) / 4000
+
+    assert shares(1.0) == pytest.approx([0.5, 0.3, 0.2], abs=0.03)
+    # P^4 renormalised: 0.0625, 0.0081, 0.0016 over 0.0722
+    assert shares(4.0) == pytest.approx([0.866, 0.112, 0.022], abs=0.03)
