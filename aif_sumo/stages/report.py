@@ -88,7 +88,8 @@ def run(config: Config) -> ReportSummary:
 
 def replays(config: Config) -> list[str]:
     """Markdown for one success and one failure per method, with their stills drawn from
-    headless replays into results/<run>/replays/."""
+    headless replays into results/<run>/replays/ (and only theirs: the stills of an earlier
+    report go)."""
     from aif_sumo import figures, replay
 
     rows = store.read_table(config.run_dir / "eval" / "episodes.parquet",
@@ -96,7 +97,7 @@ def replays(config: Config) -> list[str]:
     df = rows.to_pandas()
     order = {s: i for i, s in enumerate(config.eval.scenarios)}
     df = df.assign(rank=df.scenario.map(order)).sort_values(["rank", "seed"], kind="stable")
-    lines = []
+    lines, drawn = [], set()
     for method in config.eval.methods:
         mine = df[df.method == method]
         for passed in (True, False):
@@ -110,9 +111,13 @@ def replays(config: Config) -> list[str]:
             title = f"{NAMES[method]} in {scenario}, test seed {seed}: {episode.outcome}"
             still = f"replays/{method}-{scenario}-{seed}.png"
             figures.replay_still(episode, learner, title, config.run_dir / still)
+            drawn.add(config.run_dir / still)
             command = (f"aif-sumo replay --run {config.run_dir} --method {method} "
                        f"--scenario {scenario} --seed {seed} --gui")  # fmt: skip
             lines += [f"### {title}", "", f"![{title}]({still})", "", f"`{command}`", ""]
+    for old in (config.run_dir / "replays").glob("*.png"):
+        if old not in drawn:
+            old.unlink()
     return lines
 
 

@@ -11,6 +11,7 @@ import pytest
 
 from aif_sumo import replay
 from aif_sumo.cli import main
+from aif_sumo.stages import report
 
 
 def test_a_replay_is_the_episode_eval_recorded(pipeline):
@@ -27,6 +28,14 @@ def test_the_report_shows_a_replay_of_every_method(pipeline):
     assert "## Replays" in md and len(stills) >= len(pipeline.eval.methods)
     for still in stills:
         assert f"](replays/{still.name})" in md and still.stat().st_size > 5_000
+
+
+def test_a_report_made_again_keeps_only_its_own_stills(pipeline):
+    stills = pipeline.run_dir / "replays"
+    stale = stills / "afp-single_left-999999.png"
+    shutil.copy(next(stills.glob("*.png")), stale)
+    report.run(pipeline)
+    assert not stale.exists() and any(stills.glob("*.png"))
 
 
 def test_a_run_without_eval_is_refused(tmp_path, capsys):
