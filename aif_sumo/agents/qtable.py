@@ -87,7 +87,7 @@ class QTable:
         """An action drawn from P(a | D)^precision, renormalised: P itself at precision 1,
         nearer the greedy choice above it."""
         r = self._rows[row]
-        if precision != 1.0:
-            r = r**precision
+        if precision != 1.0:  # scaled by the largest first, so no precision underflows it
+            r = (r / r.max()) ** precision
             r = r / r.sum()
         return int(rng.choice(len(r), p=r))

@@ -63,3 +63,9 @@ def test_precision_sharpens_the_draw_towards_the_best_action():
     assert shares(1.0) == pytest.approx([0.5, 0.3, 0.2], abs=0.03)
     # P^4 renormalised: 0.0625, 0.0081, 0.0016 over 0.0722
     assert shares(4.0) == pytest.approx([0.866, 0.112, 0.022], abs=0.03)
+
+
+def test_the_highest_precision_allowed_is_the_greedy_choice():
+    q = QTable(np.full((1, 14), 1 / 14) + np.eye(14)[3] * 1e-3)  # 0.07^1000 underflows
+    rng = np.random.default_rng(0)
+    assert {q.sample(0, rng, 1e3) for _ in range(50)} == {3}
