@@ -138,8 +138,12 @@ def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_pat
     os.killpg(run.pid, signal.SIGINT)
     _, stderr = run.communicate(timeout=120)
     assert run.returncode == 130, stderr
-    kept = {p.name for p in out.glob(".parts-*/episode-*.parquet")}
-    assert 20 <= len(kept) < 200 and len(list(out.glob(".parts-*/agent-*.pickle"))) == 2
+    kept = list(out.glob(".parts-*/episode-*.parquet"))
+    # every agent that finished an episode left a checkpoint (on a loaded machine one worker
+    # may not have finished any yet)
+    trained = {pq.read_table(p, columns=["agent"]).column("agent")[0].as_py() for p in kept}
+    saved = {p.stem.removeprefix("agent-") for p in out.glob(".parts-*/agent-*.pickle")}
+    assert 20 <= len(kept) < 200 and saved == trained
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     episodes = pq.read_table(out / "episodes.parquet").column("episode").to_pylist()
