@@ -77,16 +77,22 @@ def step_cost(model_path: Path, episodes: int = 60) -> dict[str, float]:
     }
 
 
-def test_success(run_dir: Path, family: str = "single_left") -> dict:
-    """The run's AFP agent, frozen, on its test paths of one family, played as eval plays
-    them: the figure should be eval's own."""
-    config = replay.run_config(run_dir)
+def frozen_outcomes(config, family: str, seeds: list[int]) -> collections.Counter:
+    """How the run's AFP agent, frozen, ends episodes `seeds` of one family, played as eval
+    plays them."""
     scenario = find_scenario(config.run.scenarios_dir, family)
     agent = evaluate.load(config, "afp", len(scenario.objects))
     outcomes = collections.Counter()
     with Simulation(scenario, seed=config.run.seed) as sim:
-        for seed in episode_seeds("test", config.eval.episodes):
+        for seed in seeds:
             outcomes[evaluate.play(config, sim, "afp", agent, seed).outcome] += 1
+    return outcomes
+
+
+def test_success(run_dir: Path, family: str = "single_left") -> dict:
+    """The run's AFP agent on its test paths of one family: the figure should be eval's own."""
+    config = replay.run_config(run_dir)
+    outcomes = frozen_outcomes(config, family, episode_seeds("test", config.eval.episodes))
     return {
         "family": family,
         "episodes": config.eval.episodes,

@@ -10,16 +10,13 @@ another split), at each precision, and prints the overtake % per scenario. Two w
 from __future__ import annotations
 
 import argparse
-import collections
 import dataclasses
 import math
 
 from aif_sumo.config import load_config
 from aif_sumo.executor import Executor
-from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_seeds
-from aif_sumo.sim import Simulation
-from aif_sumo.stages import evaluate
+from bench import afp
 
 
 def held_out_seeds(config, episodes: int) -> list[int]:
@@ -32,12 +29,7 @@ def overtake_pct(config_path: str, precision: float, scenario: str, episodes: in
     config = dataclasses.replace(
         config, eval=dataclasses.replace(config.eval, afp_precision=precision)
     )
-    spec = find_scenario(config.run.scenarios_dir, scenario)
-    agent = evaluate.load(config, "afp", len(spec.objects))
-    outcomes = collections.Counter()
-    with Simulation(spec, seed=config.run.seed) as sim:
-        for seed in held_out_seeds(config, episodes):
-            outcomes[evaluate.play(config, sim, "afp", agent, seed).outcome] += 1
+    outcomes = afp.frozen_outcomes(config, scenario, held_out_seeds(config, episodes))
     return 100 * outcomes["overtake"] / episodes
 
 
