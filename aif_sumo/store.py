@@ -26,15 +26,18 @@ def versions() -> dict[str, str]:
 
 
 def check_writable(folder: Path) -> None:
-    """Fail before any work starts if results cannot be written under `folder` (creating
-    nothing)."""
+    """Fail before any work starts if results cannot be written under `folder`: a folder is
+    made and removed in its deepest existing ancestor (nothing outlives the check)."""
     p = Path(folder).absolute()
     while not p.exists():
         p = p.parent
     if not p.is_dir():
         raise InputError(f"{folder}: cannot write results there ({p} is not a folder)")
-    if not os.access(p, os.W_OK | os.X_OK):
-        raise InputError(f"{folder}: cannot write results there ({p} is not writable)")
+    try:  # os.access is not enough: it says /proc is writable for root, but mkdir fails
+        os.rmdir(tempfile.mkdtemp(prefix=".aif-sumo-check-", dir=p))
+    except OSError as e:
+        reason = f"cannot make a folder in {p}: {e.strerror or type(e).__name__}"
+        raise InputError(f"{folder}: cannot write results there ({reason})") from None
 
 
 def work_folder(out: Path, fingerprint: str) -> Path:

@@ -4,16 +4,23 @@ value and what was expected, exit status 2, and no output left behind."""
 import json
 import re
 import shutil
+from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from aif_sumo import store
 from aif_sumo.cli import main
 
 from .conftest import SCENARIOS
 
 ROUTES = "single_left/single_left.rou.xml"
+# the line of single_left's <param key="aif.start.gap_m"> (the edits below keep it there)
+GAP_LINE = next(
+    i for i, line in enumerate((SCENARIOS / ROUTES).read_text().splitlines(), 1)
+    if 'key="aif.start.gap_m"' in line
+)  # fmt: skip
 
 
 def _scenarios(tmp_path, edit=None):
@@ -56,6 +63,12 @@ def _lane(text):
 def _far_start(text):
     return text.replace(
         'key="aif.start.gap_m" value="20 40"', 'key="aif.start.gap_m" value="20 4000"'
+    )
+
+
+def _gap(value):
+    return lambda text: text.replace(
+        'key="aif.start.gap_m" value="20 40"', f'key="aif.start.gap_m" value="{value}"'
     )
 
 
@@ -120,6 +133,15 @@ ROWS = {
         "demos", _far_start, "", None,
         r"start ranges place vehicles up to 4030 m along the learner's route, which is \d+ m",
     ),
+    "malformed start range": (
+        "demos", _gap("ten 20"), "", None,
+        rf"{ROUTES}:{GAP_LINE}: vehicle 'obj0' aif.start.gap_m = 'ten 20': expected \"LO HI\"",
+    ),
+    "start range with lo > hi": (
+        "demos", _gap("40 20"), "", None,
+        rf"{ROUTES}:{GAP_LINE}: vehicle 'obj0' aif.start.gap_m = '40 20': expected \"LO HI\", "
+        r"two numbers with 0 <= LO <= HI",
+    ),
     "unwritable results folder": (
         "demos", None, "", _results_in_a_file,
         r"results/bad: cannot write results there .* not a folder",
@@ -180,3 +202,21 @@ def test_bad_input_is_one_line_exit_2_and_no_output(row, tmp_path, capsys):
     assert err.startswith("aif-sumo: error: ") and "Traceback" not in err
     assert re.search(message, err), err
     assert _files(tmp_path / "results") == existing  # nothing half-written
+
+
+def test_a_results_folder_that_cannot_be_made_is_one_line_exit_2(tmp_path, capsys):
+    # os.access says /proc is writable for root, yet no folder can be made in it
+    config = tmp_path / "c.toml"
+    config.write_text('[run]\nresults_dir = "/proc/forbidden"\n')
+    status = main(["report", "--config", str(config), "--workers", "1"])
+    err = capsys.readouterr().err
+    assert status == 2, err
+    assert len(err.strip().splitlines()) == 1, err
+    assert err.startswith("aif-sumo: error: ") and "Traceback" not in err
+    assert re.search(r"/proc/forbidden\S*: cannot write results there", err), err
+    assert not Path("/proc/forbidden").exists()
+
+
+def test_the_writable_check_leaves_nothing_behind(tmp_path):
+    store.check_writable(tmp_path / "results" / "run")
+    assert _files(tmp_path) == []
