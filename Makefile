@@ -38,7 +38,7 @@ lint: $(STAMP)
 
 # Rebuild the bundled networks from their plain node and edge files.
 networks: $(STAMP)
-	cd sumo_scenarios/networks && for c in *.netccfg; do ../../$(BIN)/netconvert -c $$c; done
+	cd aif_sumo/scenarios/networks && for c in *.netccfg; do ../../../$(BIN)/netconvert -c $$c; done
 
 demos offline online baselines eval report: $(STAMP)
 	$(BIN)/aif-sumo $@ --config $(CONFIG)

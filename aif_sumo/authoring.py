@@ -15,9 +15,8 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 from aif_sumo.errors import InputError
-from aif_sumo.scenario import Scenario, load_scenario, read_net
+from aif_sumo.scenario import Scenario, bundled, load_scenario, read_net
 
-TEMPLATES = Path(__file__).resolve().parent.parent / "sumo_scenarios"
 SIDES = ("left", "right", "both")
 
 
@@ -47,7 +46,7 @@ def new_scenario(net_file: Path, route: list[str], objects: int, side: str, out:
                 "starts with: a lane that ends would force the cars off it"
             )
     family = f"{'single' if objects == 1 else 'multi'}_{side}"
-    template = TEMPLATES / family
+    template = bundled() / family
     if not template.is_dir():
         raise InputError(f"{template}: the bundled scenario families are missing")
     name = out.name

@@ -8,101 +8,11 @@ import sys
 import time
 from pathlib import Path
 
-from aif_sumo import manifest, store
+from aif_sumo import store
 from aif_sumo.config import load_config
 from aif_sumo.errors import InputError, SimulationError, WorkerError
 from aif_sumo.executor import Executor, default_workers
-
-
-def _demos(config, executor) -> int:
-    from aif_sumo.stages import demos
-
-    summary = demos.run(config, executor)
-    required = config.demos.min_overtake_share
-    print(
-        f"demos: the expert overtook in {summary.overtake_share:.1%} of {summary.demos} "
-        f"demonstrations (required: {required:.0%}); written to {summary.path}"
-    )
-    if summary.overtake_share < required:
-        print(
-            f"aif-sumo: error: the expert overtook in fewer than {required:.0%} of the "
-            "demonstrations ([demos] min_overtake_share); check the scenarios' aif.start ranges",
-            file=sys.stderr,
-        )
-        return 1
-    return 0
-
-
-def _offline(config, executor) -> int:
-    from aif_sumo.stages import offline
-
-    summary = offline.run(config)
-    for name, model in summary.models.items():
-        sizes = ", ".join(f"{len(v)} {agent} clusters" for agent, v in model.vocabularies.items())
-        print(f"offline: {name}: {sizes}, {len(model.configurations)} configurations")
-    print(f"offline: written to {summary.path}")
-    return 0
-
-
-def _online(config, executor) -> int:
-    from aif_sumo.stages import online
-
-    summary = online.run(config, executor)
-    print(f"online: {summary.episodes} training episodes, {summary.overtake_share:.1%} overtakes")
-    for name, model in summary.models.items():
-        print(
-            f"online: {name}: {len(model.mean)} configurations after incremental learning "
-            f"({model.n_offline} from the demonstrations)"
-        )
-    print(f"online: written to {summary.path}")
-    return 0
-
-
-def _baselines(config, executor) -> int:
-    from aif_sumo.stages import baselines
-
-    summary = baselines.run(config, executor)
-    for method, share in summary.overtake_share.items():
-        print(f"baselines: {method}: {share:.1%} overtakes over its training episodes")
-    print(f"baselines: written to {summary.path}")
-    return 0
-
-
-def _eval(config, executor) -> int:
-    from aif_sumo.stages import evaluate
-
-    summary = evaluate.run(config, executor)
-    for r in summary.summary.to_pylist():
-        print(
-            f"eval: {r['method']:>13} {r['scenario']:<12} {r['overtake_pct']:6.2f}% overtakes "
-            f"[{r['overtake_lo']:.1f}, {r['overtake_hi']:.1f}] of {r['episodes']}"
-        )
-    print(f"eval: {summary.episodes} episodes written to {summary.path}")
-    return 0
-
-
-def _report(config, executor) -> int:
-    from aif_sumo.stages import report
-
-    summary = report.run(config)
-    _print_table(summary.table)
-    print(f"report: written to {summary.path} and report.html")
-    return 0
-
-
-def _print_table(table: str) -> None:
-    print("Table 1 — overtake % (95% Wilson interval) [the paper's figure]")
-    print(table)
-
-
-STAGES = {
-    "demos": _demos,
-    "offline": _offline,
-    "online": _online,
-    "baselines": _baselines,
-    "eval": _eval,
-    "report": _report,
-}
+from aif_sumo.stages import STAGES
 
 
 def _record_time(config, stage: str, seconds: float, executor: Executor) -> None:
@@ -118,22 +28,23 @@ def _record_time(config, stage: str, seconds: float, executor: Executor) -> None
 
 
 def _stage(args) -> int:
+    stage = STAGES[args.stage]
     config = load_config(args.config)
     store.check_writable(config.run_dir)
     executor = Executor(args.executor, args.workers, args.address)
-    if manifest.up_to_date(config, args.stage):
-        print(f"{args.stage}: up to date ({manifest.path(config, args.stage)}); nothing to do")
-        if args.stage == "report":  # `make run` ends with Table 1 all the same
+    if stage.up_to_date(config):
+        print(f"{stage.name}: up to date ({stage.manifest_path(config)}); nothing to do")
+        if stage.name == "report":  # `make run` ends with Table 1 all the same
             from aif_sumo.stages import report
 
-            _print_table(report.table1(report.summary(config)))
+            print("\n".join(report.table1_lines(report.table1(report.summary(config)))))
         return 0
     start = time.perf_counter()
-    status = STAGES[args.stage](config, executor)
-    if status == 0:
-        manifest.record(config, args.stage)
-        _record_time(config, args.stage, time.perf_counter() - start, executor)
-    return status
+    summary = stage.run(config, executor)
+    print("\n".join(summary.lines()))
+    stage.record(config)
+    _record_time(config, stage.name, time.perf_counter() - start, executor)
+    return 0
 
 
 def _scenario(args) -> int:
@@ -173,8 +84,8 @@ def _replay(args) -> int:
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="aif-sumo", description=__doc__)
     sub = parser.add_subparsers(dest="stage", required=True)
-    for name, fn in STAGES.items():
-        p = sub.add_parser(name, help=(fn.__doc__ or "").strip() or f"run the {name} stage")
+    for name, stage in STAGES.items():
+        p = sub.add_parser(name, help=stage.summary)
         p.add_argument("--config", required=True, help="pipelines/<name>.toml")
         p.add_argument(
             "--workers", type=int, default=default_workers(),
@@ -193,7 +104,7 @@ def _parser() -> argparse.ArgumentParser:
     new.add_argument("--out", required=True, help="DIR: writes DIR/<DIR's name>.sumocfg")
     replay = sub.add_parser("replay", help="play a test episode of a run again")
     replay.add_argument("--run", required=True, help="results/<run> (or the run's name)")
-    replay.add_argument("--method", required=True, help="afp, qlearning, irl, self_learning, sumo")
+    replay.add_argument("--method", required=True, help="one of the run's [eval] methods")
     replay.add_argument("--scenario", required=True)
     replay.add_argument("--seed", type=int, required=True, help="the test seed (eval's seed)")
     replay.add_argument("--gui", action="store_true", help="watch it in sumo-gui")

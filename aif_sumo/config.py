@@ -29,7 +29,8 @@ def _range(lo=None, hi=None, *, choices=None, length=None):
 class RunConfig:
     name: str = field(default="smoke", metadata=_range())
     seed: int = field(default=0, metadata=_range(0, 2**31 - 1))
-    scenarios_dir: str = field(default="sumo_scenarios", metadata=_range())
+    # a folder of scenarios, <name>/<name>.sumocfg each; "": the bundled ones
+    scenarios_dir: str = field(default="", metadata=_range())
     results_dir: str = field(default="results", metadata=_range())
 
 
@@ -76,37 +77,51 @@ class OnlineConfig:
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
     start_positions: int = field(default=500, metadata=_range(1, 10_000_000))
     attempts: int = field(default=10, metadata=_range(1, 10_000))
+    # the Active First-Person agent (AFPParams)
     particles: int = field(default=256, metadata=_range(1, 1_000_000))
-    rho: float = field(default=0.7, metadata=_range(0.0, 1.0))  # Eq. 6
-    eta: float = field(default=0.1, metadata=_range(0.0, 1.0))  # Eq. 8
-    gamma: float = field(default=0.9, metadata=_range(0.0, 1.0))  # Eq. 8
-    fe_scale_nats: float = field(default=10.0, metadata=_range(1e-9, 1e9))  # Eq. 7 → [0, 1]
-    expert_prior: float = field(default=0.9, metadata=_range(0.0, 1.0))
+    rho: float = field(default=0.7, metadata=_range(0.0, 1.0))  # Eq. 6 threshold on ε
+    eta: float = field(default=0.1, metadata=_range(0.0, 1.0))  # Eq. 8 learning rate
+    gamma: float = field(default=0.9, metadata=_range(0.0, 1.0))  # Eq. 8 discount
+    fe_scale_nats: float = field(default=10.0, metadata=_range(1e-9, 1e9))  # F = 1 − e^(−KL/·)
+    expert_prior: float = field(default=0.9, metadata=_range(0.0, 1.0))  # initial P(a^E_m | D_m)
+    # imitating A^E_m also closes the learner's lateral offset from the expert's mean position
+    # in D_m at this rate [1/s]: the expert's mean lateral speed alone is open loop
     position_gain_per_s: float = field(default=1.0, metadata=_range(0.0, 100.0))
+    # A^+, every learner's compass actions: forward / back change the speed by speed_step_mps,
+    # left / right move across the road at lateral_mps
     speed_step_mps: float = field(default=1.0, metadata=_range(0.0, 100.0))
     lateral_mps: float = field(default=1.5, metadata=_range(0.0, 100.0))
+    # spread of the objects' velocity within a configuration
     velocity_sigma_mps: float = field(default=1.0, metadata=_range(1e-6, 100.0))
+    # share of particles re-drawn from the observation each step
     injection: float = field(default=0.05, metadata=_range(0.0, 1.0))
+    # floor under a configuration's spread of relative s, and of d (relative and to the edges)
     position_floor_m: tuple[float, ...] = field(
         default=(1.0, 0.3), metadata=_range(0.0, 1e3, length=2)
     )
+    # typicality counts distances in units of this many standard deviations, so that an
+    # observation at a configuration's usual distance is close to 1, not a coin toss
     sigma_units: float = field(default=2.0, metadata=_range(1e-6, 1e3))
-    # D^+ size with one object and with two: the same distance covers less of a larger space
+    # a novel situation within this distance (in units of each feature's spread over the
+    # demonstrations) of one met before is the same D^+; with one object and with two: the
+    # same distance covers less of a larger space
     novel_radius: tuple[float, ...] = field(
         default=(0.3, 0.6), metadata=_range(1e-6, 1e3, length=2)
     )
-    novel_eta: float = field(default=0.5, metadata=_range(0.0, 1.0))  # D^+ rows' outcome rate
-    novel_gamma: float = field(default=0.99, metadata=_range(0.0, 1.0))  # and discount
+    # a D^+ row moves novel_eta towards its episode's outcome, discounted by novel_gamma per
+    # step back
+    novel_eta: float = field(default=0.5, metadata=_range(0.0, 1.0))
+    novel_gamma: float = field(default=0.99, metadata=_range(0.0, 1.0))
 
 
 @dataclass(frozen=True)
 class BaselinesConfig:
-    # trained on [online] scenarios with its budget (start_positions x attempts) and actions
+    # trained on [online] scenarios with its budget (start_positions x attempts) and actions;
+    # methods: any registered method the baselines stage trains (aif_sumo.methods)
     methods: tuple[str, ...] = field(
-        default=("qlearning", "irl", "self_learning"),
-        metadata=_range(choices=("qlearning", "irl", "self_learning")),
+        default=("qlearning", "irl", "self_learning"), metadata=_range()
     )
-    alpha: float = field(default=0.1, metadata=_range(0.0, 1.0))
+    alpha: float = field(default=0.1, metadata=_range(0.0, 1.0))  # Q-learning's learning rate
     gamma: float = field(default=0.95, metadata=_range(0.0, 1.0))
     step_cost: float = field(default=0.01, metadata=_range(0.0, 1.0))
     # ε falls from 1 to epsilon_min over the first explore_share of training
@@ -114,13 +129,21 @@ class BaselinesConfig:
     epsilon_min: float = field(default=0.05, metadata=_range(0.0, 1.0))
     # SUMO's driver demonstrates each training scenario this many times for IRL
     irl_demos: int = field(default=20, metadata=_range(1, 100_000))
+    # IRL's θ takes irl_gradient_steps MaxEnt steps of irl_learning_rate every irl_refit_every
+    # training episodes, over irl_horizon_steps (a 40 s episode at 0.2 s)
+    irl_refit_every: int = field(default=250, metadata=_range(1, 10_000_000))
+    irl_gradient_steps: int = field(default=40, metadata=_range(1, 100_000))
+    irl_learning_rate: float = field(default=0.05, metadata=_range(0.0, 100.0))
+    irl_horizon_steps: int = field(default=200, metadata=_range(1, 100_000))
+    # SL replays this many of its own overtakes after every episode
+    sl_replays: int = field(default=4, metadata=_range(0, 10_000))
 
 
 @dataclass(frozen=True)
 class EvalConfig:
+    # any registered method (aif_sumo.methods)
     methods: tuple[str, ...] = field(
-        default=("afp", "qlearning", "irl", "self_learning", "sumo"),
-        metadata=_range(choices=("afp", "qlearning", "irl", "self_learning", "sumo")),
+        default=("afp", "qlearning", "irl", "self_learning", "sumo"), metadata=_range()
     )
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
     episodes: int = field(default=500, metadata=_range(1, 10_000_000))  # test seeds each

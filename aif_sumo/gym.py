@@ -4,10 +4,15 @@ The same scenarios, the same 8 compass actions (A^+) and the same outcomes as th
 learners. An observation is the learner's own view in the road frame: per object its
 position and velocity relative to the learner (Δs, Δd, Δspeed_s, Δspeed_d), then the
 learner's speed along and across the road and its distances to both road edges. The reward
-is the baselines': +1 for an overtake, −1 for a collision or leaving the road, 0 for running
-out of time, minus `step_cost` every step. An overtake, a collision or leaving the road
-terminates the episode; the scenario's time limit truncates it. SUMO failing inside the
+is the baselines' (`rollout.TERMINAL_REWARD`): +1 for an overtake, −1 for a collision or
+leaving the road, 0 for running out of time, minus [baselines] `step_cost` every step. An
+overtake, a collision or leaving the road terminates the episode; the scenario's time limit
+truncates it. SUMO failing inside the
 episode terminates it with `info["error"]`.
+
+The settings are a pipeline config's (`config`: a `Config` or a TOML file; the defaults
+without one): the compass actions as [online] sets them, the step cost as [baselines] does,
+the scenario from [run] scenarios_dir (the bundled scenarios unless it names a folder).
 
 Starts come from the scenario's `aif.start.*` ranges, drawn with the environment's
 generator, so `reset(seed=k)` gives the same episode every time. libsumo runs one SUMO per
@@ -23,8 +28,8 @@ import numpy as np
 from gymnasium import spaces
 
 from aif_sumo.agents import compass
-from aif_sumo.agents.tabular import TERMINAL_REWARD
-from aif_sumo.rollout import Rollout
+from aif_sumo.config import Config, load_config
+from aif_sumo.rollout import TERMINAL_REWARD, Rollout
 from aif_sumo.scenario import find_scenario
 from aif_sumo.sim import Simulation
 
@@ -40,15 +45,15 @@ class OvertakeEnv(gymnasium.Env):
     def __init__(
         self,
         scenario: str = "single_left",
-        scenarios_dir: str = "sumo_scenarios",
-        speed_step_mps: float = 1.0,
-        lateral_mps: float = 1.5,
-        step_cost: float = 0.01,
+        config: Config | str | None = None,
         backend: str = "libsumo",
     ):
-        self.scenario = find_scenario(scenarios_dir, scenario)
-        self.speed_step_mps, self.lateral_mps = speed_step_mps, lateral_mps
-        self.step_cost, self.backend = step_cost, backend
+        config = Config() if config is None else config
+        config = load_config(config) if isinstance(config, str) else config
+        self.scenario = find_scenario(config.run.scenarios_dir, scenario)
+        self.speed_step_mps = config.online.speed_step_mps
+        self.lateral_mps = config.online.lateral_mps
+        self.step_cost, self.backend = config.baselines.step_cost, backend
         n = len(self.scenario.objects)
         self.action_space = spaces.Discrete(len(compass.COMPASS))
         # physical limits, not the scenario's: positions within 10 km, speeds within 100 m/s

@@ -8,13 +8,12 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from aif_sumo import store
+from aif_sumo import methods, store
 from aif_sumo.config import Config, load_config
 from aif_sumo.errors import InputError
 from aif_sumo.rollout import Episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.sim import Simulation
-from aif_sumo.stages import evaluate
 
 
 def run_config(run: Path) -> Config:
@@ -36,14 +35,15 @@ def replay(config: Config, method: str, scenario: str, seed: int, gui: bool = Fa
     if method not in config.eval.methods:
         raise InputError(f"--method {method}: expected one of {', '.join(config.eval.methods)}")
     spec = find_scenario(config.run.scenarios_dir, scenario)
-    agent = evaluate.load(config, method, len(spec.objects))
+    played = methods.get(method, "--method")
+    agent = played.frozen(config, len(spec.objects))
     gui = gui or gif is not None
     with tempfile.TemporaryDirectory() as frames:
         with Simulation(spec, backend="traci" if gui else "libsumo", gui=gui,
                         seed=config.run.seed) as sim:  # fmt: skip
             if gif is not None:
                 sim.record_frames(Path(frames))
-            episode = evaluate.play(config, sim, method, agent, seed)
+            episode = played.test_episode(config, sim, agent, seed)
         if gif is not None:
             write_gif(sorted(Path(frames).glob("*.png")), Path(gif), spec.step_length_s)
     return episode

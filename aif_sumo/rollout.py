@@ -9,8 +9,12 @@ from aif_sumo.errors import SimulationError
 from aif_sumo.scenario import Scenario, VehicleStart
 from aif_sumo.sim import Collision, Simulation, VehicleState
 
-# "error": SUMO failed inside the episode (the reason is in `Episode.error`); not learned from
+# How an episode ends. "error": SUMO failed inside it (the reason is in `Episode.error`); no
+# learner learns from it.
 OUTCOMES = ("overtake", "collision", "off_road", "timeout", "error")
+# What each outcome a learner learns from is worth at the episode's end (the baselines' and
+# the Gym environment's reward; the AFP agent's prior preference scores the same ones)
+TERMINAL_REWARD = {"overtake": 1.0, "collision": -1.0, "off_road": -1.0, "timeout": 0.0}
 
 # A driver maps the road-frame states to the learner's target velocity (speed_s, speed_d).
 Driver = Callable[[dict[str, VehicleState]], tuple[float, float]]

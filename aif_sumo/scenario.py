@@ -13,9 +13,11 @@ Everything per scenario is a `<param>` too, never Python: on the learner vehicle
 from __future__ import annotations
 
 import functools
+import importlib.resources
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.etree import ElementTree
+from xml.parsers import expat
 
 import numpy as np
 import sumolib
@@ -33,6 +35,14 @@ class VehicleSpec:
     depart_lane: int
     role: str
     params: dict[str, str] = field(default_factory=dict)
+    # where it is written, "file:line": the <vehicle>, and each key's <param> (which may sit
+    # on the vehicle's vType); for error messages only
+    source: str = field(default="", compare=False)
+    param_lines: dict[str, str] = field(default_factory=dict, compare=False)
+
+    def where(self, key: str) -> str:
+        """Where the <param> `key` is written ("file:line"), else the vehicle ("" if not known)."""
+        return self.param_lines.get(key, self.source)
 
 
 @dataclass(frozen=True)
@@ -94,20 +104,33 @@ class Scenario:
         )
 
 
-def find_scenario(scenarios_dir: str | Path, name: str) -> Scenario:
-    """The scenario `name` in `scenarios_dir`: `<dir>/<name>/<name>.sumocfg`."""
-    path = Path(scenarios_dir) / name / f"{name}.sumocfg"
+def bundled() -> Path:
+    """The folder of the scenarios this package ships (the six families and their
+    networks): package data, on disk wherever the package is installed."""
+    return Path(str(importlib.resources.files("aif_sumo") / "scenarios"))
+
+
+def scenarios_dir(folder: str | Path) -> Path:
+    """`[run] scenarios_dir` as a folder: "" (the default) is the bundled scenarios."""
+    return Path(folder) if str(folder) else bundled()
+
+
+def find_scenario(folder: str | Path, name: str) -> Scenario:
+    """The scenario `name` in the scenarios folder `folder` ("": the bundled ones):
+    `<folder>/<name>/<name>.sumocfg`."""
+    folder = scenarios_dir(folder)
+    path = folder / name / f"{name}.sumocfg"
     if not path.is_file():
-        known = sorted(p.parent.name for p in Path(scenarios_dir).glob("*/*.sumocfg"))
+        known = sorted(p.parent.name for p in folder.glob("*/*.sumocfg"))
         raise InputError(
-            f"{path}: no scenario {name!r} in {scenarios_dir} (found: {', '.join(known) or 'none'})"
+            f"{path}: no scenario {name!r} in {folder} (found: {', '.join(known) or 'none'})"
         )
     return load_scenario(path)
 
 
 def load_scenario(sumocfg: str | Path) -> Scenario:
     sumocfg = Path(sumocfg)
-    cfg = _parse(sumocfg)
+    cfg, _ = _parse(sumocfg)
     inputs = cfg.find("input")
     net_file = _input_files(sumocfg, inputs, "net-file")
     route_files = _input_files(sumocfg, inputs, "route-files")
@@ -117,18 +140,24 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
         raise InputError(f"{sumocfg}: expected <route-files> naming the role vehicles")
 
     vtypes: dict[str, dict[str, str]] = {}
+    vtype_lines: dict[str, dict[str, str]] = {}
     routes: dict[str, tuple[str, ...]] = {}
-    vehicles: list[tuple[Path, ElementTree.Element]] = []
+    vehicles: list[tuple[str, ElementTree.Element, dict[str, str]]] = []
     for path in route_files:
-        root = _parse(path)
+        root, lines = _parse(path)
         for el in root.iter("vType"):
             vtypes[el.get("id")] = _params(el)
+            vtype_lines[el.get("id")] = _param_lines(path, el, lines)
         for el in root.iter("route"):
             if el.get("id"):
                 routes[el.get("id")] = tuple(el.get("edges", "").split())
-        vehicles += [(path, el) for el in root.iter("vehicle")]
+        vehicles += [
+            (f"{path}:{lines[el]}", el, _param_lines(path, el, lines))
+            for el in root.iter("vehicle")
+        ]
 
-    specs = [_vehicle_spec(path, el, vtypes, routes) for path, el in vehicles]
+    specs = [_vehicle_spec(source, el, own, vtypes, vtype_lines, routes)
+             for source, el, own in vehicles]  # fmt: skip
     experts = [t for t, params in vtypes.items() if params.get("aif.role") == "expert"]
     learners = [v for v in specs if v.role == "learner"]
     objects = tuple(v for v in specs if v.role == "object")
@@ -153,8 +182,8 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
         expert_type=experts[0],
         learner=learner,
         objects=objects,
-        success_margin_m=_number(files, learner, "aif.success_margin_m", lo=0.0),
-        time_limit_s=_number(files, learner, "aif.time_limit_s", lo=1e-9),
+        success_margin_m=_number(files, learner, "aif.success_margin_m", positive=False),
+        time_limit_s=_number(files, learner, "aif.time_limit_s", positive=True),
         step_length_s=_option(sumocfg, cfg, "time/step-length", default=1.0),
     )
     if _option(sumocfg, cfg, "processing/lateral-resolution", default=0.0) <= 0:
@@ -220,14 +249,33 @@ def _check_network(scenario: Scenario, files: str) -> None:
         )
 
 
-def _parse(path: Path) -> ElementTree.Element:
+def _parse(path: Path) -> tuple[ElementTree.Element, dict[ElementTree.Element, int]]:
+    """The root of the XML file `path` (as ElementTree.parse builds it), and the line each
+    element starts on (which ElementTree does not keep)."""
+    builder, lines = ElementTree.TreeBuilder(), {}
+    parser = expat.ParserCreate(namespace_separator="}")
+    parser.buffer_text = True
+
+    def name(n: str) -> str:  # "uri}tag" -> "{uri}tag", as ElementTree spells it
+        return "{" + n if "}" in n else n
+
+    def start(tag, attrib):
+        el = builder.start(name(tag), {name(k): v for k, v in attrib.items()})
+        lines[el] = parser.CurrentLineNumber
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = lambda tag: builder.end(name(tag))
+    parser.CharacterDataHandler = builder.data
     try:
-        return ElementTree.parse(path).getroot()
+        with open(path, "rb") as f:
+            parser.ParseFile(f)
     except FileNotFoundError:
         raise InputError(f"{path}: file not found") from None
-    except ElementTree.ParseError as e:
-        line, column = e.position
-        raise InputError(f"{path}:{line}:{column}: malformed XML ({e.msg})") from None
+    except expat.ExpatError as e:
+        raise InputError(
+            f"{path}:{e.lineno}:{e.offset}: malformed XML ({expat.ErrorString(e.code)})"
+        ) from None
+    return builder.close(), lines
 
 
 def _input_files(sumocfg: Path, inputs, key: str) -> list[Path]:
@@ -257,9 +305,17 @@ def _params(el) -> dict[str, str]:
     return {p.get("key"): p.get("value", "") for p in el.findall("param")}
 
 
-def _vehicle_spec(path: Path, el, vtypes, routes) -> VehicleSpec:
+def _param_lines(path: Path, el, lines) -> dict[str, str]:
+    """Where each <param> of `el` is written ("file:line"), by key."""
+    return {p.get("key"): f"{path}:{lines[p]}" for p in el.findall("param")}
+
+
+def _vehicle_spec(source: str, el, own_lines, vtypes, vtype_lines, routes) -> VehicleSpec:
+    """The vehicle `el`, written at `source` ("file:line"), its params (at `own_lines`)
+    merged over those of its vType."""
     vid, vtype = el.get("id"), el.get("type", "DEFAULT_VEHTYPE")
     params = {**vtypes.get(vtype, {}), **_params(el)}
+    param_lines = {**vtype_lines.get(vtype, {}), **own_lines}
     route = el.get("route")
     inline = el.find("route")
     if route is None and inline is not None:
@@ -267,40 +323,46 @@ def _vehicle_spec(path: Path, el, vtypes, routes) -> VehicleSpec:
         routes[route] = tuple(inline.get("edges", "").split())
     role = params.get("aif.role")
     if role is not None and role not in ROLES:
-        raise InputError(f"{path}: vehicle {vid!r} has aif.role={role!r}; expected {ROLES}")
+        where = param_lines.get("aif.role", source)
+        raise InputError(f"{where}: vehicle {vid!r} has aif.role={role!r}; expected {ROLES}")
     if role in ("learner", "object") and route not in routes:
-        raise InputError(f"{path}: vehicle {vid!r} needs a route defined in the route files")
+        raise InputError(f"{source}: vehicle {vid!r} needs a route defined in the route files")
     lane = el.get("departLane", "0")
     if not lane.isdigit():
-        raise InputError(f"{path}: vehicle {vid!r} departLane={lane!r}; expected a lane index")
-    return VehicleSpec(vid, vtype, route or "", int(lane), role or "", params)
+        raise InputError(f"{source}: vehicle {vid!r} departLane={lane!r}; expected a lane index")
+    return VehicleSpec(vid, vtype, route or "", int(lane), role or "", params, source, param_lines)
 
 
-def _number(where: str, spec: VehicleSpec, key: str, lo: float) -> float:
-    raw = spec.params.get(key)
+def _number(files: str, spec: VehicleSpec, key: str, positive: bool) -> float:
+    """The number `key` of `spec`; an error names the line of its <param> (or, if missing,
+    of the vehicle; `files` when neither is known)."""
+    where, raw = spec.where(key) or files, spec.params.get(key)
+    if raw is None:
+        raise InputError(f'{where}: vehicle {spec.id!r} needs <param key="{key}"> with a number')
+    expected = "a number > 0" if positive else "a number >= 0"
     try:
         value = float(raw)
-    except (TypeError, ValueError):
-        raise InputError(
-            f'{where}: vehicle {spec.id!r} needs <param key="{key}"> with a number, got {raw!r}'
-        ) from None
-    if value < lo:
-        raise InputError(f"{where}: vehicle {spec.id!r} {key}={value}; expected >= {lo}")
+    except ValueError:
+        value = None
+    if value is None or not (value > 0 if positive else value >= 0):
+        raise InputError(f"{where}: vehicle {spec.id!r} {key} = {raw!r}: expected {expected}")
     return value
 
 
 def _range_param(scenario: Scenario, spec: VehicleSpec, key: str) -> tuple[float, float]:
-    raw = spec.params.get(key, "")
+    """The range "LO HI" `key` of `spec`; an error names the line of its <param> (or, if
+    missing, of the vehicle; the .sumocfg when neither is known)."""
+    where, raw = spec.where(key) or scenario.sumocfg, spec.params.get(key)
+    if raw is None:
+        raise InputError(f'{where}: vehicle {spec.id!r} needs <param key="{key}" value="LO HI">')
     try:
         lo, hi = (float(x) for x in raw.split())
     except ValueError:
+        lo = hi = None
+    if lo is None or not 0 <= lo <= hi:
         raise InputError(
-            f'{scenario.sumocfg}: vehicle {spec.id!r} needs <param key="{key}" value="LO HI">, '
-            f"got {raw!r}"
-        ) from None
-    if not 0 <= lo <= hi:
-        raise InputError(
-            f"{scenario.sumocfg}: vehicle {spec.id!r} {key}={raw!r}; expected 0 <= LO <= HI"
+            f'{where}: vehicle {spec.id!r} {key} = {raw!r}: expected "LO HI", two numbers with '
+            f"0 <= LO <= HI"
         )
     return lo, hi
 

@@ -35,7 +35,7 @@ def main() -> None:
     if not LEARNED.is_file():
         print(f"{LEARNED} not found: run `make run` first for the AFP and eval benchmarks")
     else:
-        c = results["afp_step_cost"] = afp.step_cost(LEARNED)
+        c = results["afp_step_cost"] = afp.step_cost(RUN)
         print(
             f"(a, b) single_left: bare loop {c['bare_steps_per_s']:.0f} steps/s, AFP (256 "
             f"particles) {c['afp_steps_per_s']:.0f} steps/s, b/a {c['afp_over_bare']:.2f}; the "

@@ -11,15 +11,11 @@ import collections
 import time
 from pathlib import Path
 
-from aif_sumo import replay
-from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
+from aif_sumo import methods, replay
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import Simulation
-from aif_sumo.stages import evaluate
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def _loop(sim, scenario, driver, episodes: int, begin=None) -> tuple[int, float]:
@@ -41,7 +37,7 @@ def _hold(scenario):
 
 def backends(episodes: int = 30) -> dict[str, float]:
     """(c) the bare loop over traci against libsumo, one after the other in this process."""
-    scenario = find_scenario(ROOT / "sumo_scenarios", "single_left")
+    scenario = find_scenario("", "single_left")  # the bundled one
     rates = {}
     for backend in ("libsumo", "traci"):
         with Simulation(scenario, backend=backend) as sim:
@@ -52,9 +48,11 @@ def backends(episodes: int = 30) -> dict[str, float]:
     return rates
 
 
-def step_cost(model_path: Path, episodes: int = 60) -> dict[str, float]:
-    scenario = find_scenario(ROOT / "sumo_scenarios", "single_left")
-    agent = AFPAgent(AFPModel.load(model_path), AFPParams(particles=256), frozen=True)
+def step_cost(run_dir: Path, episodes: int = 60) -> dict[str, float]:
+    """(a, b) on single_left with the run's frozen AFP agent."""
+    config = replay.run_config(run_dir)
+    scenario = find_scenario(config.run.scenarios_dir, "single_left")
+    agent = methods.get("afp").frozen(config, len(scenario.objects))
     hold = _hold(scenario)
     with Simulation(scenario) as sim:
 
@@ -81,11 +79,12 @@ def frozen_outcomes(config, family: str, seeds: list[int]) -> collections.Counte
     """How the run's AFP agent, frozen, ends episodes `seeds` of one family, played as eval
     plays them."""
     scenario = find_scenario(config.run.scenarios_dir, family)
-    agent = evaluate.load(config, "afp", len(scenario.objects))
+    afp = methods.get("afp")
+    agent = afp.frozen(config, len(scenario.objects))
     outcomes = collections.Counter()
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in seeds:
-            outcomes[evaluate.play(config, sim, "afp", agent, seed).outcome] += 1
+            outcomes[afp.test_episode(config, sim, agent, seed).outcome] += 1
     return outcomes
 
 

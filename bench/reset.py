@@ -9,8 +9,6 @@ from pathlib import Path
 from aif_sumo.scenario import find_scenario
 from aif_sumo.sim import Simulation
 
-ROOT = Path(__file__).resolve().parent.parent
-
 
 def _per_call_ms(fn, repeats: int) -> float:
     fn()  # warm up
@@ -22,7 +20,7 @@ def _per_call_ms(fn, repeats: int) -> float:
 
 def run(repeats: int = 50) -> dict[str, float | str]:
     """Milliseconds per reset of each kind, measured side by side in one process."""
-    scenario = find_scenario(ROOT / "sumo_scenarios", "multi_left")
+    scenario = find_scenario("", "multi_left")  # the bundled one
     with Simulation(scenario) as sim, tempfile.TemporaryDirectory() as tmp:
         api, cmd = sim.api, sim.command
         state = str(Path(tmp) / "scene.xml")

@@ -26,7 +26,6 @@ def _eval(run_dir: Path, methods: list[str], episodes: int, workers: int) -> tup
         methods_toml = ", ".join(f'"{m}"' for m in methods)
         config.write_text(
             f'[run]\nname = "{run_dir.name}"\nresults_dir = "{results}"\n'
-            f'scenarios_dir = "{ROOT / "sumo_scenarios"}"\n'
             f'[eval]\nmethods = [{methods_toml}]\nscenarios = ["single_left"]\n'
             f"episodes = {episodes}\n"
         )

@@ -3,7 +3,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = ROOT / "sumo_scenarios"
+SCENARIOS = ROOT / "aif_sumo" / "scenarios"
 DATA = Path(__file__).resolve().parent / "data"
 
 

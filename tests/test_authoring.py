@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from aif_sumo import expert
-from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams
 from aif_sumo.cli import main
+from aif_sumo.config import Config
 from aif_sumo.rollout import OUTCOMES, run_episode
 from aif_sumo.scenario import load_scenario
 from aif_sumo.seeds import episode_rng
@@ -65,7 +66,7 @@ def test_a_trained_agent_completes_episodes_there(net, tmp_path, side):
     assert _new(net, out, side=side) == 0
     scenario = load_scenario(out / f"curvy_{side}.sumocfg")
     model = AFPModel.load(ROOT / "results" / "paper" / "online" / "afp_single.json")
-    agent = AFPAgent(model, AFPParams(), frozen=True)
+    agent = AFPAgent(model, AFPParams.from_config(Config(), 1), frozen=True)
     with Simulation(scenario) as sim:
         for seed in range(3):
             rng = episode_rng(0, scenario.name, seed)
@@ -98,7 +99,7 @@ def test_what_cannot_work_is_refused_and_nothing_is_written(net, tmp_path, capsy
 
 
 def test_a_two_lane_road_cannot_be_passed_on_either_side(tmp_path, capsys):
-    two_lane = ROOT / "sumo_scenarios" / "networks" / "two_lane.net.xml"
+    two_lane = ROOT / "aif_sumo" / "scenarios" / "networks" / "two_lane.net.xml"
     assert _new(two_lane, tmp_path / "bad", route="road", side="both") == 2
     assert "has 2 lanes; passing on both needs 3" in capsys.readouterr().err
 

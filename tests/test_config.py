@@ -51,18 +51,22 @@ def test_integer_is_accepted_where_a_float_is_expected(tmp_path):
     assert load_config(path).sensor.R_m2 == (1.0, 0.0)
 
 
-def test_online_defaults_are_the_agents_defaults():
-    # [online] maps onto AFPParams field by field; their defaults must not drift apart
-    import dataclasses
+def test_the_agents_settings_are_built_from_the_config(tmp_path):
+    # one home for every default: the agents read theirs from the config, not a copy
+    from aif_sumo.agents.afp.agent import AFPParams
+    from aif_sumo.agents.baselines.tabular import TabularParams
 
-    from aif_sumo.agents.afp import AFPParams
-    from aif_sumo.config import OnlineConfig
-
-    agent, config = AFPParams(), OnlineConfig()
-    shared = {f.name for f in dataclasses.fields(AFPParams)} & {
-        f.name for f in dataclasses.fields(OnlineConfig)
-    }
-    assert len(shared) >= 10
-    for name in shared - {"novel_radius"}:
-        assert getattr(config, name) == getattr(agent, name), name
-    assert config.novel_radius[0] == agent.novel_radius  # one radius per object count
+    path = tmp_path / "c.toml"
+    path.write_text(
+        "[offline]\nnff_Q_m2 = [2, 3]\n"
+        "[online]\nrho = 0.5\nnovel_radius = [0.2, 0.7]\nlateral_mps = 2\n"
+        "[baselines]\nirl_refit_every = 7\nsl_replays = 1\nstep_cost = 0.5\n"
+    )
+    config = load_config(path)
+    one, two = AFPParams.from_config(config, 1), AFPParams.from_config(config, 2)
+    assert (one.rho, one.lateral_mps, one.nff_Q_m2) == (0.5, 2.0, (2.0, 3.0))
+    assert (one.novel_radius, two.novel_radius) == (0.2, 0.7)  # one per object count
+    assert one.particles == config.online.particles and one.action_precision == 1.0
+    tabular = TabularParams.from_config(config)
+    assert (tabular.irl_refit_every, tabular.sl_replays, tabular.step_cost) == (7, 1, 0.5)
+    assert tabular.lateral_mps == 2.0  # the compass actions are every learner's

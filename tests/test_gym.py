@@ -10,12 +10,10 @@ from gymnasium.utils.env_checker import check_env
 
 from aif_sumo.gym import ENV_ID, OvertakeEnv
 
-from .conftest import SCENARIOS
-
 
 @pytest.fixture
 def env():
-    env = OvertakeEnv("single_left", scenarios_dir=str(SCENARIOS))
+    env = OvertakeEnv("single_left")  # the bundled scenario, the default settings
     yield env
     env.close()
 
@@ -46,8 +44,7 @@ def test_the_same_seed_gives_the_same_episode(env):
 
 
 def test_it_runs_in_spawn_subprocesses():
-    make = functools.partial(gymnasium.make, ENV_ID, scenario="multi_left",
-                             scenarios_dir=str(SCENARIOS))  # fmt: skip
+    make = functools.partial(gymnasium.make, ENV_ID, scenario="multi_left")
     envs = gymnasium.vector.AsyncVectorEnv([make, make], context="spawn")
     try:
         obs, _ = envs.reset(seed=[1, 2])

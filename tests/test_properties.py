@@ -5,9 +5,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aif_sumo.agents import abnormality, free_energy
-from aif_sumo.agents.configurations import ConfigurationSet, transition_matrix
-from aif_sumo.agents.particle_filter import ParticleFilter, observation_indices
+from aif_sumo.agents.afp import abnormality, free_energy
+from aif_sumo.agents.afp.configurations import ConfigurationSet, transition_matrix
+from aif_sumo.agents.afp.particle_filter import ParticleFilter, observation_indices
 from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
 from aif_sumo.models.gng import GNGU, GNGUParams
 from aif_sumo.models.nff import NullForceFilter

@@ -1,3 +1,4 @@
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -134,15 +135,94 @@ def test_missing_route_file_is_named(tmp_path):
         load_scenario(cfg)
 
 
-def test_missing_start_range_is_named(tmp_path):
+def _line_of(path, text):
+    """The 1-based number of the first line of `path` containing `text`."""
+    return next(i for i, line in enumerate(path.read_text().splitlines(), 1) if text in line)
+
+
+def _set_param(rou, key, old, new):
+    text = rou.read_text()
+    rou.write_text(text.replace(f'key="{key}" value="{old}"', f'key="{key}" value="{new}"'))
+
+
+@pytest.mark.parametrize(
+    "key, old, bad",
+    [
+        ("aif.start.gap_m", "20 40", "ten 20"),
+        ("aif.start.gap_m", "20 40", "40 20"),  # lo > hi
+        ("aif.start.gap_m", "20 40", "-5 20"),
+        ("aif.start.gap_m", "20 40", "20"),
+        ("aif.start.pos_m", "10 30", "10 20 30"),
+        ("aif.start.speed_mps", "10 13", "fast"),
+    ],
+)
+def test_a_malformed_start_range_names_its_route_file_line(tmp_path, key, old, bad):
     cfg, rou = _copy_scenario(tmp_path)
-    rou.write_text(
-        rou.read_text().replace(
-            'key="aif.start.gap_m" value="20 40"', 'key="aif.start.gap_m" value="twenty"'
-        )
-    )
-    with pytest.raises(InputError, match=r"vehicle 'obj0' needs <param key=\"aif.start.gap_m\""):
+    _set_param(rou, key, old, bad)
+    line = _line_of(rou, f'value="{bad}"')
+    where, value = re.escape(f"{rou}:{line}"), re.escape(repr(bad))
+    message = rf'^{where}: vehicle \S+ {key} = {value}: expected "LO HI"'
+    with pytest.raises(InputError, match=message):
         load_scenario(cfg)
+
+
+def test_a_missing_start_range_names_the_vehicle_line(tmp_path):
+    cfg, rou = _copy_scenario(tmp_path)
+    rou.write_text(rou.read_text().replace('<param key="aif.start.gap_m" value="20 40"/>', ""))
+    line = _line_of(rou, '<vehicle id="obj0"')
+    with pytest.raises(
+        InputError, match=rf"^{rou}:{line}: vehicle 'obj0' needs <param key=\"aif.start.gap_m\""
+    ):
+        load_scenario(cfg)
+
+
+def test_a_start_range_on_the_vtype_is_named_there(tmp_path):
+    cfg, rou = _copy_scenario(tmp_path)
+    text = rou.read_text().replace('<param key="aif.start.gap_m" value="20 40"/>', "")
+    role = '<param key="aif.role" value="object"/>'
+    rou.write_text(text.replace(role, role + '\n<param key="aif.start.gap_m" value="9 1"/>'))
+    line = _line_of(rou, 'value="9 1"')
+    with pytest.raises(InputError, match=rf"^{rou}:{line}: vehicle 'obj0' aif.start.gap_m = '9 1'"):
+        load_scenario(cfg)
+
+
+@pytest.mark.parametrize(
+    "key, old, bad, expected",
+    [
+        ("aif.success_margin_m", "10", "ten", ">= 0"),
+        ("aif.success_margin_m", "10", "-1", ">= 0"),
+        ("aif.time_limit_s", "40", "0", "> 0"),
+        ("aif.time_limit_s", "40", "", "> 0"),
+    ],
+)
+def test_a_bad_learner_number_names_its_route_file_line(tmp_path, key, old, bad, expected):
+    cfg, rou = _copy_scenario(tmp_path)
+    _set_param(rou, key, old, bad)
+    line = _line_of(rou, f'key="{key}"')
+    message = rf"^{rou}:{line}: vehicle 'ego' {key} = {bad!r}: expected a number {expected}$"
+    with pytest.raises(InputError, match=message):
+        load_scenario(cfg)
+
+
+def test_a_missing_learner_number_names_the_vehicle_line(tmp_path):
+    cfg, rou = _copy_scenario(tmp_path)
+    rou.write_text(rou.read_text().replace('<param key="aif.time_limit_s" value="40"/>', ""))
+    line = _line_of(rou, '<vehicle id="ego"')
+    with pytest.raises(
+        InputError, match=rf"^{rou}:{line}: vehicle 'ego' needs <param key=\"aif.time_limit_s\">"
+    ):
+        load_scenario(cfg)
+
+
+def test_where_a_vehicle_and_its_params_are_written_is_kept(tmp_path):
+    cfg, rou = _copy_scenario(tmp_path)
+    scenario = load_scenario(cfg)
+    ego = scenario.learner
+    vehicle, role = '<vehicle id="ego"', '<param key="aif.role" value="learner"/>'
+    assert ego.source == f"{rou}:{_line_of(rou, vehicle)}"
+    assert ego.where("aif.start.pos_m") == f"{rou}:{_line_of(rou, 'aif.start.pos_m')}"
+    assert ego.where("aif.role") == f"{rou}:{_line_of(rou, role)}"  # on its vType
+    assert ego.where("aif.nothing") == ego.source
 
 
 def test_unknown_scenario_lists_the_known_ones():

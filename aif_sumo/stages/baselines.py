@@ -4,8 +4,9 @@ budget, actions and training scenarios.
 Each method trains one agent per object count, over the same start positions × attempts as
 the online stage (`training.start_positions`), and writes `baselines/<method>/episodes.parquet`
 (one row per training episode, written as it ends and gathered at the end) and
-`baselines/<method>_<single|multi>.json`. IRL first watches SUMO's driver on every training
-scenario (`[baselines] irl_demos` each).
+`baselines/<method>_<single|multi>.json`. A method trained here is one registered in
+`aif_sumo.methods` with `trained_by="baselines"`. IRL first watches SUMO's driver on every
+training scenario (`[baselines] irl_demos` each).
 """
 
 from __future__ import annotations
@@ -19,25 +20,20 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import manifest, store, training
-from aif_sumo.agents import compass, qlearning, sumo_driver
-from aif_sumo.agents.irl import MaxEntIRL
-from aif_sumo.agents.qlearning import QLearning
-from aif_sumo.agents.self_learning import SelfLearning
-from aif_sumo.agents.tabular import EpisodeLog, TabularAgent, TabularParams, discretise
+from aif_sumo import expert, methods, store, training
+from aif_sumo.agents import compass
+from aif_sumo.agents.baselines import qlearning
+from aif_sumo.agents.baselines.tabular import EpisodeLog, TabularAgent, discretise
 from aif_sumo.config import Config
+from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import Episode
 from aif_sumo.scenario import Scenario, find_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import Simulation
+from aif_sumo.stages import STAGES
 
-METHODS: dict[str, type[TabularAgent]] = {
-    "qlearning": QLearning,
-    "irl": MaxEntIRL,
-    "self_learning": SelfLearning,
-}
-DIFFICULTY = {1: "single", 2: "multi"}
+STAGE = STAGES["baselines"]
 
 
 @dataclass(frozen=True)
@@ -45,72 +41,58 @@ class BaselinesSummary:
     overtake_share: dict[str, float]  # per method, over its training episodes
     path: str
 
-
-def params(config: Config) -> TabularParams:
-    b, o = config.baselines, config.online
-    return TabularParams(b.alpha, b.gamma, b.step_cost, o.speed_step_mps, o.lateral_mps)
-
-
-def model_path(config: Config, method: str, n_objects: int):
-    return config.run_dir / "baselines" / f"{method}_{DIFFICULTY[n_objects]}.json"
-
-
-def load_agent(config: Config, method: str, n_objects: int) -> TabularAgent:
-    return METHODS[method].load(model_path(config, method, n_objects), stage="baselines")
+    def lines(self) -> list[str]:
+        return [
+            *(f"baselines: {method}: {share:.1%} overtakes over its training episodes"
+              for method, share in self.overtake_share.items()),
+            f"baselines: written to {self.path}",
+        ]  # fmt: skip
 
 
 def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
     """Train every method's agent per object count, each a task of its own (they share
     nothing), then gather each method's training log."""
     out = config.run_dir / "baselines"
+    mine = methods.trained_by("baselines")
+    for method in config.baselines.methods:
+        if method not in mine:
+            raise InputError(f"{config.path}: [baselines] methods = {method!r}: expected one "
+                             f"of {', '.join(mine)}")  # fmt: skip
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     counts = sorted({len(s.objects) for s in scenarios})
-    methods = config.baselines.methods
-    for method in methods:
-        _parts(config, method)
-    tasks = [(config, m, n, i) for i, (m, n) in enumerate((m, n) for m in methods for n in counts)]
+    fingerprint = STAGE.fingerprint(config)
+    parts = {m: STAGE.work_folder(config, fingerprint, m) for m in config.baselines.methods}
+    tasks = [
+        (config, m, n, str(parts[m]), STAGE.meta(config, fingerprint, method=m), i)
+        for i, (m, n) in enumerate((m, n) for m in config.baselines.methods for n in counts)
+    ]
     executor.map(_train, tasks)
     shares = {}
-    for method in methods:
-        parts = _parts(config, method)
-        episodes = pq.read_table(sorted(parts.glob("episode-*.parquet")))
-        store.write_table(out / method / "episodes.parquet", episodes, _meta(config, method))
-        shutil.rmtree(parts)
+    for method, folder in parts.items():
+        episodes = pq.read_table(sorted(folder.glob("episode-*.parquet")))
+        meta = STAGE.meta(config, fingerprint, method=method)
+        store.write_table(out / method / "episodes.parquet", episodes, meta)
+        shutil.rmtree(folder)
         outcomes = episodes.column("outcome").to_pylist()
         shares[method] = outcomes.count("overtake") / len(outcomes)
     return BaselinesSummary(shares, str(out))
 
 
-def _parts(config: Config, method: str) -> Path:
-    """`method`'s work folder for this config: finished episodes and checkpoints."""
-    fingerprint = manifest.fingerprint(config, "baselines")
-    return store.work_folder(config.run_dir / "baselines" / method, fingerprint)
-
-
-def _meta(config: Config, method: str) -> dict:
-    return {
-        "stage": "baselines",
-        "method": method,
-        "seed": config.run.seed,
-        "config": config.path,
-        "config_hash": config.section_hash("run", "online", "baselines"),
-    }
-
-
-def _train(config: Config, method: str, n_objects: int, bar_position: int = 0) -> None:
+def _train(config: Config, method: str, n_objects: int, parts: str, meta: dict,
+           bar_position: int = 0) -> None:  # fmt: skip
     """Train `method`'s agent for `n_objects` objects on its share of the protocol (episode
     numbers and ε stay those of the whole protocol) and save it."""
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     mine = [s for s in scenarios if len(s.objects) == n_objects]
-    parts = _parts(config, method)
-    c, b, meta = config.online, config.baselines, _meta(config, method)
+    parts = Path(parts)
+    c, b = config.online, config.baselines
     total = c.start_positions * c.attempts
-    name = DIFFICULTY[n_objects]
+    name = methods.difficulty(n_objects)
     checkpoint = training.Checkpoint(parts / f"agent-{name}.pickle")
     agent, first = checkpoint.load() or (None, 0)
     if agent is None:
-        agent = METHODS[method](n_objects, params(config))
-        if method == "irl":
+        agent = methods.get(method).new(config, n_objects)
+        if agent.demonstrated:
             _demonstrate(config, mine, agent)
 
     def prepare(ep: training.TrainingEpisode) -> None:  # ε by the protocol's episode number
@@ -132,19 +114,18 @@ def _train(config: Config, method: str, n_objects: int, bar_position: int = 0) -
         }
         table = pa.Table.from_pylist([row])
         store.write_table(parts / f"episode-{ep.episode:07d}.parquet", table, meta, durable=False)
-    if method == "irl":
-        agent.fit()  # the policy for the reward learned from every transition met
-    agent.save(model_path(config, method, n_objects))
+    agent.end_training()
+    agent.save(methods.get(method).model_path(config, n_objects))
 
 
-def _demonstrate(config: Config, scenarios: list[Scenario], agent: MaxEntIRL) -> None:
-    """SUMO's driver on every one of `scenarios`, read as compass actions, for IRL."""
+def _demonstrate(config: Config, scenarios: list[Scenario], agent: TabularAgent) -> None:
+    """SUMO's driver on every one of `scenarios`, read as compass actions (for IRL)."""
     n = config.baselines.irl_demos
     with tqdm(total=n * len(scenarios), desc="irl demos", unit="demo", leave=False) as bar:
         for scenario in scenarios:
             with Simulation(scenario, seed=config.run.seed) as sim:
                 for seed in episode_seeds("train", n):
-                    episode = sumo_driver.drive(
+                    episode = expert.demonstrate(
                         sim, episode_rng(config.run.seed, scenario.name, seed)
                     )
                     log = as_compass(episode, scenario)

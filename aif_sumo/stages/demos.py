@@ -13,12 +13,16 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import expert, interrupts, manifest, store
+from aif_sumo import expert, interrupts, store
 from aif_sumo.config import Config
+from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import Simulation
+from aif_sumo.stages import STAGES
+
+STAGE = STAGES["demos"]
 
 _F64, _I32 = pa.float64(), pa.int32()
 DEMO_SCHEMA = pa.schema([
@@ -43,25 +47,39 @@ class DemosSummary:
     def overtake_share(self) -> float:
         return self.overtakes / self.demos
 
+    def lines(self) -> list[str]:
+        return [f"demos: the expert overtook in {self.overtake_share:.1%} of {self.demos} "
+                f"demonstrations; written to {self.path}"]  # fmt: skip
+
 
 def run(config: Config, executor: Executor = IN_PROCESS) -> DemosSummary:
+    """Demonstrate every scenario (a task each), then gather the demonstrations; an expert
+    that overtook in fewer than `[demos] min_overtake_share` of them is refused, and nothing
+    is written (its finished demonstrations stay in the work folder)."""
     out = config.run_dir / "demos"
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.demos.scenarios]
     n = config.demos.per_scenario
-    meta = {"stage": "demos", "seed": config.run.seed, "config": config.path,
-            "config_hash": config.section_hash("run", "sensor", "demos")}  # fmt: skip
-    parts = store.work_folder(out, manifest.fingerprint(config, "demos"))
+    fingerprint = STAGE.fingerprint(config)
+    meta = STAGE.meta(config, fingerprint)
+    parts = STAGE.work_folder(config, fingerprint)
     with tqdm(total=n * len(scenarios), desc="demos", unit="demo") as bar:
         executor.map(
             _demonstrate, [(config, s.name, str(parts), meta) for s in scenarios],
             done=lambda _: bar.update(n),
         )  # fmt: skip
     done = [_part(parts, s.name, demo) for s in scenarios for demo in range(n)]
+    outcomes = pq.read_table(done, columns=["outcome"]).column(0).to_pylist()
+    share, required = outcomes.count("overtake") / len(outcomes), config.demos.min_overtake_share
+    if share < required:
+        raise InputError(
+            f"{config.path}: the expert overtook in {share:.1%} of {len(outcomes)} "
+            f"demonstrations, fewer than [demos] min_overtake_share = {required:.0%}; check "
+            "the scenarios' aif.start ranges"
+        )
     store.gather([p.with_suffix(".steps.parquet") for p in done], out / "demos.parquet",
                  DEMO_SCHEMA, meta)  # fmt: skip
     store.gather(done, out / "outcomes.parquet", OUTCOME_SCHEMA, meta)
     shutil.rmtree(parts)
-    outcomes = pq.read_table(out / "outcomes.parquet", columns=["outcome"]).column(0).to_pylist()
     return DemosSummary(len(outcomes), outcomes.count("overtake"), str(out))
 
 

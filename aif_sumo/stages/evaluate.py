@@ -4,14 +4,12 @@ outcome with its 95% Wilson interval).
 
 Every method meets the same test episodes: the start of test seed k in a scenario is drawn
 from the run seed, the scenario and k alone. Each finished episode is written at once
-(`eval/.parts/`); a stage that is stopped and run again only runs the episodes missing.
+(`eval/.parts-<inputs>/`); a stage that is stopped and run again only runs the episodes missing.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import functools
-import hashlib
 import itertools
 import shutil
 from dataclasses import dataclass
@@ -21,18 +19,17 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import interrupts, manifest, store
-from aif_sumo.agents import sumo_driver
-from aif_sumo.agents.afp import AFPAgent, AFPModel
+from aif_sumo import interrupts, methods, store
 from aif_sumo.config import Config
 from aif_sumo.executor import IN_PROCESS, Executor
-from aif_sumo.rollout import OUTCOMES, Episode, run_episode
+from aif_sumo.rollout import OUTCOMES, Episode
 from aif_sumo.scenario import Scenario, find_scenario
-from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
+from aif_sumo.seeds import episode_seeds
 from aif_sumo.sim import Simulation, collision
-from aif_sumo.stages import baselines, online
+from aif_sumo.stages import STAGES
 from aif_sumo.stats import wilson
 
+STAGE = STAGES["eval"]
 SUMMARY_KEYS = ["method", "scenario", "outcome"]
 EPISODE_SCHEMA = pa.schema([
     ("method", pa.string()), ("scenario", pa.string()), ("seed", pa.int64()),
@@ -48,19 +45,25 @@ class EvalSummary:
     summary: pa.Table
     path: str
 
+    def lines(self) -> list[str]:
+        return [
+            f"eval: {r['method']:>13} {r['scenario']:<12} {r['overtake_pct']:6.2f}% overtakes "
+            f"[{r['overtake_lo']:.1f}, {r['overtake_hi']:.1f}] of {r['episodes']}"
+            for r in self.summary.to_pylist()
+        ] + [f"eval: {self.episodes} episodes written to {self.path}"]
+
 
 def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
     out = config.run_dir / "eval"
     e = config.eval
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in e.scenarios]
-    for method in e.methods:  # a missing or foreign model fails here, before any folder is made
+    for name in e.methods:  # a missing or foreign model fails here, before any folder is made
+        method = methods.get(name, f"{config.path}: [eval] methods")
         for n in sorted({len(s.objects) for s in scenarios}):
-            load(config, method, n)
-    inputs = [p for m in e.methods for p in _model_files(config, m, scenarios)]
-    fingerprint = _fingerprint(config, inputs)
-    meta = {"stage": "eval", "seed": config.run.seed, "config": config.path,
-            "config_hash": config.section_hash("run", "eval"), "inputs": fingerprint}  # fmt: skip
-    parts = store.work_folder(out, fingerprint)  # finished episodes of these inputs
+            method.frozen(config, n)
+    fingerprint = STAGE.fingerprint(config)
+    meta = STAGE.meta(config, fingerprint)
+    parts = STAGE.work_folder(config, fingerprint)  # finished episodes of these inputs
     seeds = episode_seeds("test", e.episodes)
     wanted = [(m, s.name, k) for m in e.methods for s in scenarios for k in seeds]
     todo = [w for w in wanted if not _part(parts, *w).is_file()]
@@ -93,7 +96,7 @@ def _run_chunk(config: Config, parts: str, method: str, scenario_name: str, seed
     seeds = [k for k in seeds if not _part(parts, method, scenario_name, k).is_file()]
     if not seeds:
         return 0
-    agent = _driver(config, method, len(scenario.objects), meta["inputs"])
+    agent = _frozen(config, method, len(scenario.objects), meta["inputs"])
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in seeds:
             row = _episode(config, sim, method, agent, seed)
@@ -103,58 +106,15 @@ def _run_chunk(config: Config, parts: str, method: str, scenario_name: str, seed
     return len(seeds)
 
 
-def _model_files(config: Config, method: str, scenarios: list[Scenario]) -> list[Path]:
-    counts = sorted({len(s.objects) for s in scenarios})
-    if method == "sumo":
-        return []
-    if method == "afp":
-        return [online.model_path(config, n) for n in counts]
-    return [baselines.model_path(config, method, n) for n in counts]
-
-
-def _fingerprint(config: Config, inputs: list[Path]) -> str:
-    """What the episodes depend on: the eval and agent settings, every model file, the
-    scenarios and this package's code."""
-    h = hashlib.sha256(config.section_hash("run", "sensor", "online", "eval").encode())
-    for path in [*inputs, *manifest.sources(config)]:
-        h.update(path.read_bytes())
-    return h.hexdigest()[:16]
-
-
 @functools.lru_cache(maxsize=8)
-def _driver(config: Config, method: str, n_objects: int, inputs: str):
-    """`load`, once per worker for the same config and model files (`inputs`: their hash)."""
-    return load(config, method, n_objects)
-
-
-def load(config: Config, method: str, n_objects: int):
-    """The frozen agent of `method` for `n_objects` objects; None for SUMO's driver."""
-    if method == "sumo":
-        return None
-    if method == "afp":
-        model = AFPModel.load(online.model_path(config, n_objects))
-        params = online.agent_params(config, n_objects)
-        params = dataclasses.replace(params, action_precision=config.eval.afp_precision)
-        return AFPAgent(model, params, frozen=True)
-    return baselines.load_agent(config, method, n_objects)
-
-
-def play(config: Config, sim: Simulation, method: str, agent, seed: int) -> Episode:
-    """Test episode `seed` of `method` (its frozen `agent`; None for SUMO's driver) in the
-    scenario `sim` runs: the same episode every time, wherever it runs."""
-    scenario = sim.scenario
-    rng = episode_rng(config.run.seed, scenario.name, seed)
-    if agent is None:
-        return sumo_driver.drive(sim, rng)
-    start = scenario.sample_start(rng)
-    agent_rng = derive_rng(config.run.seed, "eval", method, scenario.name, seed)
-    agent.begin(scenario.learner.id, [o.id for o in scenario.objects], agent_rng)
-    return run_episode(sim, start, driver=agent.act)
+def _frozen(config: Config, method: str, n_objects: int, inputs: str):
+    """The frozen agent, loaded once per worker for the same inputs (`inputs`: their hash)."""
+    return methods.get(method).frozen(config, n_objects)
 
 
 def _episode(config: Config, sim: Simulation, method: str, agent, seed: int) -> dict:
     scenario = sim.scenario
-    result = play(config, sim, method, agent, seed)
+    result = methods.get(method).test_episode(config, sim, agent, seed)
     # the agent decides on every step but the last
     actions = None if agent is None else len(result.steps) - 1
     return {

@@ -2,7 +2,8 @@
 
 Writes under results/<run>/offline/: clusters, configurations, transitions and labels as
 Parquet (a `scenario` column in each), `model_<scenario>.json` (load it with
-`SituationModel.load`), and the paper's Fig. 2 and Fig. 4a as PNG.
+`SituationModel.load`), and the paper's Fig. 2 as PNG (its Fig. 4a, the TM of each object
+count's model, is drawn by the online stage beside Fig. 4b).
 """
 
 from __future__ import annotations
@@ -14,10 +15,14 @@ import pyarrow as pa
 
 from aif_sumo import store
 from aif_sumo.config import Config
+from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.models.gng import GNGUParams
 from aif_sumo.models.situation import GS_NAMES, DemoLabels, SituationModel, learn_situation_model
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import derive_rng
+from aif_sumo.stages import STAGES
+
+STAGE = STAGES["offline"]
 
 DEMO_COLUMNS = ["scenario", "demo", "step", "vehicle", "role", "road_width_m", "z_s", "z_d"]
 
@@ -26,6 +31,15 @@ DEMO_COLUMNS = ["scenario", "demo", "step", "vehicle", "role", "road_width_m", "
 class OfflineSummary:
     models: dict[str, SituationModel]
     path: str
+
+    def lines(self) -> list[str]:
+        return [
+            *(f"offline: {name}: " + ", ".join(f"{len(v)} {agent} clusters"
+                                               for agent, v in model.vocabularies.items())
+              + f", {len(model.configurations)} configurations"
+              for name, model in self.models.items()),
+            f"offline: written to {self.path}",
+        ]  # fmt: skip
 
 
 def gng_params(config: Config) -> GNGUParams:
@@ -44,7 +58,9 @@ def gng_params(config: Config) -> GNGUParams:
     )
 
 
-def run(config: Config) -> OfflineSummary:
+def run(config: Config, executor: Executor = IN_PROCESS) -> OfflineSummary:
+    """Learn every demonstrated scenario's models, in this process (`executor` unused: the
+    scenarios are few and quick)."""
     from aif_sumo import figures  # matplotlib: slow to import, so only where it draws
 
     demos_dir = config.run_dir / "demos"
@@ -87,15 +103,7 @@ def run(config: Config) -> OfflineSummary:
         figures.fig2_situation(
             name, labels.generalized_states, labels.clusters, out / f"fig2_{name}.png"
         )
-        figures.fig4_transitions(
-            model.TM, f"a) TM of the situation model ({name})", out / f"fig4a_{name}.png"
-        )
-    meta = {
-        "stage": "offline",
-        "seed": config.run.seed,
-        "config": config.path,
-        "config_hash": config.section_hash("run", "sensor", "demos", "offline"),
-    }
+    meta = STAGE.meta(config, STAGE.fingerprint(config))
     for table, parts in tables.items():
         store.write_table(out / f"{table}.parquet", pa.concat_tables(parts), meta)
     return OfflineSummary(models, str(out))

@@ -21,16 +21,18 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from aif_sumo import manifest, store, training
-from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
-from aif_sumo.agents.incremental import incremental_learning
+from aif_sumo import methods, store, training
+from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.afp.incremental import incremental_learning
 from aif_sumo.config import Config
 from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.models.situation import SituationModel
 from aif_sumo.scenario import find_scenario
+from aif_sumo.stages import STAGES
 
-DIFFICULTY = {1: "single", 2: "multi"}
+STAGE = STAGES["online"]
+AFP = methods.get("afp")
 STATE_FIELDS = ("s", "d", "speed_s", "speed_d")
 
 
@@ -41,18 +43,14 @@ class OnlineSummary:
     models: dict[str, AFPModel]
     path: str
 
-
-def agent_params(config: Config, n_objects: int) -> AFPParams:
-    c = config.online
-    fields = {f.name for f in dataclasses.fields(AFPParams)}
-    values = {k: v for k, v in dataclasses.asdict(c).items() if k in fields}
-    values["novel_radius"] = c.novel_radius[n_objects - 1]
-    return AFPParams(**values, nff_Q_m2=config.offline.nff_Q_m2)
-
-
-def model_path(config: Config, n_objects: int) -> Path:
-    """The learned AFP model for `n_objects` objects."""
-    return config.run_dir / "online" / f"afp_{DIFFICULTY[n_objects]}.json"
+    def lines(self) -> list[str]:
+        return [
+            f"online: {self.episodes} training episodes, {self.overtake_share:.1%} overtakes",
+            *(f"online: {name}: {len(model.mean)} configurations after incremental learning "
+              f"({model.n_offline} from the demonstrations)"
+              for name, model in self.models.items()),
+            f"online: written to {self.path}",
+        ]  # fmt: skip
 
 
 def offline_models(config: Config) -> dict[int, SituationModel]:
@@ -80,11 +78,11 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
                 f"{s.sumocfg}: {len(s.objects)} objects, but no offline model was "
                 f"learned for that many (have: {sorted(models)})"
             )
-    parts = _parts(config)
+    fingerprint = STAGE.fingerprint(config)
+    parts, meta = STAGE.work_folder(config, fingerprint), STAGE.meta(config, fingerprint)
     counts = sorted({len(s.objects) for s in scenarios})
-    tasks = [(config, n, str(parts), i) for i, n in enumerate(counts)]
-    learned = dict(zip([DIFFICULTY[n] for n in counts], executor.map(_train, tasks), strict=True))
-    meta = _meta(config)
+    tasks = [(config, n, str(parts), meta, i) for i, n in enumerate(counts)]
+    learned = executor.map(_train, tasks)
     for kind, path in (("steps", "steps.parquet"), ("episode", "episodes.parquet")):
         done = sorted(parts.glob(f"{kind}-*.parquet"))
         store.gather(done, out / path, pq.read_schema(done[0]).remove_metadata(), meta)
@@ -95,31 +93,19 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
     df = episodes.to_pandas()
     figures.fig3_training(df, out / "fig3.png")
     figures.fig5_learning(df, out / "fig5.png")
-    return OnlineSummary(len(df), float((df.outcome == "overtake").mean()), learned, str(out))
+    models = {methods.difficulty(n): m for n, m in zip(counts, learned, strict=True)}
+    return OnlineSummary(len(df), float((df.outcome == "overtake").mean()), models, str(out))
 
 
-def _parts(config: Config) -> Path:
-    """The work folder of this config's training: finished episodes and checkpoints, kept
-    when the stage is stopped (a run with other inputs clears it)."""
-    return store.work_folder(config.run_dir / "online", manifest.fingerprint(config, "online"))
-
-
-def _meta(config: Config) -> dict:
-    return {
-        "stage": "online",
-        "seed": config.run.seed,
-        "config": config.path,
-        "config_hash": config.section_hash("run", "sensor", "demos", "offline", "online"),
-    }
-
-
-def _train(config: Config, n_objects: int, parts: str, bar_position: int = 0) -> AFPModel:
+def _train(
+    config: Config, n_objects: int, parts: str, meta: dict, bar_position: int = 0
+) -> AFPModel:
     """Train the agent for `n_objects` objects on its share of the protocol (episode numbers
     stay those of the whole protocol), then learn its new configurations; the learned model
     and its Fig. 4 are written under online/."""
     out = config.run_dir / "online"
-    params = agent_params(config, n_objects)
-    meta, name = _meta(config), DIFFICULTY[n_objects]
+    params = AFPParams.from_config(config, n_objects)
+    name = methods.difficulty(n_objects)
     checkpoint = training.Checkpoint(Path(parts) / f"agent-{name}.pickle")
     agent, first = checkpoint.load() or (None, 0)
     if agent is None:
@@ -137,7 +123,7 @@ def _train(config: Config, n_objects: int, parts: str, bar_position: int = 0) ->
             Path(parts) / f"episode-{ep.episode:07d}.parquet", summary, meta, durable=False
         )
     model = incremental_learning(agent)
-    model.save(model_path(config, n_objects))
+    model.save(AFP.model_path(config, n_objects))
     from aif_sumo import figures
 
     before, after = agent.configs.TM, model.TM

@@ -5,29 +5,19 @@ and how the numbers were made (config, seed, package versions, command)."""
 from __future__ import annotations
 
 import base64
-import html
-import re
+import mimetypes
 from dataclasses import dataclass
 from pathlib import Path
+from urllib.parse import unquote, urlsplit
 
-from aif_sumo import store
+from markdown_it import MarkdownIt
+
+from aif_sumo import methods, store
 from aif_sumo.config import Config
+from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import OUTCOMES
 from aif_sumo.scenario import find_scenario
 
-# Table 1 of the paper: overtake % per row (its collision % is 100 minus it)
-PAPER = {
-    "afp": {"single_left": 97.42, "single_right": 96.81, "single_both": 94.86,
-            "multi_left": 95.26, "multi_right": 93.13, "multi_both": 92.05},
-    "qlearning": {"single_left": 88.13, "single_right": 84.01, "single_both": 81.35,
-                  "multi_left": 83.78, "multi_right": 80.28, "multi_both": 79.15},
-    "irl": {"single_left": 90.28, "single_right": 89.04, "single_both": 86.99,
-            "multi_left": 89.11, "multi_right": 85.33, "multi_both": 80.06},
-    "self_learning": {"single_left": 79.67, "single_right": 71.52, "single_both": 69.43,
-                      "multi_left": 73.51, "multi_right": 66.17, "multi_both": 64.09},
-}  # fmt: skip
-NAMES = {"afp": "AFP (ours)", "qlearning": "Q-learning", "irl": "IRL", "self_learning": "SL",
-         "sumo": "SUMO's driver"}  # fmt: skip
 FIGURES = [
     ("Fig. 2 — situation model (single object)", "offline/fig2_single_left.png"),
     ("Fig. 2 — situation model (two objects)", "offline/fig2_multi_left.png"),
@@ -46,6 +36,14 @@ class ReportSummary:
     table: str  # Table 1 as markdown
     path: str
 
+    def lines(self) -> list[str]:
+        return [*table1_lines(self.table), f"report: written to {self.path} and report.html"]
+
+
+def table1_lines(table: str) -> list[str]:
+    """Table 1 as `aif-sumo report` prints it."""
+    return ["Table 1 — overtake % (95% Wilson interval) [the paper's figure]", table]
+
 
 def summary(config: Config):
     """eval's summary as a DataFrame, one row per method and scenario."""
@@ -55,7 +53,8 @@ def summary(config: Config):
     return store.read_table(path, columns, stage="eval").to_pandas()
 
 
-def run(config: Config) -> ReportSummary:
+def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
+    """Write the report (in this process: `executor` unused)."""
     out = config.run_dir
     df = summary(config)
     table = table1(df)
@@ -90,7 +89,7 @@ def replays(config: Config) -> list[str]:
     """Markdown for one success and one failure per method, with their stills drawn from
     headless replays into results/<run>/replays/ (and only theirs: the stills of an earlier
     report go)."""
-    from aif_sumo import figures, replay
+    from aif_sumo import figures, replay  # matplotlib: slow to import, so only where it draws
 
     rows = store.read_table(config.run_dir / "eval" / "episodes.parquet",
                             ["method", "scenario", "seed", "outcome"], stage="eval")  # fmt: skip
@@ -100,15 +99,16 @@ def replays(config: Config) -> list[str]:
     lines, drawn = [], set()
     for method in config.eval.methods:
         mine = df[df.method == method]
+        label = methods.get(method).label
         for passed in (True, False):
             pick = mine[(mine.outcome == "overtake") == passed].head(1)
             if pick.empty:
-                lines += [f"- {NAMES[method]} {'passed' if passed else 'failed'} no episode", ""]
+                lines += [f"- {label} {'passed' if passed else 'failed'} no episode", ""]
                 continue
             scenario, seed = pick.scenario.iloc[0], int(pick.seed.iloc[0])
             episode = replay.replay(config, method, scenario, seed)
             learner = find_scenario(config.run.scenarios_dir, scenario).learner.id
-            title = f"{NAMES[method]} in {scenario}, test seed {seed}: {episode.outcome}"
+            title = f"{label} in {scenario}, test seed {seed}: {episode.outcome}"
             still = f"replays/{method}-{scenario}-{seed}.png"
             figures.replay_still(episode, learner, title, config.run_dir / still)
             drawn.add(config.run_dir / still)
@@ -130,19 +130,19 @@ def _config_text(config: Config) -> str:
 
 def table1(df) -> str:
     """Table 1: a row per scenario, a column per method (overtake % and interval)."""
-    methods = list(dict.fromkeys(df.method))
-    head = "| scenario | " + " | ".join(NAMES.get(m, m) for m in methods) + " |"
-    lines = [head, "|---" * (len(methods) + 1) + "|"]
+    shown = list(dict.fromkeys(df.method))
+    head = "| scenario | " + " | ".join(_label(m) for m in shown) + " |"
+    lines = [head, "|---" * (len(shown) + 1) + "|"]
     for scenario in dict.fromkeys(df.scenario):
         cells = []
-        for m in methods:
+        for m in shown:
             r = df[(df.method == m) & (df.scenario == scenario)]
             if r.empty:
                 cells.append("—")
                 continue
             r = r.iloc[0]
             cell = f"{r.overtake_pct:.2f} ({r.overtake_lo:.1f}–{r.overtake_hi:.1f})"
-            paper = PAPER.get(m, {}).get(scenario)
+            paper = _paper(m, scenario)
             cells.append(cell + (f" [{paper:.2f}]" if paper is not None else ""))
         lines.append(f"| {scenario} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -153,7 +153,7 @@ def outcomes_table(df) -> str:
              "|---" * (3 + len(OUTCOMES)) + "|"]  # fmt: skip
     for r in df.itertuples():
         cells = [f"{getattr(r, o + '_pct'):.2f}" for o in OUTCOMES]
-        lines.append(f"| {NAMES.get(r.method, r.method)} | {r.scenario} | {r.episodes} | "
+        lines.append(f"| {_label(r.method)} | {r.scenario} | {r.episodes} | "
                      + " | ".join(cells) + " |")  # fmt: skip
     return "\n".join(lines)
 
@@ -165,7 +165,7 @@ def verdicts(df) -> list[str]:
     if afp.empty:
         return ["AFP was not evaluated in this run."]
     for scenario, r in afp.iterrows():
-        paper = PAPER["afp"].get(scenario)
+        paper = _paper("afp", scenario)
         ours = r.overtake_pct
         if paper is not None and ours < paper:
             lines.append(
@@ -174,7 +174,7 @@ def verdicts(df) -> list[str]:
             )
         for other in df[(df.scenario == scenario) & (df.method != "afp")].itertuples():
             if other.overtake_pct >= ours:
-                name = NAMES.get(other.method, other.method)
+                name = _label(other.method)
                 lines.append(
                     f"- {scenario}: AFP ({ours:.2f}%) is not ahead of {name} "
                     f"({other.overtake_pct:.2f}%)."
@@ -183,43 +183,38 @@ def verdicts(df) -> list[str]:
                      "in every row."]  # fmt: skip
 
 
+def _label(method: str) -> str:
+    """The method's name in the report (a run may hold a method no longer registered)."""
+    return methods.METHODS[method].label if method in methods.METHODS else method
+
+
+def _paper(method: str, scenario: str) -> float | None:
+    """The paper's overtake % for the method in the scenario, where it gives one."""
+    return methods.METHODS[method].paper.get(scenario) if method in methods.METHODS else None
+
+
 def to_html(md: str, base: Path) -> str:
-    """The markdown as one HTML page with every image inlined (opens offline)."""
-    body, table, code = [], [], False
-    for line in md.splitlines() + [""]:
-        if line.startswith("```"):
-            body.append("</pre>" if code else "<pre>")
-            code = not code
-            continue
-        if code:
-            body.append(html.escape(line))
-            continue
-        if line.startswith("|"):
-            cells = [c.strip() for c in line.strip("|").split("|")]
-            if not all(set(c) <= {"-"} for c in cells):
-                tag = "th" if not table else "td"
-                table.append(
-                    "<tr>" + "".join(f"<{tag}>{_inline(c)}</{tag}>" for c in cells) + "</tr>"
-                )
-            continue
-        if table:
-            body.append("<table>" + "".join(table) + "</table>")
-            table = []
-        if m := re.match(r"!\[(.*)\]\((.*)\)", line):
-            data = base64.b64encode((base / m[2]).read_bytes()).decode()
-            body.append(f'<img alt="{html.escape(m[1])}" src="data:image/png;base64,{data}">')
-        elif m := re.match(r"(#+) (.*)", line):
-            body.append(f"<h{len(m[1])}>{_inline(m[2])}</h{len(m[1])}>")
-        elif line.startswith("- "):
-            body.append(f"<li>{_inline(line[2:])}</li>")
-        elif line:
-            body.append(f"<p>{_inline(line)}</p>")
+    """The markdown (CommonMark and tables) as one HTML page with every image inlined, so it
+    opens offline: an image's src, a path relative to `base`, becomes a data: URI."""
+    parser = MarkdownIt("commonmark", {"html": False}).enable("table")
+    tokens = parser.parse(md)
+    for token in tokens:
+        for child in token.children or []:
+            if child.type == "image":
+                child.attrSet("src", _inline(str(child.attrGet("src")), base))
+    body = parser.renderer.render(tokens, parser.options, {})
     style = ("body{font-family:sans-serif;max-width:70em;margin:auto;padding:1em}"
              "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:.2em .5em}"
              "img{max-width:100%}pre{background:#f4f4f4;padding:.5em}")  # fmt: skip
     return (f"<!doctype html><html><head><meta charset='utf-8'><title>aif_sumo report</title>"
-            f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")  # fmt: skip
+            f"<style>{style}</style></head><body>{body}</body></html>\n")  # fmt: skip
 
 
-def _inline(text: str) -> str:
-    return re.sub(r"`([^`]*)`", r"<code>\1</code>", html.escape(text))
+def _inline(src: str, base: Path) -> str:
+    """An image's src as a data: URI of the file it names under `base` (a src with a scheme,
+    such as data: or https:, is left as it is)."""
+    if urlsplit(src).scheme:
+        return src
+    path = base / unquote(src)  # markdown-it percent-encodes the link
+    mime = mimetypes.guess_type(path.name)[0] or "image/png"
+    return f"data:{mime};base64,{base64.b64encode(path.read_bytes()).decode()}"

@@ -1,11 +1,11 @@
 """Make-style stages: an up-to-date stage does nothing; a changed config reruns the stages
-that read it and those after them only."""
+that read it and those after them only; a stage reads the outputs of those before it."""
 
 import shutil
 
-from aif_sumo import manifest
 from aif_sumo.cli import main
 from aif_sumo.config import load_config
+from aif_sumo.stages import STAGES as RECORDS
 
 from ..conftest import smoke_config_file
 
@@ -27,7 +27,7 @@ def test_up_to_date_stages_do_nothing_and_a_change_reruns_what_follows(
     config_file = smoke_config_file(tmp_path, results)
     config = load_config(config_file)
     for stage in STAGES:  # as if `aif-sumo <stage>` had made the copied results
-        manifest.record(config, stage)
+        RECORDS[stage].record(config)
     for stage in STAGES:
         out = _run(config_file, stage, capsys)
         assert "up to date" in out, stage
@@ -38,16 +38,23 @@ def test_up_to_date_stages_do_nothing_and_a_change_reruns_what_follows(
     config_file.write_text(config_file.read_text().replace("episodes = 4", "episodes = 3"))
     config = load_config(config_file)
     assert config.eval.episodes == 3
-    stale = [s for s in STAGES if not manifest.up_to_date(config, s)]
+    stale = [s for s in STAGES if not RECORDS[s].up_to_date(config)]
     assert stale == ["eval", "report"]
     assert "episodes written" in _run(config_file, "eval", capsys)
     assert "up to date" not in _run(config_file, "report", capsys)
-    assert all(manifest.up_to_date(config, s) for s in STAGES)
+    assert all(RECORDS[s].up_to_date(config) for s in STAGES)
 
-    # an output edited or removed by hand: that stage and those after it rerun
-    (config.run_dir / "offline" / "fig2_single_left.png").unlink()
-    stale = [s for s in STAGES if not manifest.up_to_date(config, s)]
-    assert stale == ["offline"]  # until offline has run again, which changes its manifest
+    # an output removed by hand: that stage and those that read it rerun
+    (config.run_dir / "offline" / "model_single_left.json").unlink()
+    stale = [s for s in STAGES if not RECORDS[s].up_to_date(config)]
+    assert stale == ["offline", "online", "report"]
     _run(config_file, "offline", capsys)
-    stale = [s for s in STAGES if not manifest.up_to_date(config, s)]
-    assert stale == ["online", "report"]  # and eval, once online has written its new manifest
+    stale = [s for s in STAGES if not RECORDS[s].up_to_date(config)]
+    # offline's files are new (their metadata names this config file, not the copied run's)
+    assert stale == ["online", "report"]
+
+    # a table that offline reads: it and the stages after it, not demos or the baselines
+    config_file.write_text(config_file.read_text() + "\n[offline]\ngng_max_units = 8\n")
+    config = load_config(config_file)
+    stale = [s for s in STAGES if not RECORDS[s].up_to_date(config)]
+    assert stale == ["offline", "online", "eval", "report"]

@@ -48,7 +48,7 @@ def test_outputs_and_model_file_round_trip(smoke):
         assert pq.read_table(out / name).num_rows > 0
     for name, model in summary.models.items():
         assert (out / f"fig2_{name}.png").stat().st_size > 10_000
-        assert (out / f"fig4a_{name}.png").stat().st_size > 5_000
+        assert not (out / f"fig4a_{name}.png").exists()  # online draws Fig. 4a, beside 4b
         loaded = SituationModel.load(out / f"model_{name}.json")
         assert np.array_equal(loaded.TM, model.TM)
         assert np.array_equal(loaded.first_person.rel_cov, model.first_person.rel_cov)

@@ -4,7 +4,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from aif_sumo.agents.afp import AFPModel
+from aif_sumo.agents.afp.agent import AFPModel
 from aif_sumo.errors import InputError
 from aif_sumo.stages import demos, offline, online
 

@@ -1,20 +1,23 @@
 """The smoke pipeline end to end: demos → offline → online → baselines → eval → report."""
 
 import dataclasses
+import shutil
 
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 
+from aif_sumo import methods
 from aif_sumo.executor import Executor
+from aif_sumo.rollout import OUTCOMES
 from aif_sumo.stages import baselines, demos, evaluate, offline, online, report
-from aif_sumo.stages.evaluate import OUTCOMES
 
 
 def test_the_report_names_every_method_and_scenario(pipeline):
     md = (pipeline.run_dir / "report.md").read_text()
     html = (pipeline.run_dir / "report.html").read_text()
     for method in pipeline.eval.methods:
-        assert report.NAMES[method] in md
+        assert methods.get(method).label in md
     for scenario in pipeline.eval.scenarios:
         assert f"| {scenario} |" in md
     assert "data:image/png;base64," in html and "<table>" in html
@@ -106,3 +109,50 @@ def test_the_same_seed_gives_the_same_rows_whatever_runs_the_tasks(pipeline, tmp
     assert sorted(there) == sorted(here) and len(here) >= 13
     for path, table in here.items():  # the fixture ran every task in its own process
         assert there[path].equals(table), path
+
+
+class Hold:
+    """A method of the test's own: hold the start speed, keep the lane."""
+
+    def begin(self, learner, objects, rng):
+        self.learner = learner
+
+    def act(self, states):
+        return states[self.learner].speed_s, 0.0
+
+    def finish(self, outcome):
+        pass
+
+
+@pytest.fixture
+def hold():
+    method = methods.register(
+        methods.Method("hold", "Hold the lane", lambda config, path, n_objects: Hold())
+    )
+    yield method
+    methods.unregister("hold")
+
+
+def test_a_method_is_one_registration_away_from_eval_and_the_report(pipeline, tmp_path, hold):
+    with pytest.raises(ValueError):
+        methods.register(hold)  # a name is registered once
+    run = dataclasses.replace(pipeline.run, results_dir=str(tmp_path))
+    config = dataclasses.replace(
+        pipeline, run=run, eval=dataclasses.replace(pipeline.eval, methods=("afp", "hold"))
+    )
+    for stage in ("online", "offline", "demos", "baselines"):
+        shutil.copytree(pipeline.run_dir / stage, config.run_dir / stage)
+    evaluate.run(config)
+    report.run(config)
+    rows = pq.read_table(config.run_dir / "eval" / "episodes.parquet").to_pandas()
+    mine = rows[rows.method == "hold"]
+    assert len(mine) == len(config.eval.scenarios) * config.eval.episodes
+    assert set(mine.outcome) <= set(OUTCOMES) and mine.actions.eq(mine.steps - 1).all()
+    def afp(run_dir):
+        table = pq.read_table(run_dir / "eval" / "episodes.parquet")
+        return table.filter(pc.equal(table["method"], "afp")).replace_schema_metadata(None)
+
+    assert afp(config.run_dir).equals(afp(pipeline.run_dir))  # a method beside it changes none
+    md = (config.run_dir / "report.md").read_text()
+    assert "| scenario | AFP (ours) | Hold the lane |" in md
+    assert "### Hold the lane in " in md  # its replay

@@ -29,21 +29,24 @@ change, no new or moved configuration, no transition counted.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
 
 from aif_sumo import store
-from aif_sumo.agents import abnormality, compass, free_energy
-from aif_sumo.agents.compass import COMPASS
-from aif_sumo.agents.configurations import (
+from aif_sumo.agents import compass
+from aif_sumo.agents.afp import abnormality, free_energy
+from aif_sumo.agents.afp.configurations import (
     ConfigurationSet,
     from_first_person,
     transition_matrix,
 )
-from aif_sumo.agents.particle_filter import ParticleFilter, observation_indices
-from aif_sumo.agents.qtable import QTable
+from aif_sumo.agents.afp.particle_filter import ParticleFilter, observation_indices
+from aif_sumo.agents.afp.qtable import QTable
+from aif_sumo.agents.compass import COMPASS
+from aif_sumo.config import Config
 from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
 from aif_sumo.models.nff import NullForceFilter
 from aif_sumo.models.situation import SituationModel
@@ -55,35 +58,38 @@ SCHEMA_VERSION = 2  # 2: configurations past n_offline are learned D^+ (not GNG-
 
 @dataclass(frozen=True)
 class AFPParams:
-    particles: int = 256
-    rho: float = 0.7  # Eq. 6 threshold on ε
-    eta: float = 0.1  # Eq. 8 learning rate
-    gamma: float = 0.9  # Eq. 8 discount
-    velocity_sigma_mps: float = 1.0  # spread of the objects' velocity within a configuration
-    injection: float = 0.05  # share of particles re-drawn from the observation each step
-    fe_scale_nats: float = 10.0  # F = 1 − exp(−KL / scale)
-    speed_step_mps: float = 1.0  # forward / back change the speed by this much
-    lateral_mps: float = 1.5  # left / right lateral speed
-    expert_prior: float = 0.9  # initial P(a^E_m | D_m)
-    # imitating A^E_m also closes the learner's lateral offset from the expert's mean
-    # position in D_m at this rate [1/s]: the expert's mean lateral speed alone is open loop
-    position_gain_per_s: float = 1.0
-    nff_Q_m2: tuple[float, float] = (1.0, 1.0)
-    # floor under a configuration's spread of relative s, and of d (relative and to the edges)
-    position_floor_m: tuple[float, float] = (1.0, 0.3)
-    # typicality counts distances in units of this many standard deviations, so that an
-    # observation at a configuration's usual distance is close to 1, not a coin toss
-    sigma_units: float = 2.0
-    # a novel situation within this distance (in units of each feature's spread over the
-    # demonstrations) of one met before is the same D^+
-    novel_radius: float = 0.3
-    # a D^+ row moves this share towards the episode's outcome, discounted per step back
-    novel_eta: float = 0.5
-    novel_gamma: float = 0.99
+    """The agent's settings, as [online] (and [offline] nff_Q_m2) set them: what each one
+    means and its default are in `config.OnlineConfig`."""
+
+    particles: int
+    rho: float  # Eq. 6 threshold on ε
+    eta: float  # Eq. 8 learning rate
+    gamma: float  # Eq. 8 discount
+    velocity_sigma_mps: float
+    injection: float
+    fe_scale_nats: float  # F = 1 − exp(−KL / scale)
+    speed_step_mps: float
+    lateral_mps: float
+    expert_prior: float
+    position_gain_per_s: float
+    nff_Q_m2: tuple[float, float]
+    position_floor_m: tuple[float, float]
+    sigma_units: float
+    novel_radius: float  # this object count's
+    novel_eta: float
+    novel_gamma: float
     # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
-    # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy
-    # choice
+    # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice
     action_precision: float = 1.0
+
+    @classmethod
+    def from_config(cls, config: Config, n_objects: int) -> AFPParams:
+        """The training agent's settings for `n_objects` objects."""
+        c = config.online
+        names = {f.name for f in dataclasses.fields(cls)} - {"novel_radius", "nff_Q_m2"}
+        values = {k: v for k, v in dataclasses.asdict(c).items() if k in names}
+        return cls(**values, novel_radius=c.novel_radius[n_objects - 1],
+                   nff_Q_m2=config.offline.nff_Q_m2)  # fmt: skip
 
     def floor(self, n_objects: int) -> np.ndarray:
         """The floor per observed dimension (see `observation_indices`)."""
@@ -185,6 +191,17 @@ class AFPModel:
             k: (data[k] if k in scalars else tuple(data[k]) if k == "R_m2" else np.array(data[k]))
             for k in cls.__dataclass_fields__ if k != "counts"
         })  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Belief:
+    """What one step infers: the active configuration D̊_k, α_k and ε_k = 1 − α_k (Eq. 5),
+    and the free energy F_k of the last action (Eq. 7; 0 at the first estimate)."""
+
+    active: int
+    alpha: float
+    epsilon: float
+    free_energy: float
 
 
 @dataclass
@@ -335,8 +352,34 @@ class AFPAgent:
         self.novel_pairs: list[tuple[int, int, int]] = []  # (decision, D^+ row, a^+)
         self.terminal_free_energy: float | None = None
 
-    def _observe(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
-        """(z, z̃): observed FP positions and the generalized observation."""
+    def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
+        """The learner's target velocity (speed_s, speed_d) for the next step: observe, infer
+        the situation, choose the Q-table row to act from, learn (Eq. 8), then act (Eq. 6)."""
+        me = states[self.learner]
+        first = self.nff is None
+        z, z_tilde = self.observe(states)
+        if first:  # no velocity estimate yet: hold the current speed and lane
+            self.records.append(StepRecord(-1, "hold", "start", None, None, None, None))
+            self.last_velocity = (me.speed_s, 0.0)
+            return me.speed_s, 0.0
+        belief = self.infer_states(z, z_tilde)
+        row, explore = self.infer_policy(belief, z_tilde)
+        if not self.frozen:
+            self.learn(belief.free_energy, row)
+            self._remember(z_tilde, me, row, explore)
+        a = self.sample_action(row, explore)
+        velocity = self.velocity(a, me.speed_s, me.d)
+        mode = "explore" if explore else "exploit"
+        F = belief.free_energy
+        self.records.append(StepRecord(row, self.action_name(a), mode, belief.alpha,
+                                       belief.epsilon, F, 1.0 - F))  # fmt: skip
+        self.last = (row, a)
+        self.last_velocity = velocity
+        return velocity
+
+    def observe(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
+        """(z, z̃): the objects' positions relative to the learner and its distances to the
+        road's edges, seen through sensor noise (Eq. 1), and the generalized observation."""
         me = states[self.learner]
         seen = np.array([(v.s, v.d) for v in (me, *(states[o] for o in self.objects))])
         noise = self.rng.standard_normal(seen.shape)
@@ -347,18 +390,11 @@ class AFPAgent:
         position, innovation = self.nff.step(rel)
         return z, _generalized(z, position, innovation, self.model.dt_s)
 
-    def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
-        """The learner's target velocity (speed_s, speed_d) for the next step."""
-        p = self.params
-        me = states[self.learner]
-        first = self.nff is None
-        z, z_tilde = self._observe(states)
-        if first:  # no velocity estimate yet: hold the current speed and lane
-            self.records.append(StepRecord(-1, "hold", "start", None, None, None, None))
-            self.last_velocity = (me.speed_s, 0.0)
-            return me.speed_s, 0.0
+    def infer_states(self, z: np.ndarray, z_tilde: np.ndarray) -> Belief:
+        """The particle filter over the expert's configurations, the free energy of the last
+        action (Eq. 7) and the abnormality of the observation (Eq. 5)."""
         typical = self.configs.typicality(z_tilde)
-        if len(self.records) == 1:
+        if len(self.records) == 1:  # the first estimate: the filter starts here
             self.pf.reset(z_tilde, self.configs, typical)
             best_state, active = z_tilde, int(typical.argmax())
             F = 0.0
@@ -367,42 +403,38 @@ class AFPAgent:
             best = int(fs.log_weight.argmax())
             best_state, active = fs.predicted[best], int(fs.configuration[best])
             kl = free_energy.kl_from_observation(z, self.R_obs, fs.pi_mean, fs.pi_cov)
-            F = free_energy.normalised(kl, p.fe_scale_nats)
+            F = free_energy.normalised(kl, self.params.fe_scale_nats)
         cos = abnormality.cosine_similarity(z_tilde, best_state[None], self.model.scale)[0]
         alpha = abnormality.alpha(cos, typical[active])
-        epsilon = 1.0 - alpha
-        explore = epsilon >= p.rho  # Eq. 6
-        M = self.model.n_offline
-        row = active
+        return Belief(active, alpha, 1.0 - alpha, F)
+
+    def infer_policy(self, belief: Belief, z_tilde: np.ndarray) -> tuple[int, bool]:
+        """(row, explore): Eq. 6's test. A normal situation is acted on from the active
+        configuration's row; an abnormal one (ε ≥ ρ) from the row of its D^+."""
+        explore = belief.epsilon >= self.params.rho
         if explore:  # the pair (D^+, a^+) goes into the Q-table
-            row = self._novel_row(z_tilde, active)
-        if not self.frozen:
-            if self.last is not None and self.last[0] < M:
-                self.q.update(*self.last, F, row, p.eta, p.gamma)  # Eq. 8
-            self._remember(z_tilde, me, row, explore)
+            return self._novel_row(z_tilde, belief.active), True
+        return belief.active, False
+
+    def learn(self, F: float, row: int) -> None:
+        """Eq. 8 on the last (configuration, action) pair, if it was an expert's one."""
+        p = self.params
+        if self.last is not None and self.last[0] < self.model.n_offline:
+            self.q.update(*self.last, F, row, p.eta, p.gamma)
+
+    def sample_action(self, row: int, explore: bool) -> int:
+        """Eq. 6: exploit the row's best action, or explore: a^+ drawn from a D^+ row with the
+        action precision (a pair a learning agent records), or at random from A^+ if there is
+        no D^+ row (a frozen agent that learned none)."""
+        M = self.model.n_offline
         if not explore:
-            a = self.q.best(row, self.rng)
-        elif row >= M:
-            a = self.q.sample(row, self.rng, p.action_precision)
+            return self.q.best(row, self.rng)
+        if row >= M:
+            a = self.q.sample(row, self.rng, self.params.action_precision)
             if not self.frozen:
                 self.novel_pairs.append((len(self.records), row, a))
-        else:  # a frozen agent that learned no D^+
-            a = M + int(self.rng.integers(len(COMPASS)))
-        velocity = self.velocity(a, me.speed_s, me.d)
-        self.records.append(
-            StepRecord(
-                row,
-                self.action_name(a),
-                "explore" if explore else "exploit",
-                alpha,
-                epsilon,
-                F,
-                1.0 - F,
-            )
-        )
-        self.last = (row, a)
-        self.last_velocity = velocity
-        return velocity
+            return a
+        return M + int(self.rng.integers(len(COMPASS)))
 
     def _novel_row(self, z_tilde: np.ndarray, active: int) -> int:
         """The Q-table row of the D^+ the observation falls in (new while learning, the

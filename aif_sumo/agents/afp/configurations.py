@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aif_sumo.agents.abnormality import typicality
+from aif_sumo.agents.afp.abnormality import typicality
 from aif_sumo.models.first_person import OBJECT_DIMS
 from aif_sumo.models.situation import SituationModel
 

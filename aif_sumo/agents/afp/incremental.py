@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aif_sumo.agents.afp import AFPAgent, AFPModel
+from aif_sumo.agents.afp.agent import AFPAgent, AFPModel
 from aif_sumo.models.situation import sample_covariance
 
 

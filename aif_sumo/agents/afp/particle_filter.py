@@ -18,7 +18,7 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 from numba import njit
 
-from aif_sumo.agents.configurations import ConfigurationSet
+from aif_sumo.agents.afp.configurations import ConfigurationSet
 from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
 
 

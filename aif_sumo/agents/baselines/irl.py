@@ -7,7 +7,7 @@ discretised state (`tabular.discretise`) plus one feature per outcome, so it gen
 across states that share a bin. Dynamics are not known in closed form: the agent explores in
 SUMO (ε-greedy on its current policy) and the MDP is the empirical one of the transitions it
 has met; an action never tried in a state is taken to end the episode as a timeout. Every
-`refit_every` training episodes, θ follows the MaxEnt gradient (expert feature counts minus
+`irl_refit_every` training episodes, θ follows the MaxEnt gradient (expert feature counts minus
 the soft-optimal policy's expected ones, by soft value iteration and a forward pass) and the
 policy becomes the soft-optimal one for r_θ.
 """
@@ -19,26 +19,23 @@ from scipy import sparse
 from scipy.special import logsumexp
 
 from aif_sumo.agents import compass
-from aif_sumo.agents.tabular import (
+from aif_sumo.agents.baselines.tabular import (
     DD_EDGES,
     DS_EDGES,
     SPEED_EDGES,
-    TERMINAL_REWARD,
     EpisodeLog,
     TabularAgent,
     TabularParams,
 )
+from aif_sumo.rollout import TERMINAL_REWARD
 
-OUTCOMES = tuple(TERMINAL_REWARD)
+ENDINGS = tuple(TERMINAL_REWARD)  # the absorbing states: every outcome a learner learns from
 MAX_SUBLANES = 16  # the learner's sublane bin, capped: roads of up to 12.8 m
 
 
 class MaxEntIRL(TabularAgent):
     method = "irl"
-    refit_every = 250
-    gradient_steps = 40
-    learning_rate = 0.05
-    horizon = 200  # steps: a 40 s episode at 0.2 s
+    demonstrated = True
 
     def __init__(self, n_objects: int, params: TabularParams, frozen: bool = False):
         super().__init__(n_objects, params, frozen)
@@ -55,7 +52,7 @@ class MaxEntIRL(TabularAgent):
         return per_object * self.n_objects + [MAX_SUBLANES, len(SPEED_EDGES) + 1]
 
     def _n_features(self) -> int:
-        return sum(self._sizes()) + len(OUTCOMES)
+        return sum(self._sizes()) + len(ENDINGS)
 
     def features(self, states: list) -> np.ndarray:
         """(len(states), F) one-hot bins; an outcome (a str) has only its own feature."""
@@ -64,7 +61,7 @@ class MaxEntIRL(TabularAgent):
         phi = np.zeros((len(states), self._n_features()))
         for i, s in enumerate(states):
             if isinstance(s, str):
-                phi[i, sum(sizes) + OUTCOMES.index(s)] = 1.0
+                phi[i, sum(sizes) + ENDINGS.index(s)] = 1.0
             else:
                 phi[i, offsets + np.minimum(s, np.array(sizes) - 1)] = 1.0
         return phi
@@ -86,15 +83,18 @@ class MaxEntIRL(TabularAgent):
 
     def _learn_episode(self, outcome: str) -> None:
         self.episodes += 1
-        if self.episodes % self.refit_every == 0:
+        if self.episodes % self.params.irl_refit_every == 0:
             self.fit()
+
+    def end_training(self) -> None:
+        self.fit()  # the policy for the reward learned from every transition met
 
     def _mdp(self):
         """States (keys, then the outcomes), the index of each, P as (S·A, S) and r's φ."""
         keys = {s for log, _ in self.expert for s in log.states}
         keys |= {s for s, _ in self.transitions}
         keys |= {n for c in self.transitions.values() for n in c if not isinstance(n, str)}
-        states = sorted(keys) + list(OUTCOMES)
+        states = sorted(keys) + list(ENDINGS)
         index = {s: i for i, s in enumerate(states)}
         S, A = len(states), len(compass.COMPASS)
         rows, cols, vals = [], [], []
@@ -106,7 +106,7 @@ class MaxEntIRL(TabularAgent):
                 vals.append(n / total)
         tried = {(index[s], a) for s, a in self.transitions}
         timeout = index["timeout"]
-        for i in range(S - len(OUTCOMES)):
+        for i in range(S - len(ENDINGS)):
             for a in range(A):
                 if (i, a) not in tried:
                     rows.append(i * A + a)
@@ -121,7 +121,7 @@ class MaxEntIRL(TabularAgent):
         V = np.zeros(S)
         V[-n_terminal:] = r[-n_terminal:]
         gamma = self.params.gamma
-        for _ in range(self.horizon):
+        for _ in range(self.params.irl_horizon_steps):
             Q = r[:, None] + gamma * (P @ V).reshape(S, A)
             V_new = logsumexp(Q, axis=1)
             V_new[-n_terminal:] = r[-n_terminal:]
@@ -135,7 +135,7 @@ class MaxEntIRL(TabularAgent):
         if not self.expert:
             raise ValueError("MaxEnt IRL needs expert demonstrations (add_demonstration)")
         states, index, P, phi = self._mdp()
-        n_out = len(OUTCOMES)
+        n_out = len(ENDINGS)
         S = len(states)
         expert_counts = np.zeros(S)
         start = np.zeros(S)
@@ -147,17 +147,17 @@ class MaxEntIRL(TabularAgent):
         mu_expert = expert_counts @ phi / len(self.expert)
         start /= start.sum()
         PT = P.T.tocsr()
-        for _ in range(self.gradient_steps):
+        for _ in range(self.params.irl_gradient_steps):
             Q, pi = self._soft_policy(P, phi @ self.theta, n_out)
             # expected visits under π over the horizon; outcomes absorb, counted once
             D, visits = start.copy(), np.zeros(S)
-            for _ in range(self.horizon):
+            for _ in range(self.params.irl_horizon_steps):
                 visits += D
                 D = PT @ (D[:, None] * pi).ravel()
                 visits[-n_out:] += D[-n_out:]
                 D[-n_out:] = 0.0
                 if D.sum() < 1e-9:
                     break
-            self.theta += self.learning_rate * (mu_expert - visits @ phi)
+            self.theta += self.params.irl_learning_rate * (mu_expert - visits @ phi)
         Q, _ = self._soft_policy(P, phi @ self.theta, n_out)
         self.Q = {s: Q[i].copy() for i, s in enumerate(states[:-n_out])}

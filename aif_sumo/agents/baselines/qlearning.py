@@ -6,7 +6,7 @@ It learns from its own rewards only, with no expert; ε falls linearly from 1 to
 
 from __future__ import annotations
 
-from aif_sumo.agents.tabular import TabularAgent
+from aif_sumo.agents.baselines.tabular import TabularAgent
 
 
 class QLearning(TabularAgent):

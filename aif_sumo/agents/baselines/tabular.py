@@ -3,12 +3,14 @@ compass actions and the episode interface the AFP agent has (`begin`, `act`, `fi
 
 The state is what the AFP agent sees, in bins: per object its offset from the learner
 along the road (Δs) and across it (Δd), then the learner's own distance to the right edge in
-sublanes and its speed. Rewards are the baselines' (DESIGN.md §5): +1 for an overtake, −1
-for a collision or leaving the road, nothing for a timeout, and a small cost per step.
+sublanes and its speed. Rewards are every learner's (`rollout.TERMINAL_REWARD`): +1 for an
+overtake, −1 for a collision or leaving the road, nothing for a timeout, and a small cost
+per step (README, "The baselines").
 """
 
 from __future__ import annotations
 
+import dataclasses
 from bisect import bisect_left
 from dataclasses import dataclass, field
 
@@ -16,7 +18,9 @@ import numpy as np
 
 from aif_sumo import store
 from aif_sumo.agents import compass
-from aif_sumo.agents.qtable import greedy
+from aif_sumo.agents.afp.qtable import greedy
+from aif_sumo.config import Config
+from aif_sumo.rollout import TERMINAL_REWARD
 from aif_sumo.sim import VehicleState
 
 # bin edges: Δs object − learner [m], Δd [m] (a lane is 3.2 m), the learner's d from the right
@@ -25,8 +29,7 @@ DS_EDGES = (-15.0, -8.0, -3.0, 3.0, 8.0, 15.0, 25.0, 40.0)
 DD_EDGES = (-4.0, -2.4, -0.8, 0.8, 2.4, 4.0)
 SUBLANE_M = 0.8
 SPEED_EDGES = (6.0, 9.0, 12.0)
-TERMINAL_REWARD = {"overtake": 1.0, "collision": -1.0, "off_road": -1.0, "timeout": 0.0}
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: params hold IRL's and SL's settings too
 
 
 def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]:
@@ -43,11 +46,27 @@ def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]
 
 @dataclass(frozen=True)
 class TabularParams:
-    alpha: float = 0.1  # learning rate
-    gamma: float = 0.95  # discount
-    step_cost: float = 0.01
-    speed_step_mps: float = 1.0  # the compass actions, as the AFP agent's A^+
-    lateral_mps: float = 1.5
+    """The baselines' settings, as [baselines] sets them (the compass actions as [online]
+    sets them for every learner): what each one means and its default are in
+    `config.BaselinesConfig`."""
+
+    alpha: float  # learning rate
+    gamma: float  # discount
+    step_cost: float
+    speed_step_mps: float
+    lateral_mps: float
+    irl_refit_every: int
+    irl_gradient_steps: int
+    irl_learning_rate: float
+    irl_horizon_steps: int
+    sl_replays: int
+
+    @classmethod
+    def from_config(cls, config: Config) -> TabularParams:
+        b, o = config.baselines, config.online
+        names = {f.name for f in dataclasses.fields(cls)}
+        values = {k: v for k, v in dataclasses.asdict(b).items() if k in names}
+        return cls(**values, speed_step_mps=o.speed_step_mps, lateral_mps=o.lateral_mps)
 
 
 @dataclass
@@ -67,6 +86,7 @@ class TabularAgent:
     row: ties broken at random."""
 
     method = "tabular"
+    demonstrated = False  # True: it watches SUMO's driver before training (`add_demonstration`)
 
     def __init__(self, n_objects: int, params: TabularParams, frozen: bool = False):
         self.n_objects = n_objects
@@ -123,6 +143,9 @@ class TabularAgent:
 
     def _learn_episode(self, outcome: str) -> None:
         """After the episode's last update; nothing by default."""
+
+    def end_training(self) -> None:
+        """After the last training episode, before the agent is saved; nothing by default."""
 
     # --- files ---------------------------------------------------------------------------
 

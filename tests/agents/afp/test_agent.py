@@ -2,7 +2,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from aif_sumo.agents.afp import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams
 from aif_sumo.agents.compass import COMPASS
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
@@ -10,7 +10,7 @@ from aif_sumo.seeds import episode_rng
 from aif_sumo.sim import Simulation, VehicleState
 from aif_sumo.stages import demos, offline
 
-from ..stages.test_offline import _config
+from ...stages.test_offline import _config
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +35,7 @@ def _feed(agent, trajectory):
 
 def test_expert_like_observation_is_exploited_and_a_right_side_pass_is_explored(smoke):
     config, situation = smoke
-    params = AFPParams()
+    params = AFPParams.from_config(config, 1)
     rows = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
     demo = rows[(rows.scenario == "single_left") & (rows.demo == 0)]
     ego, obj = demo[demo.vehicle == "ego"], demo[demo.vehicle == "obj0"]
@@ -64,11 +64,11 @@ def test_expert_like_observation_is_exploited_and_a_right_side_pass_is_explored(
 
 
 def test_a_frozen_agent_makes_no_update(smoke):
-    _, situation = smoke
-    params = AFPParams()
+    config, situation = smoke
+    params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params, frozen=True)
     q, mean, TM = agent.q.P.copy(), agent.configs.mean.copy(), agent.configs.TM.copy()
-    scenario = find_scenario("sumo_scenarios", "single_right")  # novel: it explores
+    scenario = find_scenario("", "single_right")  # novel: it explores
     with Simulation(scenario) as sim:
         rng = episode_rng(0, scenario.name, 1)
         agent.begin("ego", ["obj0"], rng)
@@ -81,11 +81,11 @@ def test_a_frozen_agent_makes_no_update(smoke):
 
 
 def test_learning_agent_records_novel_pairs_and_updates_by_eq8(smoke):
-    _, situation = smoke
-    params = AFPParams()
+    config, situation = smoke
+    params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     rows_before = len(agent.q)
-    scenario = find_scenario("sumo_scenarios", "single_right")
+    scenario = find_scenario("", "single_right")
     with Simulation(scenario) as sim:
         rng = episode_rng(0, scenario.name, 1)
         agent.begin("ego", ["obj0"], rng)
@@ -110,8 +110,8 @@ def _right_side_pass():
 def test_novel_rows_learn_from_how_the_episode_ended(smoke):
     import copy
 
-    _, situation = smoke
-    params = AFPParams()
+    config, situation = smoke
+    params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     _feed(agent, _right_side_pass())
     assert agent.novel_pairs  # it explored in D^+
@@ -126,10 +126,10 @@ def test_novel_rows_learn_from_how_the_episode_ended(smoke):
 
 
 def test_each_novel_situation_becomes_a_configuration_the_frozen_agent_acts_in(smoke):
-    from aif_sumo.agents.incremental import incremental_learning
+    from aif_sumo.agents.afp.incremental import incremental_learning
 
-    _, situation = smoke
-    params = AFPParams()
+    config, situation = smoke
+    params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     _feed(agent, _right_side_pass())
     agent.finish("overtake")
@@ -150,8 +150,8 @@ def test_each_novel_situation_becomes_a_configuration_the_frozen_agent_acts_in(s
 
 
 def test_imitating_the_expert_closes_the_offset_from_where_the_expert_was(smoke):
-    _, situation = smoke
-    params = AFPParams()
+    config, situation = smoke
+    params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     m = int(np.argmax(agent.model.expert_actions[:, 1]))  # the expert pulling out fastest
     expert_d = agent.model.mean[m, 4]  # the first person's distance from the right edge

@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aif_sumo.agents.free_energy import gaussian_kl, kl_from_observation, normalised
+from aif_sumo.agents.afp.free_energy import gaussian_kl, kl_from_observation, normalised
 
 
 def _spd(rng, d):

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from aif_sumo.agents.configurations import ConfigurationSet
-from aif_sumo.agents.particle_filter import ParticleFilter, observation_indices
+from aif_sumo.agents.afp.configurations import ConfigurationSet
+from aif_sumo.agents.afp.particle_filter import ParticleFilter, observation_indices
 
 DT = 0.2
 

@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aif_sumo.agents.qtable import QTable, eq8, move_towards
+from aif_sumo.agents.afp.qtable import QTable, eq8, move_towards
 
 
 def test_eq8_on_a_hand_worked_example():

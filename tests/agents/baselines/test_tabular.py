@@ -4,26 +4,18 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from aif_sumo.agents import compass
-from aif_sumo.agents.irl import MaxEntIRL
-from aif_sumo.agents.tabular import EpisodeLog, TabularParams, discretise
+from aif_sumo import methods
+from aif_sumo.agents.baselines.irl import MaxEntIRL
+from aif_sumo.agents.baselines.tabular import EpisodeLog, TabularParams, discretise
+from aif_sumo.config import Config
 from aif_sumo.sim import VehicleState
 from aif_sumo.stages import baselines
 
-from ..stages.test_offline import _config
+from ...stages.test_offline import _config
 
 
 def _vehicle(s, d, speed_s=10.0):
     return VehicleState("v", "learner", s, d, s, d, speed_s, 0.0, 0, 4.5, 1.8, 6.4)
-
-
-def test_compass_directions_and_the_nearest_one():
-    assert compass.velocity(0, 10.0, 1.0, 1.5) == (11.0, 0.0)  # N: faster, same lane
-    assert compass.velocity(6, 10.0, 1.0, 1.5) == (10.0, 1.5)  # W: to the left
-    assert compass.velocity(3, 0.5, 1.0, 1.5) == (0.0, -1.5)  # SE: never backwards
-    assert compass.COMPASS[compass.nearest(2.0, 0.8, 0.3, 0.2)] == "NW"
-    assert compass.COMPASS[compass.nearest(-2.0, -0.8, 0.3, 0.2)] == "SE"
-    assert compass.COMPASS[compass.nearest(0.1, 0.0, 0.3, 0.2)] == "N"
 
 
 def test_discretised_state_tells_ahead_from_beside():
@@ -37,7 +29,7 @@ def test_discretised_state_tells_ahead_from_beside():
 def _chain_irl():
     """A toy MDP on one object's Δs bins: N moves one bin on towards an overtake, S stays
     (a timeout in the end), E hits the object; the expert always drives N."""
-    irl = MaxEntIRL(1, TabularParams())
+    irl = MaxEntIRL(1, TabularParams.from_config(Config()))
     chain = [(b, 3, 2, 2) for b in range(8, 0, -1)]
     irl.add_demonstration(EpisodeLog(chain, [0] * len(chain), [False] * len(chain)), "overtake")
     for here, there in zip(chain, chain[1:] + [None], strict=True):
@@ -67,7 +59,7 @@ def test_a_saved_baseline_loads_frozen_with_the_same_table(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", sorted(baselines.METHODS))
+@pytest.mark.parametrize("method", methods.trained_by("baselines"))
 def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
     config = _config(tmp_path)
     config = dataclasses.replace(

@@ -1,0 +1,148 @@
+"""Every method a run trains or tests, registered once by name.
+
+A method is what eval plays on the test seeds, replay plays again and the report names: the
+Active First-Person agent, the baselines and SUMO's own driver. Its registration says what
+it is called in the report, which stage trains it (if any) and into which model file per
+object count, how its frozen agent is loaded from that file, how a test episode of it is
+played, and the paper's Table 1 figures for it. Adding a method is one `register` call and
+its agent module.
+
+An agent is anything with `begin(learner, objects, rng)`, `act(states) -> (speed_s,
+speed_d)` and `finish(outcome)` (`rollout.Driver` is its `act`). Frozen, it learns nothing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from aif_sumo import expert
+from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.baselines.irl import MaxEntIRL
+from aif_sumo.agents.baselines.qlearning import QLearning
+from aif_sumo.agents.baselines.self_learning import SelfLearning
+from aif_sumo.agents.baselines.tabular import TabularAgent, TabularParams
+from aif_sumo.config import Config
+from aif_sumo.errors import InputError
+from aif_sumo.rollout import Episode, run_episode
+from aif_sumo.seeds import derive_rng, episode_rng
+from aif_sumo.sim import Simulation
+
+DIFFICULTY = {1: "single", 2: "multi"}  # Table 1's difficulty I and II, by object count
+
+
+def difficulty(n_objects: int) -> str:
+    return DIFFICULTY[n_objects]
+
+
+def play_agent(method: Method, config: Config, sim: Simulation, agent, seed: int) -> Episode:
+    """Test episode `seed` of a learner's frozen `agent` in the scenario `sim` runs: the same
+    episode every time, wherever it runs (its start from the run seed, the scenario and the
+    seed alone, so every method meets it; the agent's generator from those and its name)."""
+    scenario = sim.scenario
+    start = scenario.sample_start(episode_rng(config.run.seed, scenario.name, seed))
+    agent_rng = derive_rng(config.run.seed, "eval", method.name, scenario.name, seed)
+    agent.begin(scenario.learner.id, [o.id for o in scenario.objects], agent_rng)
+    return run_episode(sim, start, driver=agent.act)
+
+
+def play_expert(method: Method, config: Config, sim: Simulation, agent, seed: int) -> Episode:
+    """Test episode `seed` with SUMO's own driver in the learner's car (no agent)."""
+    return expert.demonstrate(sim, episode_rng(config.run.seed, sim.scenario.name, seed))
+
+
+@dataclass(frozen=True)
+class Method:
+    name: str
+    label: str  # in the report
+    # the frozen agent for a number of objects, from the method's model file (None: there is
+    # none); returns None for a method that needs no agent
+    load: Callable[[Config, Path | None, int], object]
+    trained_by: str | None = None  # the stage that trains it; None: nothing to train
+    model_file: str | None = None  # under results/<run>/<trained_by>/; {difficulty}: single|multi
+    # a fresh learner for a number of objects, for a stage that trains several methods alike
+    new: Callable[[Config, int], object] | None = None
+    play: Callable[..., Episode] = play_agent
+    paper: dict[str, float] = field(default_factory=dict)  # Table 1's overtake % per scenario
+
+    def model_path(self, config: Config, n_objects: int) -> Path | None:
+        if self.model_file is None:
+            return None
+        name = self.model_file.format(difficulty=difficulty(n_objects))
+        return config.run_dir / self.trained_by / name
+
+    def frozen(self, config: Config, n_objects: int):
+        """The method's frozen agent for `n_objects` objects (a missing or foreign model file
+        is an InputError naming it and the stage to run)."""
+        return self.load(config, self.model_path(config, n_objects), n_objects)
+
+    def test_episode(self, config: Config, sim: Simulation, agent, seed: int) -> Episode:
+        """Test episode `seed` in the scenario `sim` runs, played by the frozen `agent`."""
+        return self.play(self, config, sim, agent, seed)
+
+
+METHODS: dict[str, Method] = {}
+
+
+def register(method: Method) -> Method:
+    if method.name in METHODS:
+        raise ValueError(f"a method {method.name!r} is registered already")
+    METHODS[method.name] = method
+    return method
+
+
+def unregister(name: str) -> None:
+    del METHODS[name]
+
+
+def get(name: str, where: str = "method") -> Method:
+    """The method registered as `name`; an InputError naming `where` it was asked for."""
+    try:
+        return METHODS[name]
+    except KeyError:
+        raise InputError(f"{where} = {name!r}: expected one of {', '.join(METHODS)}") from None
+
+
+def trained_by(stage: str) -> list[str]:
+    return [m.name for m in METHODS.values() if m.trained_by == stage]
+
+
+def _afp(config: Config, path: Path, n_objects: int) -> AFPAgent:
+    params = replace(AFPParams.from_config(config, n_objects),
+                     action_precision=config.eval.afp_precision)  # fmt: skip
+    return AFPAgent(AFPModel.load(path), params, frozen=True)
+
+
+def _tabular(cls: type[TabularAgent]) -> dict:
+    return {
+        "load": lambda config, path, n_objects: cls.load(path, stage="baselines"),
+        "new": lambda config, n_objects: cls(n_objects, TabularParams.from_config(config)),
+        "trained_by": "baselines",
+        "model_file": f"{cls.method}_{{difficulty}}.json",
+    }
+
+
+# The paper's Table 1: overtake % per row (its collision % is 100 minus it).
+register(Method(
+    "afp", "AFP (ours)", _afp, trained_by="online", model_file="afp_{difficulty}.json",
+    paper={"single_left": 97.42, "single_right": 96.81, "single_both": 94.86,
+           "multi_left": 95.26, "multi_right": 93.13, "multi_both": 92.05},
+))
+register(Method(
+    "qlearning", "Q-learning", **_tabular(QLearning),
+    paper={"single_left": 88.13, "single_right": 84.01, "single_both": 81.35,
+           "multi_left": 83.78, "multi_right": 80.28, "multi_both": 79.15},
+))
+register(Method(
+    "irl", "IRL", **_tabular(MaxEntIRL),
+    paper={"single_left": 90.28, "single_right": 89.04, "single_both": 86.99,
+           "multi_left": 89.11, "multi_right": 85.33, "multi_both": 80.06},
+))
+register(Method(
+    "self_learning", "SL", **_tabular(SelfLearning),
+    paper={"single_left": 79.67, "single_right": 71.52, "single_both": 69.43,
+           "multi_left": 73.51, "multi_right": 66.17, "multi_both": 64.09},
+))
+# what a SUMO user would pick instead of a learned agent
+register(Method("sumo", "SUMO's driver", lambda config, path, n_objects: None, play=play_expert))
