@@ -164,6 +164,14 @@ ROWS = {
     "zero episodes": (
         "demos", None, "[eval]\nepisodes = 0\n", None, r"\[eval\] episodes = 0: expected a value",
     ),
+    "unknown method to evaluate": (
+        "eval", None, "[eval]\nmethods = ['hold']\n", None,
+        r"\[eval\] methods = 'hold': expected one of afp, qlearning, irl, self_learning, sumo",
+    ),
+    "a baseline the baselines stage does not train": (
+        "baselines", None, "[baselines]\nmethods = ['afp']\n", None,
+        r"\[baselines\] methods = 'afp': expected one of qlearning, irl, self_learning",
+    ),
     "missing input": (
         "offline", None, "", None, r"demos.parquet: not found; run `aif-sumo demos` first",
     ),

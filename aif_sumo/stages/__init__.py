@@ -36,6 +36,9 @@ class Stage:
     summary: str  # one line: what it makes
     reads: tuple[str, ...]  # the config tables it reads
     after: tuple[str, ...]  # the stages whose outputs it reads
+    # what it writes, as patterns under results/<run>/; none: its folder <name>/ (hidden
+    # work files aside)
+    writes: tuple[str, ...] = ()
 
     def run(self, config: Config, executor: Executor = IN_PROCESS):
         """Run the stage; its summary comes back (`lines()`: what to tell the user)."""
@@ -45,11 +48,9 @@ class Stage:
         return config.run_dir / self.name
 
     def outputs(self, config: Config) -> list[Path]:
-        """The files the stage writes: its folder (hidden work files aside); the report's
-        pages and its replays' stills."""
-        if self.name == "report":
-            stills = sorted((config.run_dir / "replays").glob("*.png"))
-            return [config.run_dir / "report.md", config.run_dir / "report.html", *stills]
+        """The files the stage has written."""
+        if self.writes:
+            return sorted(p for w in self.writes for p in config.run_dir.glob(w) if p.is_file())
         folder = self.folder(config)
         return sorted(
             p for p in folder.rglob("*")
@@ -128,7 +129,8 @@ STAGES = {s.name: s for s in (
           reads=("run", "sensor", "offline", "online", "eval"), after=("online", "baselines")),
     Stage("report", "report", "Table 1, the figures and replays as Markdown and HTML",
           reads=("run", "sensor", "demos", "offline", "online", "baselines", "eval"),
-          after=("demos", "offline", "online", "baselines", "eval")),
+          after=("demos", "offline", "online", "baselines", "eval"),
+          writes=("report.md", "report.html", "replays/*.png")),
 )}  # fmt: skip
 
 

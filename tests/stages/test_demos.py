@@ -1,11 +1,13 @@
 import dataclasses
 import json
+import shutil
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
 from aif_sumo.config import load_config
+from aif_sumo.errors import InputError
 from aif_sumo.stages import demos
 
 from ..conftest import ROOT, SCENARIOS
@@ -97,3 +99,23 @@ def test_outputs_carry_provenance_and_no_temporary_files(smoke):
     assert meta["seed"] == 7 and meta["stage"] == "demos" and len(meta["config_hash"]) == 16
     assert "libsumo" in meta["versions"]
     assert sorted(p.name for p in out.iterdir()) == ["demos.parquet", "outcomes.parquet"]
+
+
+def test_too_few_expert_overtakes_are_refused_and_nothing_is_written(tmp_path):
+    # the expert cannot pass in 2 s: the gate in the stage itself refuses its demonstrations
+    scenarios = tmp_path / "scenarios"
+    shutil.copytree(SCENARIOS, scenarios)
+    routes = scenarios / "single_left" / "single_left.rou.xml"
+    routes.write_text(routes.read_text().replace('"aif.time_limit_s" value="40"',
+                                                 '"aif.time_limit_s" value="2"'))  # fmt: skip
+    config = _config(tmp_path)
+    config = dataclasses.replace(
+        config,
+        run=dataclasses.replace(config.run, scenarios_dir=str(scenarios)),
+        demos=dataclasses.replace(config.demos, scenarios=("single_left",)),
+    )
+    with pytest.raises(InputError, match=r"overtook in 0\.0% of 3 demonstrations, fewer than "
+                                         r"\[demos\] min_overtake_share = 95%"):  # fmt: skip
+        demos.run(config)
+    out = config.run_dir / "demos"
+    assert not (out / "demos.parquet").exists() and not (out / "outcomes.parquet").exists()
