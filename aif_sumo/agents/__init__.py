@@ -1,1 +1,2 @@
-"""The online agents: the Active First-Person model (paper §2.2) and the baselines."""
+"""The learners: the Active First-Person agent (`afp`, paper §2.2) and the baselines
+(`baselines`), acting with the same compass actions (`compass`)."""
