@@ -67,9 +67,10 @@ def _replay(args) -> int:
     if not run.is_dir() and (Path("results") / run).is_dir():  # a run's name
         run = Path("results") / run
     config = replay.run_config(run)
-    row = replay.recorded(config, args.method, args.scenario, args.seed)
+    row = replay.recorded(config, args.method, args.scenario, args.seed, args.training_seed)
     gif = Path(args.gif) if args.gif else None
-    episode = replay.replay(config, args.method, args.scenario, args.seed, args.gui, gif)
+    episode = replay.replay(config, args.method, args.scenario, args.seed, args.gui, gif,
+                            args.training_seed)  # fmt: skip
     print(
         f"replay: {args.method} in {args.scenario}, test seed {args.seed}: {episode.outcome} "
         f"after {episode.duration_s:.1f} s (eval recorded: {row['outcome']}, {row['steps']} "
@@ -107,6 +108,8 @@ def _parser() -> argparse.ArgumentParser:
     replay.add_argument("--method", required=True, help="one of the run's [eval] methods")
     replay.add_argument("--scenario", required=True)
     replay.add_argument("--seed", type=int, required=True, help="the test seed (eval's seed)")
+    replay.add_argument("--training-seed", type=int, default=0,
+                        help="which training run of a trained method (default 0)")  # fmt: skip
     replay.add_argument("--gui", action="store_true", help="watch it in sumo-gui")
     replay.add_argument("--gif", help="OUT.gif: sumo-gui's view of every step (needs a display)")
     return parser

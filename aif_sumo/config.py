@@ -29,6 +29,9 @@ def _range(lo=None, hi=None, *, choices=None, length=None):
 class RunConfig:
     name: str = field(default="smoke", metadata=_range())
     seed: int = field(default=0, metadata=_range(0, 2**31 - 1))
+    # every learner is trained this many times, independently (seeds.training_seed), and
+    # each run is tested on the same test paths: results are over seeds, not one run
+    training_seeds: int = field(default=1, metadata=_range(1, 100))
     # a folder of scenarios, <name>/<name>.sumocfg each; "": the bundled ones
     scenarios_dir: str = field(default="", metadata=_range())
     results_dir: str = field(default="results", metadata=_range())
@@ -143,7 +146,7 @@ class BaselinesConfig:
 class EvalConfig:
     # any registered method (aif_sumo.methods)
     methods: tuple[str, ...] = field(
-        default=("afp", "qlearning", "irl", "self_learning", "sumo"), metadata=_range()
+        default=("afp", "qlearning", "irl", "self_learning", "rule", "sumo"), metadata=_range()
     )
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
     episodes: int = field(default=500, metadata=_range(1, 10_000_000))  # test seeds each

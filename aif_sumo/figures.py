@@ -159,3 +159,98 @@ def replay_still(episode, learner: str, title: str, path: Path) -> None:
     ax.set(xlabel="s along the road [m]", ylabel="d [m]", title=title, ylim=(-1, width + 1))
     ax.legend(loc="upper left", fontsize=8, ncol=len(vehicles))
     _save(fig, path)
+
+
+# SUMO's defaults for a passenger car: the lateral gap kept to a car alongside and the gap
+# kept to the car ahead in the lane [m]
+SUMO_MIN_GAP_LAT_M = 0.6
+SUMO_MIN_GAP_M = 2.5
+SAFETY_PANELS = [  # (column of eval/episodes.parquet, axis label, (SUMO's margin, m) or None)
+    (
+        "min_lateral_clearance_m",
+        "min lateral clearance alongside [m]",
+        ("minGapLat", SUMO_MIN_GAP_LAT_M),
+    ),
+    ("min_gap_in_line_m", "min gap in line [m]", ("minGap", SUMO_MIN_GAP_M)),
+    ("min_ttc_s", "min time to collision [s]", None),
+    ("max_abs_lateral_accel_mps2", "max |lateral accel| [m/s²]", None),
+    ("max_abs_jerk_mps3", "max |jerk| along the road [m/s³]", None),
+]
+
+
+def safety_boxes(episodes, labels: dict[str, str], path: Path) -> None:
+    """The safety and comfort metrics of the test episodes as box plots, one panel per
+    metric: x the scenario, one box per method; SUMO's default minGapLat and minGap as
+    dashed lines on the two clearance panels.
+
+    episodes: eval's episodes table as a DataFrame; labels: each method's name in the report."""
+    method_names = list(dict.fromkeys(episodes.method))
+    scenario_names = list(dict.fromkeys(episodes.scenario))
+    colours = dict(zip(method_names, plt.get_cmap("tab10").colors, strict=False))
+    width = 0.8 / max(1, len(method_names))
+    fig, axes = plt.subplots(2, 3, figsize=(16, 8.5))
+    for ax, (column, ylabel, margin) in zip(axes.flat, SAFETY_PANELS, strict=False):
+        for i, method in enumerate(method_names):
+            offset = (i - (len(method_names) - 1) / 2) * width
+            data, positions = [], []
+            for j, scenario in enumerate(scenario_names):
+                rows = episodes[(episodes.method == method) & (episodes.scenario == scenario)]
+                values = rows[column].dropna().to_numpy(dtype=float)
+                if values.size:
+                    data.append(values)
+                    positions.append(j + offset)
+            if data:
+                ax.boxplot(data, positions=positions, widths=0.9 * width, patch_artist=True,
+                           boxprops={"facecolor": colours[method], "alpha": 0.6},
+                           medianprops={"color": "k"}, flierprops={"markersize": 3})  # fmt: skip
+        if margin is not None:
+            name, margin_m = margin
+            ax.axhline(margin_m, color="k", ls="--", lw=1)
+            ax.annotate(f"SUMO's default {name} {margin_m} m", (1, margin_m),
+                        xycoords=("axes fraction", "data"), ha="right", va="bottom",
+                        fontsize=8)  # fmt: skip
+        ax.set_xticks(range(len(scenario_names)), scenario_names, rotation=20)
+        ax.set(ylabel=ylabel, xlim=(-0.6, len(scenario_names) - 0.4))
+    legend = axes.flat[-1]
+    legend.axis("off")
+    handles = [plt.Rectangle((0, 0), 1, 1, color=colours[m], alpha=0.6) for m in method_names]
+    legend.legend(handles, [labels.get(m, m) for m in method_names], title="method",
+                  loc="center")  # fmt: skip
+    fig.suptitle("Safety and comfort per test episode")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def learning_curves(curve_df, labels: dict[str, str], path: Path) -> None:
+    """Success over training, one panel per agent (single, multi): x the agent's training
+    episodes (the end of each block), y the overtakes [%], one line per method (the mean over
+    training seeds) with its 95% bootstrap interval over them shaded.
+
+    curve_df: `aif_sumo.curves.success_curve`'s table; labels: each method's name in the
+    report."""
+    agents = [a for a in ("single", "multi") if a in set(curve_df.agent)]
+    agents += sorted(set(curve_df.agent) - set(agents))
+    agents = agents or ["single", "multi"]
+    method_names = list(dict.fromkeys(curve_df.method))
+    colours = dict(zip(method_names, plt.get_cmap("tab10").colors, strict=False))
+    fig, axes = plt.subplots(1, len(agents), figsize=(6 * len(agents), 4.2), squeeze=False)
+    for ax, agent in zip(axes[0], agents, strict=True):
+        for method in method_names:
+            rows = curve_df[(curve_df.method == method) & (curve_df.agent == agent)]
+            rows = rows.sort_values("episodes_end")
+            if rows.empty:
+                continue
+            x = rows.episodes_end.to_numpy(dtype=float)
+            colour = colours[method]
+            ax.plot(x, 100 * rows.success_mean.to_numpy(dtype=float), color=colour,
+                    marker="o", markersize=3, label=labels.get(method, method))  # fmt: skip
+            ax.fill_between(x, 100 * rows.success_lo.to_numpy(dtype=float),
+                            100 * rows.success_hi.to_numpy(dtype=float), color=colour,
+                            alpha=0.2, lw=0)  # fmt: skip
+        ax.set(xlabel="training episodes", ylabel="overtakes [%]", ylim=(0, 100),
+               title=f"{agent} agent")  # fmt: skip
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(title="method", loc="lower right")
+    fig.suptitle("Success over training (mean over training seeds, 95% bootstrap interval)")
+    fig.tight_layout()
+    _save(fig, path)

@@ -86,7 +86,7 @@ class OvertakeEnv(gymnasium.Env):
                 info["error"] = self._rollout.error
             else:
                 reward += TERMINAL_REWARD[outcome]
-        terminated = outcome in ("overtake", "collision", "off_road", "error")
+        terminated = outcome in ("overtake", "near_miss", "collision", "off_road", "error")
         truncated = outcome == "timeout"
         return self._observation(), reward, terminated, truncated, info
 

@@ -23,6 +23,7 @@ from aif_sumo.agents.baselines.irl import MaxEntIRL
 from aif_sumo.agents.baselines.qlearning import QLearning
 from aif_sumo.agents.baselines.self_learning import SelfLearning
 from aif_sumo.agents.baselines.tabular import TabularAgent, TabularParams
+from aif_sumo.agents.rule import OvertakingRule
 from aif_sumo.config import Config
 from aif_sumo.errors import InputError
 from aif_sumo.rollout import Episode, run_episode
@@ -66,16 +67,28 @@ class Method:
     play: Callable[..., Episode] = play_agent
     paper: dict[str, float] = field(default_factory=dict)  # Table 1's overtake % per scenario
 
-    def model_path(self, config: Config, n_objects: int) -> Path | None:
+    @property
+    def trained(self) -> bool:
+        return self.trained_by is not None
+
+    def training_seeds(self, config: Config) -> list[int | None]:
+        """The run's independent training runs of the method (None: it is not trained)."""
+        return list(range(config.run.training_seeds)) if self.trained else [None]
+
+    def model_path(self, config: Config, n_objects: int, training_seed: int | None = 0):
+        """Its model file for `n_objects` objects from training run `training_seed`:
+        results/<run>/<trained_by>/seed-<k>/<model_file> (None: it has none)."""
         if self.model_file is None:
             return None
         name = self.model_file.format(difficulty=difficulty(n_objects))
-        return config.run_dir / self.trained_by / name
+        return config.run_dir / self.trained_by / f"seed-{training_seed}" / name
 
-    def frozen(self, config: Config, n_objects: int):
-        """The method's frozen agent for `n_objects` objects (a missing or foreign model file
-        is an InputError naming it and the stage to run)."""
-        return self.load(config, self.model_path(config, n_objects), n_objects)
+    def frozen(self, config: Config, n_objects: int, training_seed: int | None = 0):
+        """The method's frozen agent for `n_objects` objects, from training run
+        `training_seed` (a missing or foreign model file is an InputError naming it and the
+        stage to run)."""
+        path = self.model_path(config, n_objects, training_seed)
+        return self.load(config, path, n_objects)
 
     def test_episode(self, config: Config, sim: Simulation, agent, seed: int) -> Episode:
         """Test episode `seed` in the scenario `sim` runs, played by the frozen `agent`."""
@@ -146,3 +159,5 @@ register(Method(
 ))
 # what a SUMO user would pick instead of a learned agent
 register(Method("sumo", "SUMO's driver", lambda config, path, n_objects: None, play=play_expert))
+# the floor: a hand-written rule (its step dt_s is the bundled scenarios' 0.2 s)
+register(Method("rule", "Rule", lambda config, path, n_objects: OvertakingRule()))

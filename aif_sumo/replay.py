@@ -29,14 +29,15 @@ def run_config(run: Path) -> Config:
 
 
 def replay(config: Config, method: str, scenario: str, seed: int, gui: bool = False,
-           gif: Path | None = None) -> Episode:  # fmt: skip
-    """Play test episode `seed` of `method` in `scenario` again; with `gif`, in sumo-gui (a
-    display is needed: Xvfb will do), every step's view saved into the GIF."""
+           gif: Path | None = None, training_seed: int = 0) -> Episode:  # fmt: skip
+    """Play test episode `seed` of `method` (its training run `training_seed`, if it is
+    trained) in `scenario` again; with `gif`, in sumo-gui (a display is needed: Xvfb will
+    do), every step's view saved into the GIF."""
     if method not in config.eval.methods:
         raise InputError(f"--method {method}: expected one of {', '.join(config.eval.methods)}")
     spec = find_scenario(config.run.scenarios_dir, scenario)
     played = methods.get(method, "--method")
-    agent = played.frozen(config, len(spec.objects))
+    agent = played.frozen(config, len(spec.objects), training_seed)
     gui = gui or gif is not None
     with tempfile.TemporaryDirectory() as frames:
         with Simulation(spec, backend="traci" if gui else "libsumo", gui=gui,
@@ -65,12 +66,17 @@ def write_gif(frames: list[Path], path: Path, step_s: float) -> None:
         tmp.unlink(missing_ok=True)
 
 
-def recorded(config: Config, method: str, scenario: str, seed: int) -> dict:
-    """The eval row of that episode."""
+def recorded(config: Config, method: str, scenario: str, seed: int,
+             training_seed: int = 0) -> dict:  # fmt: skip
+    """The eval row of that episode (of the method's training run `training_seed`)."""
     import pyarrow.parquet as pq
 
     key = [("method", "=", method), ("scenario", "=", scenario), ("seed", "=", seed)]
     rows = pq.read_table(config.run_dir / "eval" / "episodes.parquet", filters=key).to_pylist()
+    rows = [r for r in rows if r["training_seed"] in (None, training_seed)]
     if not rows:
-        raise InputError(f"no eval episode of {method} in {scenario} with seed {seed}")
+        raise InputError(
+            f"no eval episode of {method} (training run {training_seed}) in {scenario} with "
+            f"seed {seed}"
+        )
     return rows[0]

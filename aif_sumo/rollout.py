@@ -7,14 +7,17 @@ from dataclasses import dataclass, field
 
 from aif_sumo.errors import SimulationError
 from aif_sumo.scenario import Scenario, VehicleStart
-from aif_sumo.sim import Collision, Simulation, VehicleState
+from aif_sumo.sim import Collision, Simulation, VehicleState, safety
 
-# How an episode ends. "error": SUMO failed inside it (the reason is in `Episode.error`); no
-# learner learns from it.
-OUTCOMES = ("overtake", "collision", "off_road", "timeout", "error")
+# How an episode ends. "near_miss": the learner broke one of SUMO's margins (minGapLat to a
+# car alongside, minGap in line: `Episode.broken_margin` says which) and its pass would have
+# crowded the other car. "error": SUMO failed inside it (the reason is in `Episode.error`);
+# no learner learns from it.
+OUTCOMES = ("overtake", "near_miss", "collision", "off_road", "timeout", "error")
 # What each outcome a learner learns from is worth at the episode's end (the baselines' and
 # the Gym environment's reward; the AFP agent's prior preference scores the same ones)
-TERMINAL_REWARD = {"overtake": 1.0, "collision": -1.0, "off_road": -1.0, "timeout": 0.0}
+TERMINAL_REWARD = {"overtake": 1.0, "near_miss": -1.0, "collision": -1.0, "off_road": -1.0,
+                   "timeout": 0.0}  # fmt: skip
 
 # A driver maps the road-frame states to the learner's target velocity (speed_s, speed_d).
 Driver = Callable[[dict[str, VehicleState]], tuple[float, float]]
@@ -28,6 +31,7 @@ class Episode:
     # steps[k]: time since the start [s] and the road-frame state of every vehicle after step k
     steps: list[tuple[float, dict[str, VehicleState]]] = field(default_factory=list)
     error: str | None = None  # why SUMO failed, when the outcome is "error"
+    broken_margin: str | None = None  # "minGapLat" | "minGap", when the outcome is "near_miss"
 
 
 def judge(
@@ -36,16 +40,21 @@ def judge(
     collisions: list[Collision],
     off_road: bool,
     time_s: float,
+    broken_margin: str | None = None,
 ) -> str | None:
     """The episode's outcome after this step, or None while it goes on.
 
     Overtake: the learner car's rear is `success_margin_m` ahead of every object's front,
-    on the road and without a collision. Running out of road counts as a timeout.
+    on the road, without a collision (touching is one) and without ever breaking SUMO's
+    margins (`broken_margin`: the one broken this step, which makes it a near miss).
+    Running out of road counts as a timeout.
     """
     if collisions:
         return "collision"
     if off_road:
         return "off_road"
+    if broken_margin is not None:
+        return "near_miss"
     if any(v.id not in states for v in scenario.vehicles):
         return "timeout"
     me = states[scenario.learner.id]
@@ -73,6 +82,7 @@ class Rollout:
         self.collisions: list[Collision] = []
         self.outcome: str | None = None
         self.error: str | None = None
+        self.broken_margin: str | None = None
         self._observe()
 
     @property
@@ -103,12 +113,18 @@ class Rollout:
         time_s = sim.time_s - self.start_s
         self.steps.append((time_s, states))
         self.collisions = sim.collisions(states)
-        self.outcome = judge(sim.scenario, states, self.collisions, sim.learner_off_road, time_s)
+        me = states.get(sim.scenario.learner.id)
+        if me is not None:
+            others = [v for vid, v in states.items() if vid != me.id]
+            self.broken_margin = safety.broken_margin(me, others, sim.margins)
+        self.outcome = judge(sim.scenario, states, self.collisions, sim.learner_off_road, time_s,
+                             self.broken_margin)  # fmt: skip
 
     def episode(self) -> Episode:
         duration_s = self.steps[-1][0] if self.steps else 0.0
         collisions = [] if self.outcome == "error" else self.collisions
-        return Episode(self.outcome, duration_s, collisions, self.steps, self.error)
+        broken = self.broken_margin if self.outcome == "near_miss" else None
+        return Episode(self.outcome, duration_s, collisions, self.steps, self.error, broken)
 
 
 def run_episode(

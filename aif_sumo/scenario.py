@@ -147,6 +147,7 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
         root, lines = _parse(path)
         for el in root.iter("vType"):
             vtypes[el.get("id")] = _params(el)
+            _check_margins(f"{path}:{lines[el]}", el)
             vtype_lines[el.get("id")] = _param_lines(path, el, lines)
         for el in root.iter("route"):
             if el.get("id"):
@@ -303,6 +304,22 @@ def _option(sumocfg: Path, cfg, key: str, default: float) -> float:
 
 def _params(el) -> dict[str, str]:
     return {p.get("key"): p.get("value", "") for p in el.findall("param")}
+
+
+def _check_margins(where: str, vtype) -> None:
+    """SUMO's safety margins on a vType, which judge whether a pass is safe: numbers >= 0."""
+    for attr in ("minGap", "minGapLat"):
+        raw = vtype.get(attr)
+        if raw is None:
+            continue
+        try:
+            ok = float(raw) >= 0
+        except ValueError:
+            ok = False
+        if not ok:
+            raise InputError(
+                f"{where}: vType {vtype.get('id')!r} {attr}={raw!r}: expected a number >= 0 [m]"
+            )
 
 
 def _param_lines(path: Path, el, lines) -> dict[str, str]:

@@ -6,16 +6,30 @@ import zlib
 
 import numpy as np
 
-SPLITS = ("train", "test")
+# Three disjoint splits of episode seeds: learners train on "train", every setting is chosen
+# on "validation", and "test" is only looked at to report. Test seeds are odd, the others
+# even: train 0, 4, 8, …, validation 2, 6, 10, …, test 1, 3, 5, ….
+SPLITS = ("train", "validation", "test")
+_STRIDE = {"train": (4, 0), "validation": (4, 2), "test": (2, 1)}
 
 
 def episode_seeds(split: str, count: int) -> list[int]:
-    """Seeds of the first `count` episodes of a split: train seeds are even, test seeds odd,
-    so the two streams never overlap."""
+    """Seeds of the first `count` episodes of a split."""
     if split not in SPLITS:
         raise ValueError(f"split must be one of {SPLITS}, not {split!r}")
-    offset = SPLITS.index(split)
-    return [2 * i + offset for i in range(count)]
+    stride, offset = _STRIDE[split]
+    return [stride * i + offset for i in range(count)]
+
+
+def split_of(seed: int) -> str:
+    """The split an episode seed belongs to."""
+    return "test" if seed % 2 else ("train" if seed % 4 == 0 else "validation")
+
+
+def training_seed(run_seed: int, k: int) -> int:
+    """The seed of training run k (of `[run] training_seeds`): every draw of that run (its
+    start positions, its learner, SUMO) derives from it, so the runs are independent."""
+    return run_seed + k
 
 
 def derive_rng(run_seed: int, *keys: str | int) -> np.random.Generator:

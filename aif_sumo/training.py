@@ -11,7 +11,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from aif_sumo import interrupts, store
+from aif_sumo import interrupts, seeds, store
 from aif_sumo.config import Config
 from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.scenario import Scenario, VehicleStart, find_scenario
@@ -20,19 +20,20 @@ from aif_sumo.sim import Simulation
 
 
 def start_positions(
-    config: Config, scenarios: list[Scenario]
+    config: Config, scenarios: list[Scenario], run_seed: int
 ) -> Iterator[tuple[int, Scenario, int, list[VehicleStart]]]:
-    """(position, scenario, seed, start) for each start position, in training order."""
+    """(position, scenario, seed, start) for each start position, in training order, drawn
+    with `run_seed` (a training run's, `seeds.training_seed`)."""
     n = config.online.start_positions
-    seeds = episode_seeds("train", -(-n // len(scenarios)))
+    train = episode_seeds("train", -(-n // len(scenarios)))
     for position in range(n):
         scenario = scenarios[position % len(scenarios)]
-        seed = seeds[position // len(scenarios)]
+        seed = train[position // len(scenarios)]
         yield (
             position,
             scenario,
             seed,
-            scenario.sample_start(episode_rng(config.run.seed, scenario.name, seed)),
+            scenario.sample_start(episode_rng(run_seed, scenario.name, seed)),
         )
 
 
@@ -43,11 +44,13 @@ class TrainingEpisode:
     attempt: int
     scenario: Scenario
     seed: int
+    training_seed: int  # which of the run's independent training runs (0, 1, …)
 
     def key(self, **after_scenario) -> dict:
         """The episode's identifying columns, with `after_scenario` (such as the agent's
         name) placed after the scenario."""
         return {
+            "training_seed": self.training_seed,
             "scenario": self.scenario.name,
             **after_scenario,
             "episode": self.episode,
@@ -89,11 +92,14 @@ def train(
     bar_position: int = 0,
     checkpoint: Checkpoint | None = None,
     first: int = 0,
+    training_seed: int = 0,
 ) -> Iterator[tuple[TrainingEpisode, Episode]]:
     """Run `agent` (begin, act, finish) on its share of the protocol, the episodes of the
     training scenarios with `n_objects` objects, in protocol order; yields each episode once
     the agent has finished it. `stream` names the episodes' generators; `prepare` is called
-    before each episode begins; `desc` and `bar_position` place its progress bar.
+    before each episode begins; `desc` and `bar_position` place its progress bar;
+    `training_seed`: which of the run's independent training runs this is (its draws derive
+    from `seeds.training_seed`).
 
     Resuming: episodes numbered below `first` are skipped (the checkpoint's agent has them).
     Once the caller has written each episode, `checkpoint` is saved every `CHECKPOINT_EVERY`
@@ -101,26 +107,27 @@ def train(
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     c = config.online
     share = sum(len(s.objects) == n_objects for s in scenarios) / len(scenarios)
+    run_seed = seeds.training_seed(config.run.seed, training_seed)
     done = 0
     with interrupts.deferred(), tqdm(total=round(c.start_positions * c.attempts * share),
               desc=desc or stream, unit="episode", position=bar_position) as bar:  # fmt: skip
-        for position, scenario, seed, start in start_positions(config, scenarios):
+        for position, scenario, seed, start in start_positions(config, scenarios, run_seed):
             if len(scenario.objects) != n_objects:
                 continue
             if (position + 1) * c.attempts <= first:  # trained on before the checkpoint
                 bar.update(c.attempts)
                 continue
             interrupts.check()
-            with Simulation(scenario, seed=config.run.seed) as sim:
+            with Simulation(scenario, seed=run_seed) as sim:
                 for attempt in range(c.attempts):
                     ep = TrainingEpisode(position * c.attempts + attempt, position, attempt,
-                                         scenario, seed)  # fmt: skip
+                                         scenario, seed, training_seed)  # fmt: skip
                     if ep.episode < first:
                         bar.update()
                         continue
                     if prepare is not None:
                         prepare(ep)
-                    rng = derive_rng(config.run.seed, stream, scenario.name, seed, attempt)
+                    rng = derive_rng(run_seed, stream, scenario.name, seed, attempt)
                     agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
                     result = run_episode(sim, start, driver=agent.act)
                     agent.finish(result.outcome)

@@ -52,7 +52,7 @@ def step_cost(run_dir: Path, episodes: int = 60) -> dict[str, float]:
     """(a, b) on single_left with the run's frozen AFP agent."""
     config = replay.run_config(run_dir)
     scenario = find_scenario(config.run.scenarios_dir, "single_left")
-    agent = methods.get("afp").frozen(config, len(scenario.objects))
+    agent = methods.get("afp").frozen(config, len(scenario.objects), 0)  # training run 0
     hold = _hold(scenario)
     with Simulation(scenario) as sim:
 
@@ -75,12 +75,13 @@ def step_cost(run_dir: Path, episodes: int = 60) -> dict[str, float]:
     }
 
 
-def frozen_outcomes(config, family: str, seeds: list[int]) -> collections.Counter:
-    """How the run's AFP agent, frozen, ends episodes `seeds` of one family, played as eval
-    plays them."""
+def frozen_outcomes(config, family: str, seeds: list[int], training_seed: int = 0
+                    ) -> collections.Counter:  # fmt: skip
+    """How the run's AFP agent (of training run `training_seed`), frozen, ends episodes
+    `seeds` of one family, played as eval plays them."""
     scenario = find_scenario(config.run.scenarios_dir, family)
     afp = methods.get("afp")
-    agent = afp.frozen(config, len(scenario.objects))
+    agent = afp.frozen(config, len(scenario.objects), training_seed)
     outcomes = collections.Counter()
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in seeds:
@@ -89,7 +90,8 @@ def frozen_outcomes(config, family: str, seeds: list[int]) -> collections.Counte
 
 
 def test_success(run_dir: Path, family: str = "single_left") -> dict:
-    """The run's AFP agent on its test paths of one family: the figure should be eval's own."""
+    """The run's AFP agent (training run 0) on its test paths of one family: the figure
+    should be eval's own."""
     config = replay.run_config(run_dir)
     outcomes = frozen_outcomes(config, family, episode_seeds("test", config.eval.episodes))
     return {

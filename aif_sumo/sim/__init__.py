@@ -2,5 +2,6 @@
 
 from aif_sumo.sim.adapter import BACKENDS, Simulation, VehicleState, sumo_binary
 from aif_sumo.sim.collision import Collision
+from aif_sumo.sim.safety import Margins
 
-__all__ = ["BACKENDS", "Collision", "Simulation", "VehicleState", "sumo_binary"]
+__all__ = ["BACKENDS", "Collision", "Margins", "Simulation", "VehicleState", "sumo_binary"]

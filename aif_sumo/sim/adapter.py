@@ -20,6 +20,7 @@ from aif_sumo.errors import SimulationError
 from aif_sumo.scenario import Scenario, VehicleStart
 from aif_sumo.sim import collision
 from aif_sumo.sim.frame import RoadFrame
+from aif_sumo.sim.safety import Margins
 
 BACKENDS = ("libsumo", "traci")
 
@@ -90,6 +91,9 @@ class Simulation:
         )
         self._roles = {v.id: v.role for v in scenario.vehicles}
         self._dims: dict[str, tuple[float, float]] = {}
+        # SUMO's margins per role vehicle, from its vType (the learner car's from the
+        # learner vType, whoever drives it): what a safe pass keeps (`safety`)
+        self.margins: dict[str, Margins] = {}
         self._arrived: set[str] = set()  # role vehicles that reached their route's end
         self._off_road = False
         self._tmp = Path(tempfile.mkdtemp(prefix="aif_sumo_"))
@@ -196,6 +200,10 @@ class Simulation:
             # vehicle drives at its vType's mean instead (episodes vary by aif.start.*)
             api.vehicle.setSpeedFactor(v.id, api.vehicletype.getSpeedFactor(v.type))
             self._dims[v.id] = (api.vehicle.getLength(v.id), api.vehicle.getWidth(v.id))
+            vtype = self.scenario.learner.type if v.id == self.scenario.learner.id else v.type
+            self.margins[v.id] = Margins(
+                api.vehicletype.getMinGap(vtype), api.vehicletype.getMinGapLat(vtype)
+            )
             if self._roles[v.id] == "object":
                 api.vehicle.setMaxSpeed(v.id, v.speed_mps)  # objects keep their sampled speed
             if v.lat_alignment:

@@ -18,15 +18,19 @@ class Collision:
     source: str  # "sumo" | "footprint"
 
 
+TOUCH_M = 1e-6  # footprints this close are in contact: touching is a collision
+
+
 def footprint_kind(ds_m: float, dd_m: float, length_m: float, width_m: float) -> str | None:
-    """The kind of contact between two road-aligned rectangles, or None if they are apart.
+    """The kind of contact between two road-aligned rectangles (overlapping or touching), or
+    None if they are apart.
 
     ds_m, dd_m: centre-to-centre offsets along and across the road; length_m, width_m: the sums
     of the two half-lengths and half-widths. The shallower penetration tells the side of contact.
     """
     overlap_s = length_m - abs(ds_m)
     overlap_d = width_m - abs(dd_m)
-    if overlap_s <= 0 or overlap_d <= 0:
+    if overlap_s < -TOUCH_M or overlap_d < -TOUCH_M:
         return None
     return "rear-end" if overlap_s < overlap_d else "side-swipe"
 

@@ -130,7 +130,7 @@ STAGES = {s.name: s for s in (
     Stage("report", "report", "Table 1, the figures and replays as Markdown and HTML",
           reads=("run", "sensor", "demos", "offline", "online", "baselines", "eval"),
           after=("demos", "offline", "online", "baselines", "eval"),
-          writes=("report.md", "report.html", "replays/*.png")),
+          writes=("report.md", "report.html", "replays/*.png", "figures/*.png")),
 )}  # fmt: skip
 
 

@@ -20,7 +20,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import expert, methods, store, training
+from aif_sumo import expert, methods, seeds, store, training
 from aif_sumo.agents import compass
 from aif_sumo.agents.baselines import qlearning
 from aif_sumo.agents.baselines.tabular import EpisodeLog, TabularAgent, discretise
@@ -62,9 +62,11 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
     counts = sorted({len(s.objects) for s in scenarios})
     fingerprint = STAGE.fingerprint(config)
     parts = {m: STAGE.work_folder(config, fingerprint, m) for m in config.baselines.methods}
+    runs = [(m, k, n) for m in config.baselines.methods
+            for k in range(config.run.training_seeds) for n in counts]  # fmt: skip
     tasks = [
-        (config, m, n, str(parts[m]), STAGE.meta(config, fingerprint, method=m), i)
-        for i, (m, n) in enumerate((m, n) for m in config.baselines.methods for n in counts)
+        (config, m, n, k, str(parts[m]), STAGE.meta(config, fingerprint, method=m), i)
+        for i, (m, k, n) in enumerate(runs)
     ]
     executor.map(_train, tasks)
     shares = {}
@@ -78,29 +80,29 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
     return BaselinesSummary(shares, str(out))
 
 
-def _train(config: Config, method: str, n_objects: int, parts: str, meta: dict,
+def _train(config: Config, method: str, n_objects: int, k: int, parts: str, meta: dict,
            bar_position: int = 0) -> None:  # fmt: skip
-    """Train `method`'s agent for `n_objects` objects on its share of the protocol (episode
-    numbers and ε stay those of the whole protocol) and save it."""
+    """Training run `k` of `method`'s agent for `n_objects` objects, on its share of the
+    protocol (episode numbers and ε stay those of the whole protocol); saves the agent."""
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     mine = [s for s in scenarios if len(s.objects) == n_objects]
     parts = Path(parts)
     c, b = config.online, config.baselines
     total = c.start_positions * c.attempts
     name = methods.difficulty(n_objects)
-    checkpoint = training.Checkpoint(parts / f"agent-{name}.pickle")
+    checkpoint = training.Checkpoint(parts / f"agent-{k}-{name}.pickle")
     agent, first = checkpoint.load() or (None, 0)
     if agent is None:
         agent = methods.get(method).new(config, n_objects)
         if agent.demonstrated:
-            _demonstrate(config, mine, agent)
+            _demonstrate(config, mine, agent, seeds.training_seed(config.run.seed, k))
 
     def prepare(ep: training.TrainingEpisode) -> None:  # ε by the protocol's episode number
         agent.epsilon = qlearning.epsilon(ep.episode, total, b.explore_share, b.epsilon_min)
 
     for ep, result in training.train(
-        config, n_objects, method, agent, prepare, f"{method} {name}", bar_position,
-        checkpoint, first,
+        config, n_objects, method, agent, prepare, f"{method} {k} {name}", bar_position,
+        checkpoint, first, training_seed=k,
     ):  # fmt: skip
         row = {
             "method": method,
@@ -113,21 +115,23 @@ def _train(config: Config, method: str, n_objects: int, parts: str, meta: dict,
             "duration_s": result.duration_s,
         }
         table = pa.Table.from_pylist([row])
-        store.write_table(parts / f"episode-{ep.episode:07d}.parquet", table, meta, durable=False)
+        part = parts / f"episode-{k:03d}-{ep.episode:07d}.parquet"
+        store.write_table(part, table, meta, durable=False)
     agent.end_training()
-    agent.save(methods.get(method).model_path(config, n_objects))
+    agent.save(methods.get(method).model_path(config, n_objects, k))
 
 
-def _demonstrate(config: Config, scenarios: list[Scenario], agent: TabularAgent) -> None:
-    """SUMO's driver on every one of `scenarios`, read as compass actions (for IRL)."""
+def _demonstrate(
+    config: Config, scenarios: list[Scenario], agent: TabularAgent, run_seed: int
+) -> None:
+    """SUMO's driver on every one of `scenarios`, read as compass actions (for IRL), from
+    starts drawn with the training run's seed."""
     n = config.baselines.irl_demos
     with tqdm(total=n * len(scenarios), desc="irl demos", unit="demo", leave=False) as bar:
         for scenario in scenarios:
-            with Simulation(scenario, seed=config.run.seed) as sim:
+            with Simulation(scenario, seed=run_seed) as sim:
                 for seed in episode_seeds("train", n):
-                    episode = expert.demonstrate(
-                        sim, episode_rng(config.run.seed, scenario.name, seed)
-                    )
+                    episode = expert.demonstrate(sim, episode_rng(run_seed, scenario.name, seed))
                     log = as_compass(episode, scenario)
                     if log.states:
                         agent.add_demonstration(log, episode.outcome)

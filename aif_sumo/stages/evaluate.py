@@ -1,6 +1,10 @@
-"""eval: every method on every scenario's test seeds, learning frozen → eval/episodes.parquet
-(one row per episode) and eval/summary.parquet (per method and scenario: the share of each
-outcome with its 95% Wilson interval).
+"""eval: every method, each of its training runs, on every scenario's test seeds, learning
+frozen → eval/episodes.parquet (one row per episode, with its safety and comfort metrics),
+eval/seeds.parquet (per method, training run and scenario: the share of each outcome),
+eval/summary.parquet (per method and scenario: the mean over its runs with a 95% bootstrap
+interval over them, or the Wilson interval for a method not trained) and
+eval/differences.parquet (AFP against each trained method, with the interval of the
+difference).
 
 Every method meets the same test episodes: the start of test seed k in a scenario is drawn
 from the run seed, the scenario and k alone. Each finished episode is written at once
@@ -15,34 +19,42 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import interrupts, methods, store
+from aif_sumo import interrupts, methods, metrics, store
 from aif_sumo.config import Config
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import OUTCOMES, Episode
-from aif_sumo.scenario import Scenario, find_scenario
-from aif_sumo.seeds import episode_seeds
+from aif_sumo.scenario import Scenario, find_scenario, read_net
+from aif_sumo.seeds import derive_rng, episode_seeds
 from aif_sumo.sim import Simulation, collision
 from aif_sumo.stages import STAGES
-from aif_sumo.stats import wilson
+from aif_sumo.stats import bootstrap_difference, bootstrap_mean, wilson
 
 STAGE = STAGES["eval"]
-SUMMARY_KEYS = ["method", "scenario", "outcome"]
+SUMMARY_KEYS = ["method", "training_seed", "scenario", "outcome"]
 EPISODE_SCHEMA = pa.schema([
-    ("method", pa.string()), ("scenario", pa.string()), ("seed", pa.int64()),
-    ("outcome", pa.string()), ("steps", pa.int64()), ("time_to_overtake_s", pa.float64()),
-    ("min_gap_m", pa.float64()), ("actions", pa.int64()), ("collision_type", pa.string()),
-    ("error", pa.string()),
+    # training_seed: which training run of the method played (null: a method not trained)
+    ("method", pa.string()), ("training_seed", pa.int64()), ("scenario", pa.string()),
+    ("seed", pa.int64()), ("outcome", pa.string()), ("broken_margin", pa.string()),
+    ("steps", pa.int64()), ("time_to_overtake_s", pa.float64()), ("min_gap_m", pa.float64()),
+    ("actions", pa.int64()), ("collision_type", pa.string()), ("error", pa.string()),
+    # safety and comfort (aif_sumo.metrics; null: no value, e.g. never alongside an object)
+    ("min_lateral_clearance_m", pa.float64()), ("min_gap_in_line_m", pa.float64()),
+    ("min_ttc_s", pa.float64()), ("max_abs_lateral_accel_mps2", pa.float64()),
+    ("max_abs_jerk_mps3", pa.float64()), ("lane_changes", pa.int64()),
+    ("ends_in_lane", pa.bool_()),
 ])  # fmt: skip
 
 
 @dataclass(frozen=True)
 class EvalSummary:
     episodes: int
-    summary: pa.Table
+    summary: pa.Table  # summary.parquet: per method and scenario, over its training seeds
     path: str
 
     def lines(self) -> list[str]:
@@ -54,81 +66,105 @@ class EvalSummary:
 
 
 def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
+    """Play every method's frozen agent, of each of its training runs, on every scenario's
+    test seeds; then summarise over the runs."""
     out = config.run_dir / "eval"
     e = config.eval
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in e.scenarios]
+    runs = []  # (method, training seed or None)
     for name in e.methods:  # a missing or foreign model fails here, before any folder is made
         method = methods.get(name, f"{config.path}: [eval] methods")
-        for n in sorted({len(s.objects) for s in scenarios}):
-            method.frozen(config, n)
+        for k in method.training_seeds(config):
+            for n in sorted({len(s.objects) for s in scenarios}):
+                method.frozen(config, n, k)
+            runs.append((name, k))
     fingerprint = STAGE.fingerprint(config)
     meta = STAGE.meta(config, fingerprint)
     parts = STAGE.work_folder(config, fingerprint)  # finished episodes of these inputs
     seeds = episode_seeds("test", e.episodes)
-    wanted = [(m, s.name, k) for m in e.methods for s in scenarios for k in seeds]
+    wanted = [(m, k, s.name, seed) for m, k in runs for s in scenarios for seed in seeds]
     todo = [w for w in wanted if not _part(parts, *w).is_file()]
-    chunks = []  # one task per CHUNK episodes of a method in a scenario
-    for (method, name), group in itertools.groupby(todo, key=lambda w: w[:2]):
-        left = [k for *_, k in group]
+    chunks = []  # one task per CHUNK episodes of a method's run in a scenario
+    for (method, k, name), group in itertools.groupby(todo, key=lambda w: w[:3]):
+        left = [seed for *_, seed in group]
         for i in range(0, len(left), CHUNK):
-            chunks.append((config, str(parts), method, name, left[i : i + CHUNK], meta))
+            chunks.append((config, str(parts), method, k, name, left[i : i + CHUNK], meta))
     with tqdm(total=len(wanted), initial=len(wanted) - len(todo), desc="eval", unit="ep") as bar:
         executor.map(_run_chunk, chunks, done=bar.update)
     store.gather([_part(parts, *w) for w in wanted], out / "episodes.parquet", EPISODE_SCHEMA, meta)
     shutil.rmtree(parts)  # everything is in episodes.parquet now
-    summary = summarise(pq.read_table(out / "episodes.parquet", columns=SUMMARY_KEYS))
+    episodes = pq.read_table(out / "episodes.parquet", columns=SUMMARY_KEYS)
+    per_seed = by_training_seed(episodes)
+    rng = derive_rng(config.run.seed, "eval", "bootstrap")
+    summary = summarise(per_seed, rng)
+    store.write_table(out / "seeds.parquet", per_seed, meta)
     store.write_table(out / "summary.parquet", summary, meta)
+    store.write_table(out / "differences.parquet", differences(per_seed, "afp", rng), meta)
     return EvalSummary(len(wanted), summary, str(out))
 
 
 CHUNK = 25  # episodes per task: one SUMO start per chunk, enough chunks to keep workers busy
 
 
-def _part(parts, method: str, scenario: str, seed: int) -> Path:
-    return Path(parts) / f"{method}-{scenario}-{seed:07d}.parquet"
+def _part(parts, method: str, k: int | None, scenario: str, seed: int) -> Path:
+    run = "-" if k is None else f"{k:03d}"
+    return Path(parts) / f"{method}-{run}-{scenario}-{seed:07d}.parquet"
 
 
-def _run_chunk(config: Config, parts: str, method: str, scenario_name: str, seeds, meta) -> int:
-    """Run and write the test episodes `seeds` of one method in one scenario (in a worker),
-    but for those already on disk (a chunk run again after its worker died); returns how
-    many it ran."""
+def _run_chunk(config: Config, parts: str, method: str, k: int | None, scenario_name: str,
+               seeds, meta) -> int:  # fmt: skip
+    """Run and write the test episodes `seeds` of training run `k` of one method in one
+    scenario (in a worker), but for those already on disk (a chunk run again after its
+    worker died); returns how many it ran."""
     scenario = find_scenario(config.run.scenarios_dir, scenario_name)
-    seeds = [k for k in seeds if not _part(parts, method, scenario_name, k).is_file()]
+    seeds = [s for s in seeds if not _part(parts, method, k, scenario_name, s).is_file()]
     if not seeds:
         return 0
-    agent = _frozen(config, method, len(scenario.objects), meta["inputs"])
+    agent = _frozen(config, method, k, len(scenario.objects), meta["inputs"])
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in seeds:
-            row = _episode(config, sim, method, agent, seed)
+            row = _episode(config, sim, method, k, agent, seed)
             table = pa.Table.from_pylist([row], EPISODE_SCHEMA)
-            store.write_table(_part(parts, method, scenario_name, seed), table, meta, durable=False)
+            part = _part(parts, method, k, scenario_name, seed)
+            store.write_table(part, table, meta, durable=False)
             interrupts.check()
     return len(seeds)
 
 
 @functools.lru_cache(maxsize=8)
-def _frozen(config: Config, method: str, n_objects: int, inputs: str):
+def _frozen(config: Config, method: str, k: int | None, n_objects: int, inputs: str):
     """The frozen agent, loaded once per worker for the same inputs (`inputs`: their hash)."""
-    return methods.get(method).frozen(config, n_objects)
+    return methods.get(method).frozen(config, n_objects, k)
 
 
-def _episode(config: Config, sim: Simulation, method: str, agent, seed: int) -> dict:
+def _episode(config: Config, sim: Simulation, method: str, k: int | None, agent,
+             seed: int) -> dict:  # fmt: skip
     scenario = sim.scenario
     result = methods.get(method).test_episode(config, sim, agent, seed)
     # the agent decides on every step but the last
     actions = None if agent is None else len(result.steps) - 1
+    lanes = _lanes(scenario.net_file, scenario.route_edges[scenario.learner.route][0])
     return {
         "method": method,
+        "training_seed": k,
         "scenario": scenario.name,
         "seed": seed,
         "outcome": result.outcome,
+        "broken_margin": result.broken_margin,
         "steps": len(result.steps),
         "time_to_overtake_s": result.duration_s if result.outcome == "overtake" else None,
         "min_gap_m": min_gap(result, scenario),
         "actions": actions,
         "collision_type": result.collisions[0].kind if result.collisions else None,
         "error": result.error,
+        **metrics.episode_metrics(result, scenario.learner.id, lanes),
     }
+
+
+@functools.lru_cache(maxsize=16)
+def _lanes(net_file: Path, edge: str) -> int:
+    """The number of lanes of `edge` in the network (read once per scenario)."""
+    return read_net(net_file).getEdge(edge).getLaneNumber()
 
 
 def min_gap(result: Episode, scenario: Scenario) -> float:
@@ -146,17 +182,62 @@ def min_gap(result: Episode, scenario: Scenario) -> float:
     return min(gaps) if gaps else float("nan")
 
 
-def summarise(episodes: pa.Table) -> pa.Table:
-    """Per method and scenario: episodes, and for each outcome its % and 95% Wilson interval."""
+def by_training_seed(episodes: pa.Table) -> pa.Table:
+    """Per method, training run and scenario: episodes, and each outcome's %."""
     rows = []
     df = episodes.select(SUMMARY_KEYS).to_pandas()
-    for (method, scenario), group in df.groupby(["method", "scenario"], sort=False):
-        n = len(group)
-        row = {"method": method, "scenario": scenario, "episodes": n}
+    keys = ["method", "training_seed", "scenario"]
+    for (method, k, scenario), group in df.groupby(keys, sort=False, dropna=False):
+        row = {"method": method, "training_seed": None if pd.isna(k) else int(k),
+               "scenario": scenario, "episodes": len(group)}  # fmt: skip
         for outcome in OUTCOMES:
-            k = int((group.outcome == outcome).sum())
-            lo, hi = wilson(k, n)
-            row |= {f"{outcome}_pct": 100 * k / n, f"{outcome}_lo": 100 * lo,
-                    f"{outcome}_hi": 100 * hi}  # fmt: skip
+            row[f"{outcome}_pct"] = 100 * float((group.outcome == outcome).mean())
         rows.append(row)
     return pa.Table.from_pylist(rows)
+
+
+def summarise(per_seed: pa.Table, rng: np.random.Generator) -> pa.Table:
+    """Per method and scenario, over its training runs: each outcome's mean % with its 95%
+    interval, a bootstrap over the runs when there are several (`interval` "seeds"), the
+    Wilson interval over its test episodes when there is one ("episodes")."""
+    rows = []
+    df = per_seed.to_pandas()
+    for (method, scenario), group in df.groupby(["method", "scenario"], sort=False):
+        n = int(group.episodes.sum())
+        over_seeds = len(group) > 1
+        row = {"method": method, "scenario": scenario, "training_seeds": len(group),
+               "episodes": n, "interval": "seeds" if over_seeds else "episodes"}  # fmt: skip
+        for outcome in OUTCOMES:
+            pct = group[f"{outcome}_pct"].to_numpy()
+            if over_seeds:
+                lo, hi = bootstrap_mean(pct, rng)
+            else:
+                lo, hi = (100 * b for b in wilson(round(pct[0] * n / 100), n))
+            row |= {f"{outcome}_pct": float(pct.mean()), f"{outcome}_lo": lo,
+                    f"{outcome}_hi": hi}  # fmt: skip
+        rows.append(row)
+    return pa.Table.from_pylist(rows)
+
+
+def differences(per_seed: pa.Table, ours: str, rng: np.random.Generator) -> pa.Table:
+    """Per scenario, `ours` against every other method with several training runs: the
+    difference of their mean overtake % with its 95% bootstrap interval over both methods'
+    runs; significant when the interval excludes 0."""
+    df = per_seed.to_pandas()
+    mine = df[df.method == ours]
+    rows = []
+    for (method, scenario), group in df[df.method != ours].groupby(["method", "scenario"],
+                                                                    sort=False):  # fmt: skip
+        a = mine[mine.scenario == scenario].overtake_pct.to_numpy()
+        b = group.overtake_pct.to_numpy()
+        if min(len(a), len(b)) < 2:
+            continue
+        lo, hi = bootstrap_difference(a, b, rng)
+        rows.append({"method": ours, "against": method, "scenario": scenario,
+                     "difference_pct": float(a.mean() - b.mean()), "lo": lo, "hi": hi,
+                     "significant": bool(lo > 0 or hi < 0)})  # fmt: skip
+    schema = pa.schema([("method", pa.string()), ("against", pa.string()),
+                        ("scenario", pa.string()), ("difference_pct", pa.float64()),
+                        ("lo", pa.float64()), ("hi", pa.float64()),
+                        ("significant", pa.bool_())])  # fmt: skip
+    return pa.Table.from_pylist(rows, schema)

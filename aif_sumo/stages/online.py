@@ -67,8 +67,8 @@ def offline_models(config: Config) -> dict[int, SituationModel]:
 
 
 def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
-    """Train the agents (one per object count, each in a task of its own: they share nothing),
-    gather their rows and draw the figures."""
+    """Train the agents (one per object count and training seed, each in a task of its own:
+    they share nothing), gather their rows and draw the figures (of training run 0)."""
     out = config.run_dir / "online"
     models = offline_models(config)
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
@@ -81,7 +81,8 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
     fingerprint = STAGE.fingerprint(config)
     parts, meta = STAGE.work_folder(config, fingerprint), STAGE.meta(config, fingerprint)
     counts = sorted({len(s.objects) for s in scenarios})
-    tasks = [(config, n, str(parts), meta, i) for i, n in enumerate(counts)]
+    runs = [(k, n) for k in range(config.run.training_seeds) for n in counts]
+    tasks = [(config, n, k, str(parts), meta, i) for i, (k, n) in enumerate(runs)]
     learned = executor.map(_train, tasks)
     for kind, path in (("steps", "steps.parquet"), ("episode", "episodes.parquet")):
         done = sorted(parts.glob(f"{kind}-*.parquet"))
@@ -91,39 +92,39 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
     from aif_sumo import figures  # matplotlib: slow to import, so only where it draws
 
     df = episodes.to_pandas()
-    figures.fig3_training(df, out / "fig3.png")
-    figures.fig5_learning(df, out / "fig5.png")
-    models = {methods.difficulty(n): m for n, m in zip(counts, learned, strict=True)}
+    first = df[df.training_seed == 0]  # the paper's figures show one training run
+    figures.fig3_training(first, out / "fig3.png")
+    figures.fig5_learning(first, out / "fig5.png")
+    models = {methods.difficulty(n): m for (k, n), m in zip(runs, learned, strict=True) if k == 0}
     return OnlineSummary(len(df), float((df.outcome == "overtake").mean()), models, str(out))
 
 
 def _train(
-    config: Config, n_objects: int, parts: str, meta: dict, bar_position: int = 0
+    config: Config, n_objects: int, k: int, parts: str, meta: dict, bar_position: int = 0
 ) -> AFPModel:
-    """Train the agent for `n_objects` objects on its share of the protocol (episode numbers
-    stay those of the whole protocol), then learn its new configurations; the learned model
-    and its Fig. 4 are written under online/."""
+    """Training run `k`: train the agent for `n_objects` objects on its share of the protocol
+    (episode numbers stay those of the whole protocol), then learn its new configurations;
+    the learned model is written under online/seed-<k>/, and run 0's Fig. 4 under online/."""
     out = config.run_dir / "online"
     params = AFPParams.from_config(config, n_objects)
     name = methods.difficulty(n_objects)
-    checkpoint = training.Checkpoint(Path(parts) / f"agent-{name}.pickle")
+    checkpoint = training.Checkpoint(Path(parts) / f"agent-{k}-{name}.pickle")
     agent, first = checkpoint.load() or (None, 0)
     if agent is None:
         situation = offline_models(config)[n_objects]
         agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     for ep, result in training.train(
-        config, n_objects, "online", agent, desc=f"online {name}", bar_position=bar_position,
-        checkpoint=checkpoint, first=first,
+        config, n_objects, "online", agent, desc=f"online {k} {name}", bar_position=bar_position,
+        checkpoint=checkpoint, first=first, training_seed=k,
     ):  # fmt: skip
         steps, summary = _rows(ep.key(agent=name), result, agent, ep.scenario)
-        store.write_table(
-            Path(parts) / f"steps-{ep.episode:07d}.parquet", steps, meta, durable=False
-        )
-        store.write_table(
-            Path(parts) / f"episode-{ep.episode:07d}.parquet", summary, meta, durable=False
-        )
+        part = f"{k:03d}-{ep.episode:07d}.parquet"
+        store.write_table(Path(parts) / f"steps-{part}", steps, meta, durable=False)
+        store.write_table(Path(parts) / f"episode-{part}", summary, meta, durable=False)
     model = incremental_learning(agent)
-    model.save(AFP.model_path(config, n_objects))
+    model.save(AFP.model_path(config, n_objects, k))
+    if k:
+        return model
     from aif_sumo import figures
 
     before, after = agent.configs.TM, model.TM
@@ -171,6 +172,7 @@ def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Ta
 def _steps_schema() -> pa.Schema:
     f64, i64, s = pa.float64(), pa.int64(), pa.string()
     cols = [
+        ("training_seed", i64),
         ("scenario", s),
         ("agent", s),
         ("episode", i64),

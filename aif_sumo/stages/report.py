@@ -5,6 +5,7 @@ and how the numbers were made (config, seed, package versions, command)."""
 from __future__ import annotations
 
 import base64
+import math
 import mimetypes
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,17 +41,137 @@ class ReportSummary:
         return [*table1_lines(self.table), f"report: written to {self.path} and report.html"]
 
 
+TABLE1 = ("Table 1 — safe overtake %, the mean over training runs (95% bootstrap interval "
+          "over the runs; over test episodes, Wilson, for a method not trained) "
+          "[the paper's figure]")
+
+
 def table1_lines(table: str) -> list[str]:
     """Table 1 as `aif-sumo report` prints it."""
-    return ["Table 1 — overtake % (95% Wilson interval) [the paper's figure]", table]
+    return [TABLE1, table]
 
 
 def summary(config: Config):
     """eval's summary as a DataFrame, one row per method and scenario."""
-    columns = ["method", "scenario", "episodes"] + [f"{o}_{k}" for o in OUTCOMES
-                                                     for k in ("pct", "lo", "hi")]  # fmt: skip
+    columns = ["method", "scenario", "training_seeds", "episodes", "interval"] + [
+        f"{o}_{k}" for o in OUTCOMES for k in ("pct", "lo", "hi")]  # fmt: skip
     path = config.run_dir / "eval" / "summary.parquet"
     return store.read_table(path, columns, stage="eval").to_pandas()
+
+
+def _eval_table(config: Config, name: str, columns: list[str]):
+    return store.read_table(config.run_dir / "eval" / name, columns, stage="eval").to_pandas()
+
+
+def difficulty(df) -> list[str]:
+    """How hard each scenario is: the safe-overtake % of the hand-written rule (a floor a
+    learner should clear) and of SUMO's own driver (a ceiling), where both were evaluated."""
+    have = set(df.method)
+    if not {"rule", "sumo"} <= have:
+        return ["The rule and SUMO's driver were not both evaluated in this run."]
+    lines = ["| scenario | Rule (floor) | SUMO's driver (ceiling) |", "|---|---|---|"]
+    easy = []
+    for scenario in dict.fromkeys(df.scenario):
+        row = df[df.scenario == scenario].set_index("method").overtake_pct
+        lines.append(f"| {scenario} | {row['rule']:.2f} | {row['sumo']:.2f} |")
+        if row["rule"] >= 99:
+            easy.append(scenario)
+    if easy:
+        lines += ["", f"The rule passes {', '.join(easy)} in 99% or more of the test episodes: "
+                      "these scenarios cannot tell a good learner from a perfect one."]
+    return lines
+
+
+def per_seed_table(config: Config) -> str:
+    """Each trained method's safe-overtake % in each scenario, training run by run."""
+    df = _eval_table(config, "seeds.parquet", ["method", "training_seed", "scenario",
+                                               "overtake_pct"])  # fmt: skip
+    df = df[df.training_seed.notna()]
+    runs = sorted(int(k) for k in df.training_seed.unique())
+    head = ["method", "scenario", *(f"run {k}" for k in runs)]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for (method, scenario), group in df.groupby(["method", "scenario"], sort=False):
+        pct = dict(zip(group.training_seed.astype(int), group.overtake_pct, strict=True))
+        cells = [f"{pct[k]:.1f}" if k in pct else "—" for k in runs]
+        lines.append(f"| {_label(method)} | {scenario} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def differences_table(config: Config) -> str:
+    """AFP's mean safe-overtake % minus each other trained method's, with the 95% bootstrap
+    interval of the difference over both methods' training runs."""
+    df = _eval_table(config, "differences.parquet", ["against", "scenario", "difference_pct",
+                                                     "lo", "hi", "significant"])  # fmt: skip
+    if df.empty:
+        return "No other method has several training runs to compare with."
+    lines = ["| scenario | against | AFP − it [points] | 95% interval | |", "|---|---|---|---|---|"]
+    for r in df.itertuples():
+        verdict = ("AFP ahead" if r.lo > 0 else "AFP behind") if r.significant else "no difference"
+        lines.append(f"| {r.scenario} | {_label(r.against)} | {r.difference_pct:+.2f} | "
+                     f"{r.lo:+.2f} to {r.hi:+.2f} | {verdict} |")  # fmt: skip
+    return "\n".join(lines)
+
+
+# eval/episodes.parquet's safety and comfort columns, as the report shows them (aif_sumo.metrics)
+SAFETY_COLUMNS = [
+    ("min_lateral_clearance_m", "min lateral clearance [m]"),
+    ("min_gap_in_line_m", "min gap in line [m]"),
+    ("min_ttc_s", "min TTC [s]"),
+    ("time_to_overtake_s", "time to overtake [s]"),  # overtakes only: null otherwise
+    ("max_abs_lateral_accel_mps2", "max \\|lateral accel\\| [m/s²]"),
+    ("max_abs_jerk_mps3", "max \\|jerk\\| [m/s³]"),
+    ("lane_changes", "lane changes"),
+]
+SAFETY_FIGURE = "figures/safety.png"
+
+
+def episodes(config: Config):
+    """eval's episodes as a DataFrame, one row per test episode: method, scenario, outcome
+    and the safety and comfort metrics."""
+    columns = ["method", "scenario", "outcome", *(c for c, _ in SAFETY_COLUMNS), "ends_in_lane"]
+    path = config.run_dir / "eval" / "episodes.parquet"
+    return store.read_table(path, columns, stage="eval").select(columns).to_pandas()
+
+
+def safety_table(df) -> str:
+    """Per method and scenario (in the order of `df`, eval's episodes): the median of each
+    safety and comfort metric over the episodes where it has a value ("—" where none has),
+    and the share of episodes that end inside a lane."""
+    head = ["method", "scenario", "episodes", *(title for _, title in SAFETY_COLUMNS),
+            "ends inside a lane %"]  # fmt: skip
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for (method, scenario), group in df.groupby(["method", "scenario"], sort=False):
+        cells = [_label(method), scenario, str(len(group))]
+        for column, _ in SAFETY_COLUMNS:
+            median = group[column].astype(float).median()
+            cells.append("—" if math.isnan(median) else f"{median:.2f}")
+        ends = group.ends_in_lane.dropna().astype(bool)
+        cells.append(f"{100 * ends.mean():.1f}" if len(ends) else "—")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def safety(config: Config) -> list[str]:
+    """The report's section on safety and comfort: the medians table and the box plots,
+    drawn into results/<run>/figures/safety.png."""
+    from aif_sumo import figures  # matplotlib: slow to import, so only where it draws
+
+    df = episodes(config)
+    labels = {m: _label(m) for m in dict.fromkeys(df.method)}
+    figures.safety_boxes(df, labels, config.run_dir / SAFETY_FIGURE)
+    title = "Safety and comfort per test episode, by method and scenario"
+    return [
+        "Medians over the test episodes of each method in each scenario, of the episodes "
+        "where the metric has a value: the smallest lateral clearance to an object alongside, "
+        "the smallest gap to an object in line (either car the follower), the smallest time "
+        "to collision with an object in line ahead while closing on it, the time to overtake "
+        "(overtakes only), the largest lateral acceleration and jerk along the road of the "
+        "learner car, its lane changes; and the share of episodes whose last step has the "
+        f"learner's footprint inside one lane. SUMO's default minGapLat is "
+        f"{figures.SUMO_MIN_GAP_LAT_M} m, its minGap {figures.SUMO_MIN_GAP_M} m.", "",
+        safety_table(df), "",
+        f"![{title}]({SAFETY_FIGURE})", "",
+    ]  # fmt: skip
 
 
 def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
@@ -60,11 +181,19 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
     table = table1(df)
     md = "\n".join([
         f"# aif_sumo report — run `{config.run.name}`", "",
-        "Learned agents tested with learning frozen, on test seeds never used in training. "
-        "Overtake % (95% Wilson interval) per method and scenario; the paper's figure in "
-        "brackets where it gives one.", "",
+        "Learned agents tested with learning frozen, on test seeds that neither training nor "
+        "the choice of any setting draws from. An overtake counts only when it is safe: the "
+        "learner kept SUMO's own margins of its vType all the way (minGapLat to a car "
+        "alongside, minGap in line); breaking one is a near miss, touching a collision. "
+        f"{TABLE1}; {config.run.training_seeds} training run(s) per learned method.", "",
         table, "", *verdicts(df), "",
+        "## How hard the scenarios are", "", *difficulty(df), "",
         "## All outcomes", "", outcomes_table(df), "",
+        "## Training run by training run", "", per_seed_table(config), "",
+        "## AFP against each trained method", "",
+        "The difference of the mean safe-overtake % over the training runs; significant when "
+        "its 95% bootstrap interval excludes 0.", "", differences_table(config), "",
+        "## Safety and comfort", "", *safety(config),
         "## Figures", "",
         *[f"### {title}\n\n![{title}]({path})\n" for title, path in FIGURES
           if (out / path).is_file()],
@@ -92,8 +221,10 @@ def replays(config: Config) -> list[str]:
     from aif_sumo import figures, replay  # matplotlib: slow to import, so only where it draws
 
     rows = store.read_table(config.run_dir / "eval" / "episodes.parquet",
-                            ["method", "scenario", "seed", "outcome"], stage="eval")  # fmt: skip
+                            ["method", "training_seed", "scenario", "seed", "outcome"],
+                            stage="eval")  # fmt: skip
     df = rows.to_pandas()
+    df = df[df.training_seed.isna() | (df.training_seed == 0)]  # training run 0's
     order = {s: i for i, s in enumerate(config.eval.scenarios)}
     df = df.assign(rank=df.scenario.map(order)).sort_values(["rank", "seed"], kind="stable")
     lines, drawn = [], set()
@@ -112,7 +243,7 @@ def replays(config: Config) -> list[str]:
             still = f"replays/{method}-{scenario}-{seed}.png"
             figures.replay_still(episode, learner, title, config.run_dir / still)
             drawn.add(config.run_dir / still)
-            command = (f"aif-sumo replay --run {config.run_dir} --method {method} "
+            command = (f"aif-sumo replay --run {config.run_dir} --method {method} "  # run 0
                        f"--scenario {scenario} --seed {seed} --gui")  # fmt: skip
             lines += [f"### {title}", "", f"![{title}]({still})", "", f"`{command}`", ""]
     for old in (config.run_dir / "replays").glob("*.png"):
@@ -159,7 +290,8 @@ def outcomes_table(df) -> str:
 
 
 def verdicts(df) -> list[str]:
-    """Plain sentences: where AFP falls short of the paper or of a baseline."""
+    """Plain sentences: where AFP falls short of the paper or of a learned baseline (the rule
+    and SUMO's driver are the scenarios' floor and ceiling, shown on their own)."""
     lines = []
     afp = df[df.method == "afp"].set_index("scenario")
     if afp.empty:
@@ -173,14 +305,15 @@ def verdicts(df) -> list[str]:
                 f"{paper - ours:.2f} points below the paper's {paper:.2f}%."
             )
         for other in df[(df.scenario == scenario) & (df.method != "afp")].itertuples():
-            if other.overtake_pct >= ours:
+            learned = other.method in methods.METHODS and methods.METHODS[other.method].trained
+            if learned and other.overtake_pct >= ours:
                 name = _label(other.method)
                 lines.append(
                     f"- {scenario}: AFP ({ours:.2f}%) is not ahead of {name} "
                     f"({other.overtake_pct:.2f}%)."
                 )
-    return lines or ["AFP is at or above the paper's figure and ahead of every other method "
-                     "in every row."]  # fmt: skip
+    return lines or ["AFP is at or above the paper's figure and ahead of every learned "
+                     "baseline in every row."]  # fmt: skip
 
 
 def _label(method: str) -> str:

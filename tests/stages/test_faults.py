@@ -69,11 +69,12 @@ def _interrupt_after(monkeypatch, module, name, n):
 
 
 # (stage, its outputs, where its episodes run, how many are left after Ctrl-C in the 5th:
-# the learners finish it and resume after it; a demonstration stops in it)
+# the learners finish it and resume after it; a demonstration stops in it). The smoke run
+# trains each learner twice (training_seeds = 2) on 24 episodes.
 INTERRUPTED = [
-    ("online", ["episodes.parquet", "steps.parquet"], (training, "run_episode"), 24 - 5),
+    ("online", ["episodes.parquet", "steps.parquet"], (training, "run_episode"), 2 * 24 - 5),
     ("baselines", ["qlearning/episodes.parquet", "irl/episodes.parquet",
-                   "self_learning/episodes.parquet"], (training, "run_episode"), 72 - 5),
+                   "self_learning/episodes.parquet"], (training, "run_episode"), 2 * 72 - 5),
     ("demos", ["demos.parquet", "outcomes.parquet"], (expert, "run_episode"), 10 - 4),
 ]  # fmt: skip
 
@@ -141,10 +142,14 @@ def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_pat
     kept = list(out.glob(".parts-*/episode-*.parquet"))
     # every agent that finished an episode left a checkpoint (on a loaded machine one worker
     # may not have finished any yet)
-    trained = {pq.read_table(p, columns=["agent"]).column("agent")[0].as_py() for p in kept}
+    trained = set()
+    for p in kept:
+        row = pq.read_table(p, columns=["training_seed", "agent"]).to_pylist()[0]
+        trained.add(f"{row['training_seed']}-{row['agent']}")
     saved = {p.stem.removeprefix("agent-") for p in out.glob(".parts-*/agent-*.pickle")}
-    assert 20 <= len(kept) < 200 and saved == trained
+    assert 20 <= len(kept) < 400 and saved == trained
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
-    episodes = pq.read_table(out / "episodes.parquet").column("episode").to_pylist()
-    assert sorted(episodes) == list(range(200))  # every episode exactly once
+    episodes = pq.read_table(out / "episodes.parquet", columns=["training_seed", "episode"])
+    runs = episodes.to_pandas().groupby("training_seed").episode
+    assert runs.apply(sorted).tolist() == [list(range(200))] * 2  # every episode exactly once

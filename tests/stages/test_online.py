@@ -32,10 +32,13 @@ def test_outputs_figures_and_learned_models(smoke):
     episodes = pq.read_table(out / "episodes.parquet").to_pandas()
     steps = pq.read_table(out / "steps.parquet").to_pandas()
     c = config.online
-    assert len(episodes) == summary.episodes == c.start_positions * c.attempts
+    runs = config.run.training_seeds
+    assert len(episodes) == summary.episodes == c.start_positions * c.attempts * runs
+    assert sorted(episodes.training_seed.unique()) == list(range(runs))
     assert set(episodes.scenario) == set(c.scenarios)
     # every step of every episode, the last one (no action) included
-    assert steps.groupby("episode").size().tolist() == episodes.steps.tolist()
+    per_episode = steps.groupby(["training_seed", "episode"]).size()
+    assert per_episode.tolist() == episodes.sort_values(["training_seed", "episode"]).steps.tolist()
     assert set(steps["mode"].dropna()) <= {"start", "explore", "exploit"}
     assert {"learner_s", "obj0_d", "obj1_speed_s", "alpha", "epsilon", "free_energy"} <= set(
         steps.columns
@@ -44,8 +47,8 @@ def test_outputs_figures_and_learned_models(smoke):
     for name in ("fig3.png", "fig5.png", "fig4a_single.png", "fig4b_single.png", "fig4b_multi.png"):
         assert (out / name).stat().st_size > 5_000, name
     assert not (out / ".parts").exists()
-    for name, model in summary.models.items():
-        loaded = AFPModel.load(str(out / f"afp_{name}.json"))  # a str path works too
+    for name, model in summary.models.items():  # training run 0's
+        loaded = AFPModel.load(str(out / "seed-0" / f"afp_{name}.json"))  # a str path works too
         assert np.array_equal(loaded.q, model.q)
         assert np.array_equal(loaded.counts, model.counts)
         # incremental learning added configurations; every TM row is a distribution

@@ -28,21 +28,40 @@ def test_the_summary_is_derived_from_the_episode_rows(pipeline):
     out = pipeline.run_dir / "eval"
     episodes = pq.read_table(out / "episodes.parquet").to_pandas()
     summary = pq.read_table(out / "summary.parquet").to_pandas()
-    e = pipeline.eval
-    assert len(episodes) == len(e.methods) * len(e.scenarios) * e.episodes
+    seeds = pq.read_table(out / "seeds.parquet").to_pandas()
+    e, runs = pipeline.eval, pipeline.run.training_seeds
+    per_method = {m: runs if methods.get(m).trained else 1 for m in e.methods}
+    assert len(episodes) == sum(per_method.values()) * len(e.scenarios) * e.episodes
     assert len(summary) == len(e.methods) * len(e.scenarios)
     for r in summary.itertuples():
         rows = episodes[(episodes.method == r.method) & (episodes.scenario == r.scenario)]
-        assert r.episodes == len(rows)
+        assert r.episodes == len(rows) and r.training_seeds == per_method[r.method]
+        assert r.interval == ("seeds" if per_method[r.method] > 1 else "episodes")
+        mine = seeds[(seeds.method == r.method) & (seeds.scenario == r.scenario)]
         for outcome in OUTCOMES:
-            pct = 100 * (rows.outcome == outcome).mean()
+            pct = 100 * (rows.outcome == outcome).mean()  # the runs have equal test sets
             assert getattr(r, f"{outcome}_pct") == pytest.approx(pct)
+            assert getattr(r, f"{outcome}_pct") == pytest.approx(mine[f"{outcome}_pct"].mean())
             assert getattr(r, f"{outcome}_lo") <= pct <= getattr(r, f"{outcome}_hi")
+
+
+def test_afp_is_compared_with_every_trained_method_over_their_runs(pipeline):
+    out = pipeline.run_dir / "eval"
+    diff = pq.read_table(out / "differences.parquet").to_pandas()
+    summary = pq.read_table(out / "summary.parquet").to_pandas().set_index(["method", "scenario"])
+    trained = [m for m in pipeline.eval.methods if methods.get(m).trained and m != "afp"]
+    assert sorted(set(diff.against)) == sorted(trained)
+    for r in diff.itertuples():
+        expected = (summary.overtake_pct[("afp", r.scenario)]
+                    - summary.overtake_pct[(r.against, r.scenario)])  # fmt: skip
+        assert r.difference_pct == pytest.approx(expected)
+        assert r.lo <= r.difference_pct <= r.hi and r.significant == (r.lo > 0 or r.hi < 0)
 
 
 def test_every_method_meets_the_same_test_starts(pipeline):
     episodes = pq.read_table(pipeline.run_dir / "eval" / "episodes.parquet").to_pandas()
-    seeds = episodes.groupby(["method", "scenario"]).seed.apply(tuple)
+    runs = ["method", "training_seed", "scenario"]
+    seeds = episodes.groupby(runs, dropna=False).seed.apply(tuple)
     assert seeds.groupby(level="scenario").nunique().eq(1).all()
     assert episodes.seed.mod(2).eq(1).all()  # test seeds only
 
@@ -54,11 +73,11 @@ def _counting(monkeypatch, stop_after=None):
     """Count eval's episodes; stop the stage like Ctrl-C after `stop_after` of them."""
     calls = []
 
-    def counted(config, sim, method, agent, seed):
+    def counted(config, sim, method, k, agent, seed):
         if stop_after is not None and len(calls) == stop_after:
             raise KeyboardInterrupt
-        calls.append((method, sim.scenario.name, seed))
-        return EPISODE(config, sim, method, agent, seed)
+        calls.append((method, k, sim.scenario.name, seed))
+        return EPISODE(config, sim, method, k, agent, seed)
 
     monkeypatch.setattr(evaluate, "_episode", counted)
     return calls

@@ -17,7 +17,7 @@
     <!-- The slower dynamic objects: keep their lane, at the speed drawn per episode. -->
     <vType id="object" vClass="passenger" length="4.5" width="1.8" maxSpeed="10.0" sigma="0.0"
            laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="0.3"
-           lcStrategic="-1" lcSpeedGain="0" lcKeepRight="0" lcCooperative="-1" lcSublane="0">
+           lcStrategic="-1" lcSpeedGain="0" lcKeepRight="0" lcCooperative="-1">
         <param key="aif.role" value="object"/>
     </vType>
     <route id="ahead" edges="road"/>
