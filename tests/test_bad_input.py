@@ -72,6 +72,11 @@ def _gap(value):
     )
 
 
+def _margin(attr, value):
+    learner = '<vType id="learner" '
+    return lambda text: text.replace(learner, f'{learner}{attr}="{value}" ')
+
+
 def _results_in_a_file(tmp_path):
     (tmp_path / "results").write_text("not a folder")
 
@@ -141,6 +146,18 @@ ROWS = {
         "demos", _gap("40 20"), "", None,
         rf"{ROUTES}:{GAP_LINE}: vehicle 'obj0' aif.start.gap_m = '40 20': expected \"LO HI\", "
         r"two numbers with 0 <= LO <= HI",
+    ),
+    "negative minGapLat on the learner's vType": (
+        "demos", _margin("minGapLat", "-1"), "", None,
+        rf"{ROUTES}:\d+: vType 'learner' minGapLat='-1': expected a number >= 0",
+    ),
+    "non-numeric minGap on the learner's vType": (
+        "demos", _margin("minGap", "wide"), "", None,
+        rf"{ROUTES}:\d+: vType 'learner' minGap='wide': expected a number >= 0",
+    ),
+    "no training runs": (
+        "demos", None, "training_seeds = 0\n", None,
+        r"\[run\] training_seeds = 0: expected a value in \[1, 100\]",
     ),
     "unwritable results folder": (
         "demos", None, "", _results_in_a_file,

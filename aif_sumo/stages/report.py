@@ -18,6 +18,7 @@ from aif_sumo.config import Config
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import OUTCOMES
 from aif_sumo.scenario import find_scenario
+from aif_sumo.seeds import derive_rng
 
 FIGURES = [
     ("Fig. 2 — situation model (single object)", "offline/fig2_single_left.png"),
@@ -174,6 +175,38 @@ def safety(config: Config) -> list[str]:
     ]  # fmt: skip
 
 
+CURVES_FIGURE = "figures/learning_curves.png"
+
+
+def learning(config: Config) -> list[str]:
+    """The report's section on learning: success per 250 training episodes over the
+    training runs (a figure) and how many episodes each run took to reach 90%."""
+    from aif_sumo import curves, figures  # matplotlib: slow to import, so only where it draws
+
+    learners = [m for m in config.eval.methods if methods.get(m).trained]
+    logs = curves.training_logs(config.run_dir, [m for m in learners if m != "afp"])
+    if logs.empty:
+        return ["No training logs in this run."]
+    rng = derive_rng(config.run.seed, "report", "curves")
+    figures.learning_curves(curves.success_curve(logs, rng), {m: _label(m) for m in learners},
+                            config.run_dir / CURVES_FIGURE)  # fmt: skip
+    reached = curves.episodes_to(logs, level=0.9, window=250)
+    head = ["method", "agent", "training runs", "reached 90%", "median episodes to reach it"]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for (method, agent), group in reached.groupby(["method", "agent"], sort=False):
+        done = group.episodes.dropna()
+        median = f"{done.median():.0f}" if len(done) else "—"
+        lines.append(f"| {_label(method)} | {agent} | {len(group)} | {len(done)} | {median} |")
+    title = "Safe overtakes per 250 training episodes, mean over the training runs"
+    return [
+        "Each learner's share of safe overtakes over its own training episodes, per block of "
+        "250, with its 95% bootstrap interval over the training runs; and the number of "
+        "training episodes until a run's rolling share over the last 250 first reached 90% "
+        "(the paper's claim of faster learning, measured).", "",
+        f"![{title}]({CURVES_FIGURE})", "", *lines, "",
+    ]  # fmt: skip
+
+
 def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
     """Write the report (in this process: `executor` unused)."""
     out = config.run_dir
@@ -194,6 +227,7 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
         "The difference of the mean safe-overtake % over the training runs; significant when "
         "its 95% bootstrap interval excludes 0.", "", differences_table(config), "",
         "## Safety and comfort", "", *safety(config),
+        "## Learning over training", "", *learning(config),
         "## Figures", "",
         *[f"### {title}\n\n![{title}]({path})\n" for title, path in FIGURES
           if (out / path).is_file()],
