@@ -171,6 +171,20 @@ class Config:
     def run_dir(self) -> Path:
         return Path(self.run.results_dir) / self.run.name
 
+    def to_toml(self) -> str:
+        """Every table of the config as TOML, defaults included (`load_config` reads it back
+        as this config)."""
+        lines = []
+        for section in dataclasses.fields(self):
+            if section.name == "path":
+                continue
+            lines.append(f"[{section.name}]")
+            for key, value in dataclasses.asdict(getattr(self, section.name)).items():
+                value = list(value) if isinstance(value, tuple) else value
+                lines.append(f"{key} = {json.dumps(value)}")  # JSON's scalars and lists are TOML's
+            lines.append("")
+        return "\n".join(lines)
+
     def section_hash(self, *sections: str) -> str:
         """A stable hash of the named tables, for manifests and Parquet metadata."""
         data = {s: dataclasses.asdict(getattr(self, s)) for s in sections}

@@ -75,17 +75,17 @@ def step_cost(run_dir: Path, episodes: int = 60) -> dict[str, float]:
     }
 
 
-def frozen_outcomes(config, family: str, seeds: list[int], training_seed: int = 0
-                    ) -> collections.Counter:  # fmt: skip
-    """How the run's AFP agent (of training run `training_seed`), frozen, ends episodes
-    `seeds` of one family, played as eval plays them."""
+def frozen_outcomes(config, family: str, seeds: list[int], training_seed: int = 0,
+                    method: str = "afp") -> collections.Counter:  # fmt: skip
+    """How the run's agent of `method` (of training run `training_seed`), frozen, ends
+    episodes `seeds` of one family, played as eval plays them."""
     scenario = find_scenario(config.run.scenarios_dir, family)
-    afp = methods.get("afp")
-    agent = afp.frozen(config, len(scenario.objects), training_seed)
+    played = methods.get(method)
+    agent = played.frozen(config, len(scenario.objects), training_seed)
     outcomes = collections.Counter()
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in seeds:
-            outcomes[afp.test_episode(config, sim, agent, seed).outcome] += 1
+            outcomes[played.test_episode(config, sim, agent, seed).outcome] += 1
     return outcomes
 
 

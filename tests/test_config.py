@@ -1,3 +1,5 @@
+import dataclasses
+
 import pytest
 
 from aif_sumo.config import load_config
@@ -70,3 +72,12 @@ def test_the_agents_settings_are_built_from_the_config(tmp_path):
     tabular = TabularParams.from_config(config)
     assert (tabular.irl_refit_every, tabular.sl_replays, tabular.step_cost) == (7, 1, 0.5)
     assert tabular.lateral_mps == 2.0  # the compass actions are every learner's
+
+
+def test_a_config_written_as_toml_reads_back_the_same(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text("[run]\nname = 'x'\ntraining_seeds = 3\n[online]\nnovel_radius = [0.2, 0.7]\n")
+    config = load_config(path)
+    again = tmp_path / "again.toml"
+    again.write_text(config.to_toml())
+    assert dataclasses.replace(load_config(again), path=config.path) == config

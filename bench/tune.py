@@ -1,0 +1,94 @@
+"""Choose a training setting on validation seeds: train with each candidate value, play the
+frozen learners on validation seeds, and print the table the choice is made from.
+
+    python -m bench.tune online.position_gain_per_s 0.5 1 2 [--config pipelines/paper.toml]
+        [--runs 2] [--episodes 100]
+
+Each candidate is the config with that one value changed, trained by the stages that read
+its table (`aif-sumo demos`, `offline`, `online` for AFP's settings, `aif-sumo baselines` for
+the baselines'), `--runs` independent training runs each, into results/tune/<key>-<value>/
+(a tuning run stopped and started again goes on where it was). Every trained method the
+table concerns is then played, frozen, on the first `--episodes` validation seeds of every
+scenario: a split that neither training nor the test draws from. The figure is the mean
+safe-overtake % over the runs and scenarios. Two workers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+from aif_sumo import methods
+from aif_sumo.config import Config, load_config
+from aif_sumo.executor import Executor
+from aif_sumo.seeds import episode_seeds
+from bench import afp
+
+TRAINS = {"demos": ("demos", "offline", "online"), "offline": ("demos", "offline", "online"),
+          "online": ("demos", "offline", "online"), "baselines": ("baselines",)}  # fmt: skip
+
+
+def candidate(config: Config, table: str, key: str, value, runs: int) -> Config:
+    """The config with `[table] key = value`, `runs` training runs, in its own run folder."""
+    current = getattr(config, table)
+    value = type(getattr(current, key))(value)
+    run = dataclasses.replace(config.run, name=f"{key}-{value:g}", training_seeds=runs,
+                              results_dir=str(Path(config.run.results_dir) / "tune"))  # fmt: skip
+    return dataclasses.replace(config, run=run,
+                               **{table: dataclasses.replace(current, **{key: value})})  # fmt: skip
+
+
+def train(config: Config, table: str) -> None:
+    path = config.run_dir / "config.toml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(config.to_toml())
+    for stage in TRAINS[table]:
+        cli = [sys.executable, "-m", "aif_sumo.cli", stage, "--config", str(path), "--workers",
+               "2"]  # fmt: skip
+        subprocess.run(cli, check=True, stdout=subprocess.DEVNULL)
+
+
+def validation_pct(config_path: str, method: str, scenario: str, k: int, episodes: int) -> float:
+    config = load_config(config_path)
+    seeds = episode_seeds("validation", episodes)
+    return 100 * afp.frozen_outcomes(config, scenario, seeds, k, method)["overtake"] / episodes
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("setting", help="TABLE.KEY, e.g. online.position_gain_per_s")
+    parser.add_argument("values", nargs="+", type=float)
+    parser.add_argument("--config", default="pipelines/paper.toml")
+    parser.add_argument("--runs", type=int, default=2)
+    parser.add_argument("--episodes", type=int, default=100)
+    args = parser.parse_args()
+    table, key = args.setting.split(".")
+    base = load_config(args.config)
+    learners = list(base.baselines.methods) if table == "baselines" else ["afp"]
+    scenarios = base.eval.scenarios
+    rows = {}
+    for value in args.values:
+        config = candidate(base, table, key, value, args.runs)
+        train(config, table)
+        path = str(config.run_dir / "config.toml")
+        tasks = [(path, m, s, k, args.episodes)
+                 for m in learners for s in scenarios for k in range(args.runs)]  # fmt: skip
+        pct = iter(Executor(workers=2).map(validation_pct, tasks))
+        rows[value] = {m: sum(next(pct) for _ in scenarios for _ in range(args.runs))
+                       / (len(scenarios) * args.runs) for m in learners}  # fmt: skip
+    print(f"[{table}] {key}: safe overtake % on {args.episodes} validation seeds per scenario, "
+          f"mean over {len(scenarios)} scenarios and {args.runs} training runs")  # fmt: skip
+    print("| value | " + " | ".join(methods.get(m).label for m in learners) + " | mean |")
+    print("|---" * (len(learners) + 2) + "|")
+    for value, figures in rows.items():
+        cells = " | ".join(f"{figures[m]:.2f}" for m in learners)
+        print(f"| {value:g} | {cells} | {sum(figures.values()) / len(learners):.2f} |")
+    best = max(rows, key=lambda v: sum(rows[v].values()))
+    print(f"best: [{table}] {key} = {best:g}")
+
+
+if __name__ == "__main__":
+    main()
