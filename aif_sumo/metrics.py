@@ -22,11 +22,10 @@ Each metric, over the steps where the learner is present ("no value": None):
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
-from typing import Protocol
 
 import numpy as np
 
+from aif_sumo.rollout import Episode
 from aif_sumo.sim.adapter import VehicleState
 from aif_sumo.sim.safety import gap_in_line, lateral_clearance
 
@@ -38,13 +37,7 @@ METRICS = (
 )  # fmt: skip
 
 
-class _Steps(Protocol):
-    """What the metrics read of an `aif_sumo.rollout.Episode`."""
-
-    steps: Sequence[tuple[float, Mapping[str, VehicleState]]]
-
-
-def episode_metrics(episode: _Steps, learner: str, lanes: int) -> dict:
+def episode_metrics(episode: Episode, learner: str, lanes: int) -> dict:
     """The metrics above of `episode` for the learner car `learner` on a road of `lanes` lanes."""
     mine = [(t, states[learner], states) for t, states in episode.steps if learner in states]
     lateral_m, in_line_m, ttc_s = [], [], []
