@@ -13,7 +13,7 @@ from aif_sumo import store
 from bench import afp, reset, scale
 
 RUN = Path("results") / "paper"
-LEARNED = RUN / "online" / "afp_single.json"
+LEARNED = RUN / "online" / "seed-0" / "afp_single.json"  # training run 0
 
 
 def main() -> None:
