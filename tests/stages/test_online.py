@@ -77,7 +77,9 @@ def test_missing_offline_model_names_the_stage(tmp_path):
 def test_success_rate_rises_over_the_smoke_run(tmp_path):
     config, _ = _smoke(tmp_path, start_positions=48, attempts=4)
     episodes = pq.read_table(config.run_dir / "online" / "episodes.parquet").to_pandas()
-    quarter = len(episodes) // 4
-    first = (episodes.outcome.iloc[:quarter] == "overtake").mean()
-    last = (episodes.outcome.iloc[-quarter:] == "overtake").mean()
-    assert last > first
+    first, last = [], []
+    for _, run in episodes.groupby("training_seed"):  # each training run on its own
+        quarter = len(run) // 4
+        first.append((run.outcome.iloc[:quarter] == "overtake").mean())
+        last.append((run.outcome.iloc[-quarter:] == "overtake").mean())
+    assert np.mean(last) > np.mean(first)
