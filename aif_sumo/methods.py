@@ -159,5 +159,7 @@ register(Method(
 ))
 # what a SUMO user would pick instead of a learned agent
 register(Method("sumo", "SUMO's driver", lambda config, path, n_objects: None, play=play_expert))
-# the floor: a hand-written rule (its step dt_s is the bundled scenarios' 0.2 s)
-register(Method("rule", "Rule", lambda config, path, n_objects: OvertakingRule()))
+# the floor: a hand-written rule (its step dt_s is the bundled scenarios' 0.2 s), moving
+# across the road as fast as the learners' compass actions
+register(Method("rule", "Rule",
+                lambda config, path, n_objects: OvertakingRule(config.online.lateral_mps)))

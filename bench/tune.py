@@ -31,11 +31,22 @@ TRAINS = {"demos": ("demos", "offline", "online"), "offline": ("demos", "offline
           "online": ("demos", "offline", "online"), "baselines": ("baselines",)}  # fmt: skip
 
 
+def parse(config: Config, table: str, key: str, text: str):
+    """A candidate value typed like the setting: "0.5", or "0.3,0.6" for a pair."""
+    current = getattr(getattr(config, table), key)
+    if isinstance(current, tuple):
+        return tuple(type(current[0])(v) for v in text.split(","))
+    return type(current)(text)
+
+
+def label(value) -> str:
+    return ",".join(f"{v:g}" for v in value) if isinstance(value, tuple) else f"{value:g}"
+
+
 def candidate(config: Config, table: str, key: str, value, runs: int) -> Config:
     """The config with `[table] key = value`, `runs` training runs, in its own run folder."""
     current = getattr(config, table)
-    value = type(getattr(current, key))(value)
-    run = dataclasses.replace(config.run, name=f"{key}-{value:g}", training_seeds=runs,
+    run = dataclasses.replace(config.run, name=f"{key}-{label(value)}", training_seeds=runs,
                               results_dir=str(Path(config.run.results_dir) / "tune"))  # fmt: skip
     return dataclasses.replace(config, run=run,
                                **{table: dataclasses.replace(current, **{key: value})})  # fmt: skip
@@ -60,7 +71,7 @@ def validation_pct(config_path: str, method: str, scenario: str, k: int, episode
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("setting", help="TABLE.KEY, e.g. online.position_gain_per_s")
-    parser.add_argument("values", nargs="+", type=float)
+    parser.add_argument("values", nargs="+", help='candidates; a pair as "0.3,0.6"')
     parser.add_argument("--config", default="pipelines/paper.toml")
     parser.add_argument("--runs", type=int, default=2)
     parser.add_argument("--episodes", type=int, default=100)
@@ -70,7 +81,7 @@ def main() -> None:
     learners = list(base.baselines.methods) if table == "baselines" else ["afp"]
     scenarios = base.eval.scenarios
     rows = {}
-    for value in args.values:
+    for value in (parse(base, table, key, text) for text in args.values):
         config = candidate(base, table, key, value, args.runs)
         train(config, table)
         path = str(config.run_dir / "config.toml")
@@ -85,9 +96,9 @@ def main() -> None:
     print("|---" * (len(learners) + 2) + "|")
     for value, figures in rows.items():
         cells = " | ".join(f"{figures[m]:.2f}" for m in learners)
-        print(f"| {value:g} | {cells} | {sum(figures.values()) / len(learners):.2f} |")
+        print(f"| {label(value)} | {cells} | {sum(figures.values()) / len(learners):.2f} |")
     best = max(rows, key=lambda v: sum(rows[v].values()))
-    print(f"best: [{table}] {key} = {best:g}")
+    print(f"best: [{table}] {key} = {label(best)}")
 
 
 if __name__ == "__main__":

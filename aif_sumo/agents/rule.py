@@ -59,7 +59,7 @@ class OvertakingRule:
       `decel_mps2`); otherwise up to `top_speed_mps`, accelerating at most `accel_mps2`.
 
     The targets are the rule's own design margins, above SUMO's defaults: lateral clearance
-    1.0 m (minGapLat 0.6 m) and gap 6 m (minGap 2.5 m). `lateral_mps` defaults to the
+    1.0 m (minGapLat 0.6 m) and gap 6 m (minGap 2.5 m). `lateral_mps` is the
     learners' compass actions' lateral speed ([online] lateral_mps). `dt_s` is the step
     the velocity is held for (0.2 s in the bundled scenarios; the frozen agent is built
     without the scenario): the acceleration limits are speed changes of `accel_mps2 * dt_s`
@@ -68,11 +68,11 @@ class OvertakingRule:
 
     def __init__(
         self,
+        lateral_mps: float,
         dt_s: float = 0.2,
         clearance_target_m: float = 1.0,
         gap_target_m: float = 6.0,
         top_speed_mps: float = 15.0,
-        lateral_mps: float = 1.5,
         accel_mps2: float = 2.0,
         decel_mps2: float = 4.0,
     ):
