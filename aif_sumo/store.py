@@ -1,12 +1,17 @@
-"""Parquet files written atomically, with the run's provenance in their metadata."""
+"""Parquet files written atomically, with the run's provenance in their metadata; and the
+journals a stage's tasks append their finished episodes to until the stage gathers them."""
 
 from __future__ import annotations
 
+import fnmatch
 import functools
+import itertools
 import json
 import os
 import shutil
 import tempfile
+from collections import Counter
+from collections.abc import Iterator
 from importlib import metadata
 from pathlib import Path
 
@@ -15,7 +20,7 @@ import pyarrow.parquet as pq
 
 from aif_sumo.errors import InputError
 
-GATHER_ROWS, GATHER_PARTS = 65_536, 500
+GATHER_ROWS = 65_536  # rows per row group of a gathered file: what `gather` holds at a time
 _PACKAGES = ("aif_sumo", "eclipse-sumo", "libsumo", "numpy", "pyarrow")
 
 
@@ -59,10 +64,9 @@ def atomic_path(path: Path):
     return Path(tmp)
 
 
-def commit(tmp: Path, path: Path, durable: bool = True) -> None:
-    if durable:
-        with open(tmp, "rb") as f:
-            os.fsync(f.fileno())
+def commit(tmp: Path, path: Path) -> None:
+    with open(tmp, "rb") as f:
+        os.fsync(f.fileno())
     os.replace(tmp, path)
 
 
@@ -115,38 +119,170 @@ def _with_meta(schema: pa.Schema, meta: dict[str, object]) -> pa.Schema:
     })  # fmt: skip
 
 
-def write_table(path: Path, table: pa.Table, meta: dict[str, object], durable=True) -> None:
-    """Write `table` to `path` (zstd) with `meta` as JSON key/value metadata, atomically.
-
-    `durable=False` skips the fsync: for a stage's per-episode parts, which outlive a killed
-    process (the rename is atomic) but not a power cut, at a third of the cost."""
+def write_table(path: Path, table: pa.Table, meta: dict[str, object]) -> None:
+    """Write `table` to `path` (zstd) with `meta` as JSON key/value metadata, atomically."""
     table = table.replace_schema_metadata(_with_meta(table.schema, meta).metadata)
     tmp = atomic_path(path)
     try:
         pq.write_table(table, tmp, compression="zstd")
-        commit(tmp, path, durable)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
-def gather(parts: list[Path], path: Path, schema: pa.Schema, meta: dict[str, object]) -> None:
-    """Write the rows of the Parquet files `parts`, in order, to one file at `path`, a row
-    group of at most `GATHER_PARTS` parts or about `GATHER_ROWS` rows at a time: memory stays
-    that of one row group however many parts there are (and a row group per part would keep
-    each one's metadata instead)."""
-    tmp = atomic_path(path)
-    try:
-        with pq.ParquetWriter(tmp, _with_meta(schema, meta), compression="zstd") as writer:
-            batch: list[pa.Table] = []
-            for i, part in enumerate(parts):
-                batch.append(pq.read_table(part, schema=schema))
-                full = len(batch) >= GATHER_PARTS or sum(t.num_rows for t in batch) >= GATHER_ROWS
-                if full or i == len(parts) - 1:
-                    writer.write_table(pa.concat_tables(batch))
-                    batch = []
         commit(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+# --- journals: a task's finished episodes, appended as they end ----------------------------
+
+
+class Journal:
+    """A task's finished episodes, appended one record batch each to an Arrow IPC stream in
+    its stage's work folder, flushed to the OS as each ends: a killed process loses at most
+    the episode it was in (a power cut may lose more: nothing is fsynced). A Parquet file per
+    episode cost about 2 ms, a fifth of an episode, and tens of thousands of files to read.
+
+    Every run of a task (a rerun after Ctrl-C or a killed worker) writes a segment of its own,
+    `<task>.<n>.arrows`, the next free n: a segment is never reopened, so the only damage a
+    kill can do is a tail cut short, which the readers drop. The segment is made with the
+    first episode: a task with nothing left to do leaves none."""
+
+    def __init__(self, folder: Path | str, task: str, schema: pa.Schema):
+        self.folder, self.task, self.schema = Path(folder), task, schema
+        self._file = self._writer = None
+
+    def append(self, rows: list[dict]) -> None:
+        """One episode's rows, as one batch (`gather` keeps or drops an episode whole)."""
+        if self._writer is None:
+            self._file = _new_segment(self.folder, self.task)
+            self._writer = pa.ipc.new_stream(self._file, self.schema)
+        self._writer.write_batch(pa.RecordBatch.from_pylist(rows, schema=self.schema))
+        self._file.flush()
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.close()
+            self._file.close()
+            self._file = self._writer = None
+
+    def __enter__(self) -> Journal:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _new_segment(folder: Path, task: str):
+    for n in itertools.count():
+        try:  # "x": claimed by one process only, should two runs of a task ever meet
+            return open(folder / f"{task}.{n}.arrows", "xb")
+        except FileExistsError:
+            continue
+
+
+def _segments(folder: Path, task: str) -> list[Path]:
+    """The segments of the tasks whose names match `task` (a glob pattern), by task name,
+    each task's in the order they were written."""
+    found = []
+    for path in Path(folder).glob("*.arrows"):
+        name, n = path.name.removesuffix(".arrows").rsplit(".", 1)
+        if fnmatch.fnmatchcase(name, task):
+            found.append((name, int(n), path))
+    return [path for *_, path in sorted(found)]
+
+
+def _batches(segment: Path) -> Iterator[pa.RecordBatch]:
+    """The complete batches of a segment, in the order written."""
+    with pa.OSFile(str(segment)) as f:
+        try:
+            yield from pa.ipc.open_stream(f)
+        # a stream cut short (its writer was killed): in a message's metadata ArrowInvalid,
+        # in its body OSError
+        except (pa.ArrowInvalid, OSError):
+            return
+
+
+def read_journal(folder: Path | str, schema: pa.Schema, task: str = "*") -> pa.Table:
+    """Every complete episode journaled by the tasks matching `task`, in the order written
+    (an episode written by two runs of its task comes twice)."""
+    segments = _segments(Path(folder), task)
+    return pa.Table.from_batches([b for s in segments for b in _batches(s)], schema)
+
+
+def journaled(folder: Path | str, key: list[str], task: str = "*") -> set[tuple]:
+    """The `key` values (the columns that name an episode) of every complete episode
+    journaled by the tasks matching `task`."""
+    keys = set()
+    for segment in _segments(Path(folder), task):
+        for batch in _batches(segment):
+            keys.update(zip(*(batch.column(c).to_pylist() for c in key), strict=True))
+    return keys
+
+
+def gather(folder: Path | str, task: str, path: Path, schema: pa.Schema,
+           meta: dict[str, object], key: list[str], order: list[tuple] | None = None,
+           ) -> None:  # fmt: skip
+    """Write the episodes journaled by the tasks matching `task` to one Parquet file at
+    `path`, each once: an episode is named by its `key` columns, and of one written twice
+    (by a learner run again from its checkpoint: the same rows) the last is kept. The
+    episodes come in the order of `order`, their keys, or else sorted by key (an episode
+    without rows has no key and no place: SUMO may fail before its first step).
+
+    Two passes over the journals: the first finds each episode's last batch, the second
+    copies them out a row group of about `GATHER_ROWS` rows at a time, so memory stays that
+    of one row group however many episodes there are."""
+    segments = _segments(Path(folder), task)
+    last = {}  # episode key → (segment, batch)
+    for s, segment in enumerate(segments):
+        for i, batch in enumerate(_batches(segment)):
+            if batch.num_rows:
+                last[tuple(batch.column(c)[0].as_py() for c in key)] = (s, i)
+    wanted = [last[k] for k in (sorted(last) if order is None else order) if k in last]
+    left = Counter(s for s, _ in wanted)  # a segment's reader closes after its last episode
+    readers: dict[int, _Reader] = {}
+    tmp = atomic_path(path)
+    try:
+        with pq.ParquetWriter(tmp, _with_meta(schema, meta), compression="zstd") as writer:
+            group: list[pa.RecordBatch] = []
+            rows = 0
+            for s, i in wanted:
+                if s not in readers:
+                    readers[s] = _Reader(segments[s])
+                group.append(readers[s].batch(i))
+                rows += group[-1].num_rows
+                left[s] -= 1
+                if not left[s]:
+                    readers.pop(s).close()
+                if rows >= GATHER_ROWS:
+                    writer.write_table(pa.Table.from_batches(group, schema).combine_chunks())
+                    group, rows = [], 0
+            if group:
+                writer.write_table(pa.Table.from_batches(group, schema).combine_chunks())
+        commit(tmp, path)
+    finally:
+        for reader in readers.values():
+            reader.close()
+        tmp.unlink(missing_ok=True)
+
+
+class _Reader:
+    """Batch i of a segment, read forwards: a task's episodes are gathered in the order it
+    wrote them (for eval, the order of its chunk), so going back, which starts over, is rare."""
+
+    def __init__(self, segment: Path):
+        self.segment = segment
+        self._start()
+
+    def _start(self) -> None:
+        self._batches, self._at, self._batch = _batches(self.segment), -1, None
+
+    def batch(self, i: int) -> pa.RecordBatch:
+        if i < self._at:
+            self.close()
+            self._start()
+        while self._at < i:
+            self._batch, self._at = next(self._batches), self._at + 1
+        return self._batch
+
+    def close(self) -> None:
+        self._batches.close()
 
 
 def read_meta(path: Path) -> dict:

@@ -108,7 +108,7 @@ def train(
     c = config.online
     share = sum(len(s.objects) == n_objects for s in scenarios) / len(scenarios)
     run_seed = seeds.training_seed(config.run.seed, training_seed)
-    done = 0
+    done, next_episode = 0, first  # episodes this run has trained; where a rerun goes on
     with interrupts.deferred(), tqdm(total=round(c.start_positions * c.attempts * share),
               desc=desc or stream, unit="episode", position=bar_position) as bar:  # fmt: skip
         for position, scenario, seed, start in start_positions(config, scenarios, run_seed):
@@ -117,6 +117,8 @@ def train(
             if (position + 1) * c.attempts <= first:  # trained on before the checkpoint
                 bar.update(c.attempts)
                 continue
+            if checkpoint and done and interrupts.requested():  # Ctrl-C while SUMO closed
+                checkpoint.save(agent, next_episode)
             interrupts.check()
             with Simulation(scenario, seed=run_seed) as sim:
                 for attempt in range(c.attempts):
@@ -133,9 +135,9 @@ def train(
                     agent.finish(result.outcome)
                     yield ep, result
                     bar.update()
-                    done += 1
+                    done, next_episode = done + 1, ep.episode + 1
                     if checkpoint and (interrupts.requested() or done % CHECKPOINT_EVERY == 0):
-                        checkpoint.save(agent, ep.episode + 1)
+                        checkpoint.save(agent, next_episode)
                     interrupts.check()
         if checkpoint and done:  # trained to the end: a rerun only does what follows
             checkpoint.save(agent, c.start_positions * c.attempts)

@@ -34,6 +34,15 @@ from aif_sumo.sim import Simulation
 from aif_sumo.stages import STAGES
 
 STAGE = STAGES["baselines"]
+EPISODE_SCHEMA = pa.schema([
+    ("method", pa.string()), ("training_seed", pa.int64()), ("scenario", pa.string()),
+    ("agent", pa.string()), ("episode", pa.int64()), ("start_position", pa.int64()),
+    ("attempt", pa.int64()), ("seed", pa.int64()), ("outcome", pa.string()),
+    ("steps", pa.int64()), ("actions", pa.int64()), ("exploration_share", pa.float64()),
+    ("epsilon", pa.float64()), ("duration_s", pa.float64()),
+])  # fmt: skip
+# what names an episode: the protocol numbers the episodes of all a training run's agents
+KEY = ["training_seed", "episode"]
 
 
 @dataclass(frozen=True)
@@ -64,26 +73,24 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
     parts = {m: STAGE.work_folder(config, fingerprint, m) for m in config.baselines.methods}
     runs = [(m, k, n) for m in config.baselines.methods
             for k in range(config.run.training_seeds) for n in counts]  # fmt: skip
-    tasks = [
-        (config, m, n, k, str(parts[m]), STAGE.meta(config, fingerprint, method=m), i)
-        for i, (m, k, n) in enumerate(runs)
-    ]
+    tasks = [(config, m, n, k, str(parts[m]), i) for i, (m, k, n) in enumerate(runs)]
     executor.map(_train, tasks)
     shares = {}
     for method, folder in parts.items():
-        episodes = pq.read_table(sorted(folder.glob("episode-*.parquet")))
+        path = out / method / "episodes.parquet"
         meta = STAGE.meta(config, fingerprint, method=method)
-        store.write_table(out / method / "episodes.parquet", episodes, meta)
+        store.gather(folder, "*", path, EPISODE_SCHEMA, meta, KEY)
         shutil.rmtree(folder)
-        outcomes = episodes.column("outcome").to_pylist()
+        outcomes = pq.read_table(path, columns=["outcome"]).column(0).to_pylist()
         shares[method] = outcomes.count("overtake") / len(outcomes)
     return BaselinesSummary(shares, str(out))
 
 
-def _train(config: Config, method: str, n_objects: int, k: int, parts: str, meta: dict,
+def _train(config: Config, method: str, n_objects: int, k: int, parts: str,
            bar_position: int = 0) -> None:  # fmt: skip
     """Training run `k` of `method`'s agent for `n_objects` objects, on its share of the
-    protocol (episode numbers and ε stay those of the whole protocol); saves the agent."""
+    protocol (episode numbers and ε stay those of the whole protocol), each episode's row
+    journaled as it ends; saves the agent."""
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     mine = [s for s in scenarios if len(s.objects) == n_objects]
     parts = Path(parts)
@@ -100,23 +107,21 @@ def _train(config: Config, method: str, n_objects: int, k: int, parts: str, meta
     def prepare(ep: training.TrainingEpisode) -> None:  # ε by the protocol's episode number
         agent.epsilon = qlearning.epsilon(ep.episode, total, b.explore_share, b.epsilon_min)
 
-    for ep, result in training.train(
-        config, n_objects, method, agent, prepare, f"{method} {k} {name}", bar_position,
-        checkpoint, first, training_seed=k,
-    ):  # fmt: skip
-        row = {
-            "method": method,
-            **ep.key(agent=name),
-            "outcome": result.outcome,
-            "steps": len(result.steps),
-            "actions": len(agent.log.actions),
-            "exploration_share": _mean(agent.log.explored),
-            "epsilon": agent.epsilon,
-            "duration_s": result.duration_s,
-        }
-        table = pa.Table.from_pylist([row])
-        part = parts / f"episode-{k:03d}-{ep.episode:07d}.parquet"
-        store.write_table(part, table, meta, durable=False)
+    with store.Journal(parts, f"{k:03d}-{name}", EPISODE_SCHEMA) as journal:
+        for ep, result in training.train(
+            config, n_objects, method, agent, prepare, f"{method} {k} {name}", bar_position,
+            checkpoint, first, training_seed=k,
+        ):  # fmt: skip
+            journal.append([{
+                "method": method,
+                **ep.key(agent=name),
+                "outcome": result.outcome,
+                "steps": len(result.steps),
+                "actions": len(agent.log.actions),
+                "exploration_share": _mean(agent.log.explored),
+                "epsilon": agent.epsilon,
+                "duration_s": result.duration_s,
+            }])  # fmt: skip
     agent.end_training()
     agent.save(methods.get(method).model_path(config, n_objects, k))
 

@@ -6,11 +6,9 @@ from __future__ import annotations
 import dataclasses
 import shutil
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
 from tqdm import tqdm
 
 from aif_sumo import expert, interrupts, store
@@ -35,6 +33,7 @@ OUTCOME_SCHEMA = pa.schema([
     ("scenario", pa.string()), ("demo", _I32), ("seed", pa.int64()), ("outcome", pa.string()),
     ("steps", _I32), ("duration_s", _F64),
 ])  # fmt: skip
+KEY = ["scenario", "demo"]  # the columns that name a demonstration
 
 
 @dataclass(frozen=True)
@@ -64,11 +63,13 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> DemosSummary:
     parts = STAGE.work_folder(config, fingerprint)
     with tqdm(total=n * len(scenarios), desc="demos", unit="demo") as bar:
         executor.map(
-            _demonstrate, [(config, s.name, str(parts), meta) for s in scenarios],
+            _demonstrate, [(config, s.name, str(parts)) for s in scenarios],
             done=lambda _: bar.update(n),
         )  # fmt: skip
-    done = [_part(parts, s.name, demo) for s in scenarios for demo in range(n)]
-    outcomes = pq.read_table(done, columns=["outcome"]).column(0).to_pylist()
+    order = [(s.name, demo) for s in scenarios for demo in range(n)]
+    journaled = store.read_journal(parts, OUTCOME_SCHEMA, "outcomes-*").to_pylist()
+    outcome = {(r["scenario"], r["demo"]): r["outcome"] for r in journaled}
+    outcomes = [outcome[k] for k in order]
     share, required = outcomes.count("overtake") / len(outcomes), config.demos.min_overtake_share
     if share < required:
         raise InputError(
@@ -76,26 +77,25 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> DemosSummary:
             f"demonstrations, fewer than [demos] min_overtake_share = {required:.0%}; check "
             "the scenarios' aif.start ranges"
         )
-    store.gather([p.with_suffix(".steps.parquet") for p in done], out / "demos.parquet",
-                 DEMO_SCHEMA, meta)  # fmt: skip
-    store.gather(done, out / "outcomes.parquet", OUTCOME_SCHEMA, meta)
+    store.gather(parts, "steps-*", out / "demos.parquet", DEMO_SCHEMA, meta, KEY, order)
+    store.gather(parts, "outcomes-*", out / "outcomes.parquet", OUTCOME_SCHEMA, meta, KEY, order)
     shutil.rmtree(parts)
     return DemosSummary(len(outcomes), outcomes.count("overtake"), str(out))
 
 
-def _part(parts: Path, scenario: str, demo: int) -> Path:
-    """A finished demonstration's outcome row; its step rows are beside it (`.steps`)."""
-    return parts / f"{scenario}-{demo:05d}.parquet"
-
-
-def _demonstrate(config: Config, name: str, parts: str, meta: dict) -> None:
-    """Write one scenario's demonstrations, but for those already on disk."""
+def _demonstrate(config: Config, name: str, parts: str) -> None:
+    """Journal one scenario's demonstrations, but for those already journaled: the step rows
+    first, then the outcome row, which marks a demonstration as done."""
     scenario = find_scenario(config.run.scenarios_dir, name)
     R_std = np.sqrt(np.asarray(config.sensor.R_m2))
-    with Simulation(scenario, seed=config.run.seed) as sim:
+    done = store.journaled(parts, KEY, f"outcomes-{name}")
+    with (
+        Simulation(scenario, seed=config.run.seed) as sim,
+        store.Journal(parts, f"steps-{name}", DEMO_SCHEMA) as steps,
+        store.Journal(parts, f"outcomes-{name}", OUTCOME_SCHEMA) as outcomes,
+    ):
         for demo, seed in enumerate(episode_seeds("train", config.demos.per_scenario)):
-            part = _part(Path(parts), name, demo)
-            if part.is_file():
+            if (name, demo) in done:
                 continue
             rng = episode_rng(config.run.seed, scenario.name, seed)
             episode = expert.demonstrate(sim, rng)
@@ -109,11 +109,7 @@ def _demonstrate(config: Config, name: str, parts: str, meta: dict) -> None:
                         **key, **dataclasses.asdict(v), "step": step, "time_s": time_s,
                         "vehicle": v.id, "role": role, "z_s": z_s, "z_d": z_d,
                     })  # fmt: skip
-            outcome = {**key, "outcome": episode.outcome, "steps": len(episode.steps),
-                       "duration_s": episode.duration_s}  # fmt: skip
-            steps = pa.Table.from_pylist(rows, DEMO_SCHEMA)
-            store.write_table(part.with_suffix(".steps.parquet"), steps, meta, durable=False)
-            # the outcome last: it marks the demonstration as done
-            store.write_table(part, pa.Table.from_pylist([outcome], OUTCOME_SCHEMA), meta,
-                              durable=False)  # fmt: skip
+            steps.append(rows)
+            outcomes.append([{**key, "outcome": episode.outcome, "steps": len(episode.steps),
+                              "duration_s": episode.duration_s}])  # fmt: skip
             interrupts.check()

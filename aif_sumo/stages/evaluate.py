@@ -7,8 +7,9 @@ eval/differences.parquet (AFP against each trained method, with the interval of 
 difference).
 
 Every method meets the same test episodes: the start of test seed k in a scenario is drawn
-from the run seed, the scenario and k alone. Each finished episode is written at once
-(`eval/.parts-<inputs>/`); a stage that is stopped and run again only runs the episodes missing.
+from the run seed, the scenario and k alone. Each finished episode is written at once, to its
+chunk's journal in `eval/.parts-<inputs>/`; a stage that is stopped and run again only runs
+the episodes missing.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from aif_sumo.stats import bootstrap_difference, bootstrap_mean, wilson
 
 STAGE = STAGES["eval"]
 SUMMARY_KEYS = ["method", "training_seed", "scenario", "outcome"]
+KEY = ["method", "training_seed", "scenario", "seed"]  # the columns that name an episode
 EPISODE_SCHEMA = pa.schema([
     # training_seed: which training run of the method played (null: a method not trained)
     ("method", pa.string()), ("training_seed", pa.int64()), ("scenario", pa.string()),
@@ -83,7 +85,8 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
     parts = STAGE.work_folder(config, fingerprint)  # finished episodes of these inputs
     seeds = episode_seeds("test", e.episodes)
     wanted = [(m, k, s.name, seed) for m, k in runs for s in scenarios for seed in seeds]
-    todo = [w for w in wanted if not _part(parts, *w).is_file()]
+    done = store.journaled(parts, KEY)
+    todo = [w for w in wanted if w not in done]
     chunks = []  # one task per CHUNK episodes of a method's run in a scenario
     for (method, k, name), group in itertools.groupby(todo, key=lambda w: w[:3]):
         left = [seed for *_, seed in group]
@@ -91,7 +94,7 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
             chunks.append((config, str(parts), method, k, name, left[i : i + CHUNK], meta))
     with tqdm(total=len(wanted), initial=len(wanted) - len(todo), desc="eval", unit="ep") as bar:
         executor.map(_run_chunk, chunks, done=bar.update)
-    store.gather([_part(parts, *w) for w in wanted], out / "episodes.parquet", EPISODE_SCHEMA, meta)
+    store.gather(parts, "*", out / "episodes.parquet", EPISODE_SCHEMA, meta, KEY, wanted)
     shutil.rmtree(parts)  # everything is in episodes.parquet now
     episodes = pq.read_table(out / "episodes.parquet", columns=SUMMARY_KEYS)
     per_seed = by_training_seed(episodes)
@@ -106,27 +109,25 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
 CHUNK = 25  # episodes per task: one SUMO start per chunk, enough chunks to keep workers busy
 
 
-def _part(parts, method: str, k: int | None, scenario: str, seed: int) -> Path:
-    run = "-" if k is None else f"{k:03d}"
-    return Path(parts) / f"{method}-{run}-{scenario}-{seed:07d}.parquet"
-
-
 def _run_chunk(config: Config, parts: str, method: str, k: int | None, scenario_name: str,
                seeds, meta) -> int:  # fmt: skip
-    """Run and write the test episodes `seeds` of training run `k` of one method in one
-    scenario (in a worker), but for those already on disk (a chunk run again after its
+    """Run the test episodes `seeds` of training run `k` of one method in one scenario (in a
+    worker) and journal each, but for those already journaled (a chunk run again after its
     worker died); returns how many it ran."""
     scenario = find_scenario(config.run.scenarios_dir, scenario_name)
-    seeds = [s for s in seeds if not _part(parts, method, k, scenario_name, s).is_file()]
+    run = "-" if k is None else f"{k:03d}"
+    task = f"{method}-{run}-{scenario_name}-{seeds[0]:07d}"  # named by its first episode
+    done = store.journaled(parts, KEY, task)
+    seeds = [s for s in seeds if (method, k, scenario_name, s) not in done]
     if not seeds:
         return 0
     agent = _frozen(config, method, k, len(scenario.objects), meta["inputs"])
-    with Simulation(scenario, seed=config.run.seed) as sim:
+    with (
+        Simulation(scenario, seed=config.run.seed) as sim,
+        store.Journal(parts, task, EPISODE_SCHEMA) as journal,
+    ):
         for seed in seeds:
-            row = _episode(config, sim, method, k, agent, seed)
-            table = pa.Table.from_pylist([row], EPISODE_SCHEMA)
-            part = _part(parts, method, k, scenario_name, seed)
-            store.write_table(part, table, meta, durable=False)
+            journal.append([_episode(config, sim, method, k, agent, seed)])
             interrupts.check()
     return len(seeds)
 

@@ -3,8 +3,8 @@
 One agent per object count (Table 1's difficulty I and II), each starting from the offline
 model of its object count. Training visits `start_positions` start states, cycling over the
 training scenarios (training seeds only), and tries each `attempts` times. Every episode's
-rows go to disk as it ends (`online/.parts-<inputs>/`, with the agents' checkpoints: a
-stopped stage resumes there), and are gathered into `steps.parquet` and
+rows go to its agent's journals as it ends (`online/.parts-<inputs>/`, with the agents'
+checkpoints: a stopped stage resumes there), and are gathered into `steps.parquet` and
 `episodes.parquet` when the stage finishes. Then incremental learning turns the novel
 situations into new configurations, and the learned models are saved as
 `online/afp_single.json` / `afp_multi.json` (`AFPModel.load`), with the figures.
@@ -34,6 +34,26 @@ from aif_sumo.stages import STAGES
 STAGE = STAGES["online"]
 AFP = methods.get("afp")
 STATE_FIELDS = ("s", "d", "speed_s", "speed_d")
+# what names an episode: the protocol numbers the episodes of all a training run's agents
+KEY = ["training_seed", "episode"]
+_KEY_COLUMNS = [
+    ("training_seed", pa.int64()), ("scenario", pa.string()), ("agent", pa.string()),
+    ("episode", pa.int64()), ("start_position", pa.int64()), ("attempt", pa.int64()),
+    ("seed", pa.int64()),
+]  # fmt: skip
+# the schema has obj1 columns whether an episode has one object or two (null then)
+STEPS_SCHEMA = pa.schema([
+    *_KEY_COLUMNS, ("step", pa.int64()), ("time_s", pa.float64()),
+    ("configuration", pa.int64()), ("action", pa.string()), ("mode", pa.string()),
+    ("alpha", pa.float64()), ("epsilon", pa.float64()), ("free_energy", pa.float64()),
+    ("reward", pa.float64()),
+    *((f"{who}_{f}", pa.float64()) for who in ("learner", "obj0", "obj1") for f in STATE_FIELDS),
+])  # fmt: skip
+EPISODE_SCHEMA = pa.schema([
+    *_KEY_COLUMNS, ("outcome", pa.string()), ("steps", pa.int64()), ("actions", pa.int64()),
+    ("exploration_share", pa.float64()), ("mean_free_energy", pa.float64()),
+    ("duration_s", pa.float64()),
+])  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -82,11 +102,10 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
     parts, meta = STAGE.work_folder(config, fingerprint), STAGE.meta(config, fingerprint)
     counts = sorted({len(s.objects) for s in scenarios})
     runs = [(k, n) for k in range(config.run.training_seeds) for n in counts]
-    tasks = [(config, n, k, str(parts), meta, i) for i, (k, n) in enumerate(runs)]
+    tasks = [(config, n, k, str(parts), i) for i, (k, n) in enumerate(runs)]
     learned = executor.map(_train, tasks)
-    for kind, path in (("steps", "steps.parquet"), ("episode", "episodes.parquet")):
-        done = sorted(parts.glob(f"{kind}-*.parquet"))
-        store.gather(done, out / path, pq.read_schema(done[0]).remove_metadata(), meta)
+    for kind, schema in (("steps", STEPS_SCHEMA), ("episodes", EPISODE_SCHEMA)):
+        store.gather(parts, f"{kind}-*", out / f"{kind}.parquet", schema, meta, KEY)
     shutil.rmtree(parts)
     episodes = pq.read_table(out / "episodes.parquet")
     from aif_sumo import figures  # matplotlib: slow to import, so only where it draws
@@ -99,12 +118,11 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
     return OnlineSummary(len(df), float((df.outcome == "overtake").mean()), models, str(out))
 
 
-def _train(
-    config: Config, n_objects: int, k: int, parts: str, meta: dict, bar_position: int = 0
-) -> AFPModel:
+def _train(config: Config, n_objects: int, k: int, parts: str, bar_position: int = 0) -> AFPModel:
     """Training run `k`: train the agent for `n_objects` objects on its share of the protocol
-    (episode numbers stay those of the whole protocol), then learn its new configurations;
-    the learned model is written under online/seed-<k>/, and run 0's Fig. 4 under online/."""
+    (episode numbers stay those of the whole protocol), journaling each episode's rows as it
+    ends, then learn its new configurations; the learned model is written under
+    online/seed-<k>/, and run 0's Fig. 4 under online/."""
     out = config.run_dir / "online"
     params = AFPParams.from_config(config, n_objects)
     name = methods.difficulty(n_objects)
@@ -113,14 +131,17 @@ def _train(
     if agent is None:
         situation = offline_models(config)[n_objects]
         agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
-    for ep, result in training.train(
-        config, n_objects, "online", agent, desc=f"online {k} {name}", bar_position=bar_position,
-        checkpoint=checkpoint, first=first, training_seed=k,
-    ):  # fmt: skip
-        steps, summary = _rows(ep.key(agent=name), result, agent, ep.scenario)
-        part = f"{k:03d}-{ep.episode:07d}.parquet"
-        store.write_table(Path(parts) / f"steps-{part}", steps, meta, durable=False)
-        store.write_table(Path(parts) / f"episode-{part}", summary, meta, durable=False)
+    with (
+        store.Journal(parts, f"steps-{k:03d}-{name}", STEPS_SCHEMA) as steps,
+        store.Journal(parts, f"episodes-{k:03d}-{name}", EPISODE_SCHEMA) as episodes,
+    ):
+        for ep, result in training.train(
+            config, n_objects, "online", agent, desc=f"online {k} {name}",
+            bar_position=bar_position, checkpoint=checkpoint, first=first, training_seed=k,
+        ):  # fmt: skip
+            rows, summary = _rows(ep.key(agent=name), result, agent, ep.scenario)
+            steps.append(rows)
+            episodes.append([summary])
     model = incremental_learning(agent)
     model.save(AFP.model_path(config, n_objects, k))
     if k:
@@ -137,9 +158,8 @@ def _train(
     return model
 
 
-def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Table]:
-    """This episode's step rows and its one summary row."""
-    # the schema has obj1 columns whether an episode has one object or two (null then)
+def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[list[dict], dict]:
+    """This episode's step rows and its summary row."""
     names = {
         scenario.learner.id: "learner",
         **{o.id: f"obj{i}" for i, o in enumerate(scenario.objects)},
@@ -166,28 +186,4 @@ def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[pa.Table, pa.Ta
         "mean_free_energy": float(np.mean(F)) if F else None,
         "duration_s": result.duration_s,
     }
-    return pa.Table.from_pylist(rows, schema=_steps_schema()), pa.Table.from_pylist([summary])
-
-
-def _steps_schema() -> pa.Schema:
-    f64, i64, s = pa.float64(), pa.int64(), pa.string()
-    cols = [
-        ("training_seed", i64),
-        ("scenario", s),
-        ("agent", s),
-        ("episode", i64),
-        ("start_position", i64),
-        ("attempt", i64),
-        ("seed", i64),
-        ("step", i64),
-        ("time_s", f64),
-        ("configuration", i64),
-        ("action", s),
-        ("mode", s),
-        ("alpha", f64),
-        ("epsilon", f64),
-        ("free_energy", f64),
-        ("reward", f64),
-    ]
-    cols += [(f"{who}_{f}", f64) for who in ("learner", "obj0", "obj1") for f in STATE_FIELDS]
-    return pa.schema(cols)
+    return rows, summary

@@ -9,11 +9,13 @@ import sys
 import time
 from pathlib import Path
 
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from aif_sumo import expert, training
+from aif_sumo import expert, store, training
 from aif_sumo.cli import main
+from aif_sumo.stages import online
 
 from ..conftest import ROOT, smoke_config_file
 
@@ -40,7 +42,7 @@ def test_a_worker_killed_mid_eval_has_its_episodes_rerun(pipeline, tmp_path):
     killed = None
     deadline = time.monotonic() + 120
     while killed is None and time.monotonic() < deadline and run.poll() is None:
-        parts = list(out.glob(".parts-*/*.parquet"))
+        parts = list(out.glob(".parts-*/*.arrows"))
         workers = _workers(run.pid)
         if parts and workers:  # mid-eval: some episodes written, workers busy
             killed = workers[0]
@@ -103,7 +105,7 @@ def test_an_interrupted_stage_run_again_finishes_with_every_episode_once(
         assert main([stage, "--config", config, "--workers", "1"]) == 130
     assert len(calls) == 5  # it stopped after the episode under way
     assert not any((out / f).exists() for f in outputs)
-    assert list(out.rglob(".parts-*/*.parquet"))  # the finished episodes are kept
+    assert list(out.rglob(".parts-*/*.arrows"))  # the finished episodes are kept
     with monkeypatch.context() as m:
         calls = _interrupt_after(m, *patch, 0)  # counting only
         assert main([stage, "--config", config, "--workers", "1"]) == 0
@@ -111,6 +113,14 @@ def test_an_interrupted_stage_run_again_finishes_with_every_episode_once(
     for f in outputs:  # every episode exactly once, the rows of an uninterrupted run
         assert pq.read_table(out / f).equals(expected[f]), f
     assert not list(out.rglob(".parts-*"))
+
+
+def _journaled(out: Path) -> pa.Table:
+    """The online episodes journaled so far (none before the work folder is made)."""
+    return pa.concat_tables([
+        online.EPISODE_SCHEMA.empty_table(),
+        *(store.read_journal(f, online.EPISODE_SCHEMA, "episodes-*") for f in out.glob(".parts-*")),
+    ])  # fmt: skip
 
 
 def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_path):
@@ -134,20 +144,17 @@ def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_pat
     run = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                            text=True, start_new_session=True)  # fmt: skip
     deadline = time.monotonic() + 120
-    while len(list(out.glob(".parts-*/episode-*.parquet"))) < 20 and time.monotonic() < deadline:
+    while _journaled(out).num_rows < 20 and time.monotonic() < deadline:
         time.sleep(0.05)
     os.killpg(run.pid, signal.SIGINT)
     _, stderr = run.communicate(timeout=120)
     assert run.returncode == 130, stderr
-    kept = list(out.glob(".parts-*/episode-*.parquet"))
+    kept = _journaled(out)
     # every agent that finished an episode left a checkpoint (on a loaded machine one worker
     # may not have finished any yet)
-    trained = set()
-    for p in kept:
-        row = pq.read_table(p, columns=["training_seed", "agent"]).to_pylist()[0]
-        trained.add(f"{row['training_seed']}-{row['agent']}")
+    trained = {f"{r['training_seed']}-{r['agent']}" for r in kept.to_pylist()}
     saved = {p.stem.removeprefix("agent-") for p in out.glob(".parts-*/agent-*.pickle")}
-    assert 20 <= len(kept) < 400 and saved == trained
+    assert 20 <= kept.num_rows < 400 and saved == trained
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     episodes = pq.read_table(out / "episodes.parquet", columns=["training_seed", "episode"])
