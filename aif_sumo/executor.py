@@ -1,5 +1,10 @@
 """Where a stage's independent tasks run: in this process, a local pool of worker processes
-(one SUMO each, started with `spawn`), or a Ray cluster.
+(one SUMO each), or a Ray cluster.
+
+Local workers are forked on Linux: they start with what this process has imported already
+(numba, scipy, pyarrow, libsumo: about two seconds a worker when each imports them anew),
+which is safe because this process runs no SUMO of its own while they start; otherwise they
+are spawned.
 
 A task is a top-level function and its arguments; it must depend on nothing but them (each
 episode's generator derives from the run seed and the episode's own keys), so the rows are
@@ -59,7 +64,7 @@ def _pool_map(fn: Callable, tasks: Sequence[tuple], done: Callable, workers: int
     pool: the tasks it left unfinished run again in a new one, so a task must be safe to run
     twice (the stages' tasks skip the episodes already on disk)."""
     results, todo, deaths = [None] * len(tasks), set(range(len(tasks))), 0
-    context = multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context(start_method())
     while todo:
         pool = ProcessPoolExecutor(workers, mp_context=context, initializer=interrupts.worker_init)
         with pool:
@@ -87,6 +92,16 @@ def _pool_map(fn: Callable, tasks: Sequence[tuple], done: Callable, workers: int
                 print(f"aif-sumo: a worker process died; rerunning {len(todo)} unfinished tasks",
                       file=sys.stderr)  # fmt: skip
     return results
+
+
+def start_method() -> str:
+    """"fork" on Linux unless a libsumo simulation is open here (a forked worker would
+    inherit it, and libsumo holds one per process); "spawn" elsewhere."""
+    from aif_sumo.sim import adapter
+
+    if sys.platform == "linux" and not adapter.libsumo_running():
+        return "fork"
+    return "spawn"
 
 
 def default_workers() -> int:

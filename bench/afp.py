@@ -2,7 +2,7 @@
 
 (a) the bare loop: SUMO step, the road-frame getters and one control call per step;
 (b) the same loop with the AFP agent (256 particles) choosing the control.
-Both on single_left, in one process, side by side.
+Both on single_left, in one process, in turn (`paired`).
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import Simulation
+from bench.paired import Spread, paired
 
 
 def _loop(sim, scenario, driver, episodes: int, begin=None) -> tuple[int, float]:
@@ -48,31 +49,39 @@ def backends(episodes: int = 30) -> dict[str, float]:
     return rates
 
 
-def step_cost(run_dir: Path, episodes: int = 60) -> dict[str, float]:
-    """(a, b) on single_left with the run's frozen AFP agent."""
+def step_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
+    """(a, b) on single_left with the run's frozen AFP agent of training run 0 (its model as
+    training left it, learned configurations included): blocks of `episodes` episodes of the
+    bare loop and of the AFP loop in turn, in one process."""
     config = replay.run_config(run_dir)
     scenario = find_scenario(config.run.scenarios_dir, "single_left")
-    agent = methods.get("afp").frozen(config, len(scenario.objects), 0)  # training run 0
+    agent = methods.get("afp").frozen(config, len(scenario.objects), 0)
     hold = _hold(scenario)
+    per_step: dict[str, list[float]] = {"bare": [], "afp": []}
     with Simulation(scenario) as sim:
 
         def begin(rng):
             agent.begin("ego", ["obj0"], rng)
 
+        def rate(kind: str, driver, begin=None):
+            def run() -> float:
+                steps, seconds = _loop(sim, scenario, driver, episodes, begin=begin)
+                per_step[kind].append(seconds / steps)
+                return steps / seconds
+
+            return run
+
         # warm-up, untimed: compiled kernels load, the shared gains fill
         _loop(sim, scenario, agent.act, 2, begin=begin)
-        bare_steps, bare_s = _loop(sim, scenario, hold, episodes)
-        afp_steps, afp_s = _loop(sim, scenario, agent.act, episodes, begin=begin)
-    bare = bare_steps / bare_s
-    afp = afp_steps / afp_s
+        p = paired(rate("bare", hold), rate("afp", agent.act, begin), pairs)
+    agent_ms = [1000 * (b - a) for a, b in zip(per_step["bare"], per_step["afp"], strict=True)]
     return {
-        "bare_steps_per_s": bare,
-        "afp_steps_per_s": afp,
-        "afp_over_bare": afp / bare,
+        "bare_steps_per_s": p.a.as_dict(), "afp_steps_per_s": p.b.as_dict(),
+        "afp_over_bare": p.ratio.as_dict(), "pairs": pairs,
         # per step: what the agent adds, against what SUMO and the adapter cost
-        "agent_ms_per_step": 1000 * (1 / afp - 1 / bare),
-        "sumo_ms_per_step": 1000 / bare,
-    }
+        "agent_ms_per_step": Spread.of(agent_ms).as_dict(),
+        "sumo_ms_per_step": Spread.of([1000 * a for a in per_step["bare"]]).as_dict(),
+    }  # fmt: skip
 
 
 def frozen_outcomes(config, family: str, seeds: list[int], training_seed: int = 0,

@@ -1,6 +1,12 @@
-"""Eval at scale: episodes/s with 1 and with N workers, and peak memory against the number of
-episodes. Each run is a fresh `aif-sumo eval` process on a copy of the learned models, so its
-peak RSS is its own."""
+"""Stages at scale, as a user waits for them: whole `aif-sumo` processes, start-up included.
+
+- eval with 1 and with N workers, and training (`aif-sumo online`, one task per training run
+  and object count) with 1 and with N, run in turn (1, N, 1, N, …: `paired`);
+- eval's peak memory at 1,000 and at 10,000 episodes;
+- whether a stage leaves any process behind when it exits.
+
+Each run is a fresh process on a copy of the learned models it reads, in a new session, so
+its peak RSS and what it leaves behind are its own."""
 
 from __future__ import annotations
 
@@ -9,66 +15,114 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+from bench.paired import paired
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _eval(run_dir: Path, methods: list[str], episodes: int, workers: int) -> tuple[float, float]:
-    """(seconds, peak RSS of the stage's processes [MiB]) of one eval run."""
+def _stage(stage: str, config_toml: str, copy: dict[Path, str], workers: int) -> dict[str, float]:
+    """Run `aif-sumo <stage>` once on a temporary results folder holding `copy` (source ->
+    name under the run folder): its wall seconds, the CPU seconds of its processes, the peak
+    RSS [MiB] of the largest of them, and how many processes of its session outlived it."""
     with tempfile.TemporaryDirectory() as tmp:
         results = Path(tmp) / "results"
-        for stage in ("online", "baselines"):
-            if (run_dir / stage).is_dir():
-                shutil.copytree(run_dir / stage, results / run_dir.name / stage)
+        for source, name in copy.items():
+            shutil.copytree(source, results / "bench" / name)
         config = Path(tmp) / "bench.toml"
-        methods_toml = ", ".join(f'"{m}"' for m in methods)
-        config.write_text(
-            f'[run]\nname = "{run_dir.name}"\nresults_dir = "{results}"\n'
-            f'[eval]\nmethods = [{methods_toml}]\nscenarios = ["single_left"]\n'
-            f"episodes = {episodes}\n"
-        )
-        cli = [sys.executable, "-m", "aif_sumo.cli", "eval", "--config", str(config),
+        config.write_text(f'[run]\nname = "bench"\nresults_dir = "{results}"\n' + config_toml)
+        cli = [sys.executable, "-m", "aif_sumo.cli", stage, "--config", str(config),
                "--workers", str(workers)]  # fmt: skip
-        start = time.perf_counter()
-        # a fresh parent per run, so the largest RSS among its children is this run's alone
-        out = subprocess.run(
-            [sys.executable, "-c", _MEASURE, *cli], check=True, capture_output=True, cwd=ROOT,
-            text=True,
-        )  # fmt: skip
-        seconds = time.perf_counter() - start
-    return seconds, float(out.stdout.split()[-1]) / 1024
+        # a fresh parent per run, so that the usage of its children is this run's alone
+        out = subprocess.run([sys.executable, "-c", _MEASURE, *cli], check=True, cwd=ROOT,
+                             capture_output=True, text=True)  # fmt: skip
+    seconds, cpu_s, peak_kib, left = out.stdout.split()
+    return {"seconds": float(seconds), "cpu_s": float(cpu_s), "peak_mib": float(peak_kib) / 1024,
+            "left_behind": int(left)}  # fmt: skip
 
 
 _MEASURE = """
-import resource, subprocess, sys
-subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+import pathlib, resource, subprocess, sys, time
+start = time.perf_counter()
+run = subprocess.Popen(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                       start_new_session=True)
+_, err = run.communicate()
+seconds = time.perf_counter() - start
+if run.returncode:
+    sys.exit(err.decode()[-2000:])
+left = 0  # processes of the stage's session still alive
+for stat in pathlib.Path("/proc").glob("[0-9]*/stat"):
+    try:
+        fields = stat.read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        continue
+    left += int(fields[3]) == run.pid and fields[0] != "Z"
+usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(seconds, usage.ru_utime + usage.ru_stime, usage.ru_maxrss, left)
 """
 
 
-def workers(run_dir: Path, small: int = 100, large: int = 700) -> dict[str, float]:
-    """(d) eval episodes/s of the AFP agent with 1 and with N workers: the slope between a
-    run of `small` and one of `large` episodes, so that starting the processes (importing
-    numpy, scipy, pyarrow, libsumo, numba per worker) is counted once, apart."""
+def _models(run_dir: Path) -> dict[Path, str]:
+    return {run_dir / s: s for s in ("online", "baselines") if (run_dir / s).is_dir()}
+
+
+def eval_workers(run_dir: Path, episodes: int = 1_000, pairs: int = 4) -> dict:
+    """eval of the run's AFP agent (training run 0) on `episodes` single_left test paths,
+    whole processes with 1 and with N workers in turn: episodes/s, its ratio, CPU time."""
     n = os.cpu_count() or 1
-    out = {"workers": n}
-    for label, count in (("one_worker", 1), ("n_workers", n)):
-        t_small, _ = _eval(run_dir, ["afp"], small, count)
-        t_large, _ = _eval(run_dir, ["afp"], large, count)
-        rate = (large - small) / (t_large - t_small)
-        out[f"{label}_episodes_per_s"] = rate
-        out[f"{label}_startup_s"] = t_small - small / rate
-    out["speedup"] = out["n_workers_episodes_per_s"] / out["one_worker_episodes_per_s"]
-    return out
+    toml = ("training_seeds = 1\n[eval]\nmethods = [\"afp\"]\nscenarios = [\"single_left\"]\n"
+            f"episodes = {episodes}\n")  # fmt: skip
+    return _workers("eval", toml, _models(run_dir), episodes, n, pairs)
+
+
+def training_workers(episodes_per_task: int = 300, pairs: int = 3) -> dict:
+    """`aif-sumo online` from scratch (demos and offline copied in, made once, untimed) with 2
+    training runs: 4 tasks (2 runs x 2 object counts) of `episodes_per_task` episodes each,
+    whole processes with 1 and with N workers in turn."""
+    n = os.cpu_count() or 1
+    toml = (f"training_seeds = 2\n[demos]\nper_scenario = 10\n[online]\n"
+            f"start_positions = {episodes_per_task // 5}\nattempts = 10\n")  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        results = Path(tmp) / "results"
+        config = Path(tmp) / "bench.toml"
+        config.write_text(f'[run]\nname = "bench"\nresults_dir = "{results}"\n' + toml)
+        for stage in ("demos", "offline"):
+            subprocess.run([sys.executable, "-m", "aif_sumo.cli", stage, "--config", str(config)],
+                           cwd=ROOT, check=True, stdout=subprocess.DEVNULL)  # fmt: skip
+        copy = {results / "bench" / s: s for s in ("demos", "offline")}
+        # each run's start positions cycle over the 6 scenarios, half of them with 2 objects
+        return _workers("online", toml, copy, 4 * episodes_per_task, n, pairs)
+
+
+def _workers(stage: str, toml: str, copy: dict, episodes: int, n: int, pairs: int) -> dict:
+    runs: dict[int, list[dict]] = {1: [], n: []}
+
+    def rate(workers: int):
+        def run() -> float:
+            runs[workers].append(_stage(stage, toml, copy, workers))
+            return episodes / runs[workers][-1]["seconds"]
+
+        return run
+
+    p = paired(rate(1), rate(n), pairs)
+    cpu = [b["cpu_s"] / a["cpu_s"] for a, b in zip(runs[1], runs[n], strict=True)]
+    return {
+        "stage": stage, "workers": n, "episodes": episodes, **p.as_dict(),
+        "cpu_n_over_1": {"median": sorted(cpu)[len(cpu) // 2], "min": min(cpu), "max": max(cpu)},
+        "left_behind": max(r["left_behind"] for r in runs[1] + runs[n]),
+    }  # fmt: skip
 
 
 def memory(run_dir: Path, small: int = 1_000, large: int = 10_000) -> dict[str, float]:
-    """(f) peak memory of eval at `small` and `large` episodes (SUMO's driver: the fastest
+    """Peak memory of eval at `small` and `large` episodes (SUMO's driver: the fastest
     method, so the large run stays short)."""
     n = os.cpu_count() or 1
-    _, small_mib = _eval(run_dir, ["sumo"], small, n)
-    _, large_mib = _eval(run_dir, ["sumo"], large, n)
+
+    def peak(episodes: int) -> float:
+        toml = f'[eval]\nmethods = ["sumo"]\nscenarios = ["single_left"]\nepisodes = {episodes}\n'
+        return _stage("eval", toml, {}, n)["peak_mib"]
+
+    small_mib, large_mib = peak(small), peak(large)
     return {f"peak_mib_{small}": small_mib, f"peak_mib_{large}": large_mib,
             "ratio": large_mib / small_mib}  # fmt: skip

@@ -45,6 +45,17 @@ _SUMO_OPTIONS = [
 ]
 
 
+# What `_state` reads of each role vehicle (TraCI variable names): subscribed at reset, so
+# that SUMO hands all of it over once per step, one call instead of seven per vehicle
+_STATE_VARS = ("VAR_ROAD_ID", "VAR_LANE_INDEX", "VAR_LANEPOSITION", "VAR_LANEPOSITION_LAT",
+               "VAR_POSITION", "VAR_SPEED", "VAR_SPEED_LAT")  # fmt: skip
+
+
+def libsumo_running() -> bool:
+    """Whether this process has a libsumo simulation open."""
+    return _libsumo_owner is not None
+
+
 def sumo_binary(gui: bool = False) -> str:
     import sumo
 
@@ -124,7 +135,9 @@ class Simulation:
                 "this process: close it first, or use backend='traci' for a second one"
             )
         import libsumo
+        from libsumo import constants
 
+        self._vars = tuple(getattr(constants, name) for name in _STATE_VARS)
         try:
             libsumo.start(cmd)
         except libsumo.TraCIException as e:
@@ -135,7 +148,9 @@ class Simulation:
     def _start_traci(self, cmd):
         import sumolib
         import traci
+        from traci import constants
 
+        self._vars = tuple(getattr(constants, name) for name in _STATE_VARS)
         port = sumolib.miscutils.getFreeSocketPort()
         # Starting sumo ourselves and connecting with a short retry avoids traci.start's
         # fixed one-second wait.
@@ -217,6 +232,8 @@ class Simulation:
             # The learner is ours: no SUMO safety checks, so that collisions really happen.
             api.vehicle.setSpeedMode(learner, 0)
             api.vehicle.setLaneChangeMode(learner, 0)
+        for v in starts:  # last: subscribing reads the values as they are now
+            api.vehicle.subscribe(v.id, self._vars)
         self._off_road = False
 
     @property
@@ -237,41 +254,43 @@ class Simulation:
             self.api.simulationStep()
             self._arrived.update(self.api.simulation.getArrivedIDList())
         except Exception as e:  # libsumo.TraCIException | traci.TraCIException
+            # SUMO steps, then fails to read a subscribed vehicle it has lost: say which
+            self._check_present(set(self.api.vehicle.getIDList()))
             raise SimulationError(f"{self.scenario.name}: SUMO step failed ({e})") from None
 
     def states(self) -> dict[str, VehicleState]:
         """Road-frame state of every role vehicle still in the simulation; one that left it
         other than by reaching its route's end (removed, teleported away) is an error."""
-        states = {
-            vid: self._state(vid) for vid in self.api.vehicle.getIDList() if vid in self._roles
-        }
+        subscribed = self.api.vehicle.getAllSubscriptionResults()
+        states = {vid: self._state(vid, subscribed[vid])
+                  for vid in self.api.vehicle.getIDList() if vid in self._roles}  # fmt: skip
         if len(states) < len(self._roles):
-            vanished = set(self._roles) - set(states) - self._arrived
-            if vanished:
-                raise SimulationError(
-                    f"{self.scenario.name}: vehicle {', '.join(sorted(vanished))} left the "
-                    f"simulation at {self.time_s:g} s before the end of its route"
-                )
+            self._check_present(set(states))
         return states
 
-    def _state(self, vid: str) -> VehicleState:
-        vehicle = self.api.vehicle
-        length, width = self._dims[vid]
-        edge = vehicle.getRoadID(vid)
-        lane = vehicle.getLaneIndex(vid)
-        try:
-            s, d = self.frame.to_road(
-                edge, lane, vehicle.getLanePosition(vid), vehicle.getLateralLanePosition(vid)
+    def _check_present(self, present: set[str]) -> None:
+        vanished = set(self._roles) - present - self._arrived
+        if vanished:
+            raise SimulationError(
+                f"{self.scenario.name}: vehicle {', '.join(sorted(vanished))} left the "
+                f"simulation at {self.time_s:g} s before the end of its route"
             )
+
+    def _state(self, vid: str, values: dict | None = None) -> VehicleState:
+        """`values`: the vehicle's subscription results this step (read here if None)."""
+        values = values if values is not None else self.api.vehicle.getSubscriptionResults(vid)
+        edge, lane, pos, lat, (x, y), speed, speed_lat = (values[v] for v in self._vars)
+        length, width = self._dims[vid]
+        try:
+            s, d = self.frame.to_road(edge, lane, pos, lat)
         except KeyError:
             raise SimulationError(
                 f"{self.scenario.name}: vehicle {vid!r} is on {edge!r}, off the learner's route"
             ) from None
-        x, y = vehicle.getPosition(vid)
         return VehicleState(
-            id=vid, role=self._roles[vid], x=x, y=y, s=s - length / 2, d=d,
-            speed_s=vehicle.getSpeed(vid), speed_d=vehicle.getLateralSpeed(vid), lane=lane,
-            length=length, width=width, road_width_m=self.frame.road_width_m(edge),
+            id=vid, role=self._roles[vid], x=x, y=y, s=s - length / 2, d=d, speed_s=speed,
+            speed_d=speed_lat, lane=lane, length=length, width=width,
+            road_width_m=self.frame.road_width_m(edge),
         )  # fmt: skip
 
     def drive_learner(self, speed_s: float, speed_d: float, me: VehicleState | None = None) -> None:

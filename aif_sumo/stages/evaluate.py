@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from aif_sumo import interrupts, methods, metrics, store
 from aif_sumo.config import Config
+from aif_sumo.errors import WorkerError
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import OUTCOMES, Episode
 from aif_sumo.scenario import Scenario, find_scenario, read_net
@@ -94,6 +95,9 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
             chunks.append((config, str(parts), method, k, name, left[i : i + CHUNK], meta))
     with tqdm(total=len(wanted), initial=len(wanted) - len(todo), desc="eval", unit="ep") as bar:
         executor.map(_run_chunk, chunks, done=bar.update)
+    missing = len(set(wanted) - store.journaled(parts, KEY))
+    if missing:  # every episode ends in a row, an error one too: a task lost some
+        raise WorkerError(f"eval: {missing} of {len(wanted)} test episodes were not written")
     store.gather(parts, "*", out / "episodes.parquet", EPISODE_SCHEMA, meta, KEY, wanted)
     shutil.rmtree(parts)  # everything is in episodes.parquet now
     episodes = pq.read_table(out / "episodes.parquet", columns=SUMMARY_KEYS)

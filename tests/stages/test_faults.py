@@ -21,12 +21,41 @@ from ..conftest import ROOT, smoke_config_file
 
 
 def _workers(pid: int) -> list[int]:
-    """The pool's worker processes under `pid` (not multiprocessing's resource tracker)."""
+    """The pool's worker processes under `pid`: forked (the parent's command line) or
+    spawned (not multiprocessing's resource tracker)."""
     children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    parent = Path(f"/proc/{pid}/cmdline").read_bytes()
     return [
         int(c) for c in children
-        if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()
+        if (cmd := Path(f"/proc/{c}/cmdline").read_bytes()) == parent or b"spawn_main" in cmd
     ]  # fmt: skip
+
+
+def _session(sid: int) -> list[int]:
+    """The live processes of session `sid`."""
+    alive = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # gone while we looked
+            continue
+        if int(fields[3]) == sid and fields[0] != "Z":
+            alive.append(int(stat.parent.name))
+    return alive
+
+
+def test_a_stage_with_two_workers_leaves_no_process_behind(pipeline, tmp_path):
+    results = tmp_path / "results"
+    shutil.copytree(pipeline.run_dir, results / pipeline.run.name)
+    (results / pipeline.run.name / "eval" / "episodes.parquet").unlink()
+    config = smoke_config_file(tmp_path, results)
+    cmd = [sys.executable, "-m", "aif_sumo.cli", "eval", "--config", str(config), "--workers", "2"]
+    run = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True, start_new_session=True)  # fmt: skip
+    _, stderr = run.communicate(timeout=300)
+    assert run.returncode == 0, stderr
+    # the stage's own session: its workers, trackers and SUMOs would still be in it
+    assert _session(run.pid) == []
 
 
 def test_a_worker_killed_mid_eval_has_its_episodes_rerun(pipeline, tmp_path):

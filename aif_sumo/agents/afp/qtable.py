@@ -46,7 +46,8 @@ def greedy(row: np.ndarray, rng: np.random.Generator) -> int:
     a, ties = _argmax(row)
     if ties == 1:  # the common case
         return a
-    return int(rng.choice(np.flatnonzero(row == row[a])))
+    best = np.flatnonzero(row == row[a])
+    return int(best[rng.integers(len(best))])  # rng.choice(best)'s draw, at a third of its cost
 
 
 class QTable:
@@ -90,4 +91,13 @@ class QTable:
         if precision != 1.0:  # scaled by the largest first, so no precision underflows it
             r = (r / r.max()) ** precision
             r = r / r.sum()
-        return int(rng.choice(len(r), p=r))
+        return draw(r, rng)
+
+
+def draw(p: np.ndarray, rng: np.random.Generator) -> int:
+    """An index drawn from the distribution p: (A,): the draw of `rng.choice(len(p), p=p)`,
+    the same number from the same generator, without its checks of p (half its cost, on a
+    path every exploring step takes)."""
+    cdf = np.cumsum(p)
+    cdf /= cdf[-1]
+    return int(cdf.searchsorted(rng.random(), side="right"))

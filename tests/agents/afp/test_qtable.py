@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aif_sumo.agents.afp.qtable import QTable, eq8, move_towards
+from aif_sumo.agents.afp.qtable import QTable, draw, eq8, greedy, move_towards
 
 
 def test_eq8_on_a_hand_worked_example():
@@ -69,3 +69,18 @@ def test_the_highest_precision_allowed_is_the_greedy_choice():
     q = QTable(np.full((1, 14), 1 / 14) + np.eye(14)[3] * 1e-3)  # 0.07^1000 underflows
     rng = np.random.default_rng(0)
     assert {q.sample(0, rng, 1e3) for _ in range(50)} == {3}
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(0.0, 1.0), min_size=1, max_size=20), st.integers(0, 2**32 - 1))
+def test_the_fast_draws_are_numpys_own_draws_from_the_same_generator(weights, seed):
+    """The rows of every run depend on it: the same generator state gives the same action."""
+    p = np.array(weights) + 1e-3
+    p /= p.sum()
+    ties = np.round(p * 4) / 4  # rows with ties, for the greedy choice
+    a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+    for _ in range(5):
+        assert draw(p, a) == b.choice(len(p), p=p)
+        best = np.flatnonzero(ties == ties.max())
+        assert greedy(ties, a) == (best[0] if len(best) == 1 else b.choice(best))
+    assert a.random() == b.random()  # and the generators are left in the same state
