@@ -74,14 +74,14 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
     out = config.run_dir / "eval"
     e = config.eval
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in e.scenarios]
+    fingerprint = STAGE.fingerprint(config)
     runs = []  # (method, training seed or None)
     for name in e.methods:  # a missing or foreign model fails here, before any folder is made
         method = methods.get(name, f"{config.path}: [eval] methods")
         for k in method.training_seeds(config):
             for n in sorted({len(s.objects) for s in scenarios}):
-                method.frozen(config, n, k)
+                _frozen(config, name, k, n, fingerprint)  # loaded once: forked workers have it
             runs.append((name, k))
-    fingerprint = STAGE.fingerprint(config)
     meta = STAGE.meta(config, fingerprint)
     parts = STAGE.work_folder(config, fingerprint)  # finished episodes of these inputs
     seeds = episode_seeds("test", e.episodes)
@@ -136,9 +136,9 @@ def _run_chunk(config: Config, parts: str, method: str, k: int | None, scenario_
     return len(seeds)
 
 
-@functools.lru_cache(maxsize=8)
+@functools.cache
 def _frozen(config: Config, method: str, k: int | None, n_objects: int, inputs: str):
-    """The frozen agent, loaded once per worker for the same inputs (`inputs`: their hash)."""
+    """The frozen agent, loaded once per process for the same inputs (`inputs`: their hash)."""
     return methods.get(method).frozen(config, n_objects, k)
 
 

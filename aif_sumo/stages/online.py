@@ -12,7 +12,6 @@ situations into new configurations, and the learned models are saved as
 
 from __future__ import annotations
 
-import dataclasses
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -167,7 +166,7 @@ def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[list[dict], dic
     rows = []
     for k, (time_s, states) in enumerate(result.steps):
         # the last step ends the episode: the agent does not act on it
-        rec = dataclasses.asdict(agent.records[k]) if k < len(agent.records) else {}
+        rec = vars(agent.records[k]) if k < len(agent.records) else {}  # its fields, in order
         row = {**key, "step": k, "time_s": time_s, **rec}
         for vid, v in states.items():
             for f in STATE_FIELDS:

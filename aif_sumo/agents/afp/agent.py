@@ -229,6 +229,20 @@ class Experience:
     row: list[int] = field(default_factory=list)
     explored: list[bool] = field(default_factory=list)
 
+    # A training checkpoint pickles the agent every 100 episodes: the observations go as one
+    # array each, not as a hundred thousand small ones (seconds per checkpoint by the end)
+    def __getstate__(self) -> dict:
+        state = dict(vars(self))
+        for name in ("z_tilde", "object_velocity"):
+            if state[name]:
+                state[name] = np.stack(state[name])
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        for name in ("z_tilde", "object_velocity"):
+            state[name] = list(state[name])  # the same values, row by row
+        vars(self).update(state)
+
 
 class NovelSituations:
     """The D^+, as leaders: an observation within `radius` (scaled Euclidean distance over the
@@ -237,24 +251,48 @@ class NovelSituations:
 
     def __init__(self, dims: np.ndarray, scale: np.ndarray, radius: float, learned: np.ndarray):
         self.dims, self.scale, self.radius = dims, scale[dims], radius
-        self.leaders = learned[:, dims] / self.scale
+        self._leaders = learned[:, dims] / self.scale  # rows past len(self) are room to grow
+        self._n = len(learned)
 
     def __len__(self) -> int:
-        return len(self.leaders)
+        return self._n
+
+    @property
+    def leaders(self) -> np.ndarray:
+        return self._leaders[: self._n]
 
     def assign(self, z_tilde: np.ndarray, grow: bool = True) -> tuple[int | None, bool]:
         """(index, is_new) of the D^+ the observation falls in; without `grow`, the nearest
         one however far (None if there is none)."""
         x = z_tilde[self.dims] / self.scale
-        if len(self.leaders):
-            d = np.linalg.norm(self.leaders - x, axis=1)
-            j = int(d.argmin())
-            if d[j] <= self.radius or not grow:
+        if self._n:
+            j, d = _nearest(self._leaders, self._n, x)
+            if d <= self.radius or not grow:
                 return j, False
         if not grow:
             return None, False
-        self.leaders = np.vstack([self.leaders, x])
-        return len(self.leaders) - 1, True
+        if self._n == len(self._leaders):  # thousands of D^+ by the end: double, not copy
+            room = np.empty((max(self._n, 16), len(x)))
+            self._leaders = np.vstack([self._leaders, room])
+        self._leaders[self._n] = x
+        self._n += 1
+        return self._n - 1, True
+
+
+@njit(cache=True)
+def _nearest(leaders: np.ndarray, n: int, x: np.ndarray) -> tuple[int, float]:
+    """(index, Euclidean distance) of the nearest of the first n leaders to x (the first of
+    equals), with numpy's own sums: np.linalg.norm(leaders[:n] - x, axis=1).argmin()."""
+    best, best_d = 0, np.inf
+    for i in range(n):
+        total = 0.0
+        for k in range(len(x)):
+            diff = leaders[i, k] - x[k]
+            total += diff * diff
+        d = np.sqrt(total)
+        if d < best_d:
+            best, best_d = i, d
+    return best, best_d
 
 
 @njit(cache=True)

@@ -1,8 +1,10 @@
+import pickle
+
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams, Experience
 from aif_sumo.agents.compass import COMPASS
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
@@ -159,3 +161,21 @@ def test_imitating_the_expert_closes_the_offset_from_where_the_expert_was(smoke)
     _, further_left = agent.velocity(m, 10.0, expert_d + 1.0)
     assert on_line == pytest.approx(agent.model.expert_actions[m, 1])
     assert further_left == pytest.approx(on_line - params.position_gain_per_s * 1.0)
+
+
+def test_experience_pickles_as_arrays_and_comes_back_the_same():
+    rng = np.random.default_rng(0)
+    e = Experience()
+    for k in range(50):
+        e.episode.append(k // 10)
+        e.z_tilde.append(rng.standard_normal(6))
+        e.object_velocity.append(rng.standard_normal((1, 2)))
+        e.row.append(k)
+        e.explored.append(bool(k % 2))
+    back = pickle.loads(pickle.dumps(e))
+    assert back.episode == e.episode and back.row == e.row and back.explored == e.explored
+    for name in ("z_tilde", "object_velocity"):
+        assert len(getattr(back, name)) == 50
+        assert all(np.array_equal(a, b) for a, b in zip(getattr(back, name), getattr(e, name),
+                                                        strict=True))  # fmt: skip
+    assert pickle.loads(pickle.dumps(Experience())).z_tilde == []
