@@ -20,7 +20,9 @@ import pyarrow.parquet as pq
 
 from aif_sumo.errors import InputError
 
-GATHER_ROWS = 65_536  # rows per row group of a gathered file: what `gather` holds at a time
+# a row group of a gathered file, what `gather` holds at a time: at most this many rows, or
+# this many episodes (a batch of one eval row weighs kilobytes, whatever its size in rows)
+GATHER_ROWS, GATHER_EPISODES = 65_536, 500
 _PACKAGES = ("aif_sumo", "eclipse-sumo", "libsumo", "numpy", "pyarrow")
 
 
@@ -226,8 +228,9 @@ def gather(folder: Path | str, task: str, path: Path, schema: pa.Schema,
     without rows has no key and no place: SUMO may fail before its first step).
 
     Two passes over the journals: the first finds each episode's last batch, the second
-    copies them out a row group of about `GATHER_ROWS` rows at a time, so memory stays that
-    of one row group however many episodes there are."""
+    copies them out a row group of at most about `GATHER_ROWS` rows or `GATHER_EPISODES`
+    episodes at a time, so memory stays that of one row group however many episodes there
+    are."""
     segments = _segments(Path(folder), task)
     last = {}  # episode key → (segment, batch)
     for s, segment in enumerate(segments):
@@ -250,7 +253,7 @@ def gather(folder: Path | str, task: str, path: Path, schema: pa.Schema,
                 left[s] -= 1
                 if not left[s]:
                     readers.pop(s).close()
-                if rows >= GATHER_ROWS:
+                if rows >= GATHER_ROWS or len(group) >= GATHER_EPISODES:
                     writer.write_table(pa.Table.from_batches(group, schema).combine_chunks())
                     group, rows = [], 0
             if group:

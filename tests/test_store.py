@@ -64,6 +64,10 @@ def test_gather_writes_a_row_group_at_a_time(tmp_path, monkeypatch):
     assert pq.ParquetFile(path).metadata.num_row_groups == 4  # 3 episodes (9 rows) each, then 1
     assert pq.read_table(path).num_rows == 30
     assert store.read_meta(path)["stage"] == "test"
+    monkeypatch.setattr(store, "GATHER_ROWS", 1000)
+    monkeypatch.setattr(store, "GATHER_EPISODES", 4)  # and at most 4 episodes a group
+    store.gather(tmp_path, "*", path, SCHEMA, META, KEY)
+    assert pq.ParquetFile(path).metadata.num_row_groups == 3  # 4, 4, 2 episodes
 
 
 def test_a_task_with_nothing_to_write_leaves_no_segment(tmp_path):
