@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import sparse
-from scipy.special import logsumexp
 
 from aif_sumo.agents import compass
 from aif_sumo.agents.baselines.tabular import (
@@ -123,7 +122,7 @@ class MaxEntIRL(TabularAgent):
         gamma = self.params.gamma
         for _ in range(self.params.irl_horizon_steps):
             Q = r[:, None] + gamma * (P @ V).reshape(S, A)
-            V_new = logsumexp(Q, axis=1)
+            V_new = logsumexp_rows(Q)
             V_new[-n_terminal:] = r[-n_terminal:]
             if np.max(np.abs(V_new - V)) < 1e-6:
                 break
@@ -161,3 +160,15 @@ class MaxEntIRL(TabularAgent):
             self.theta += self.params.irl_learning_rate * (mu_expert - visits @ phi)
         Q, _ = self._soft_policy(P, phi @ self.theta, n_out)
         self.Q = {s: Q[i].copy() for i, s in enumerate(states[:-n_out])}
+
+
+def logsumexp_rows(a: np.ndarray) -> np.ndarray:
+    """scipy.special.logsumexp(a, axis=1), bit for bit, for a real 2-D array: the same
+    operations in the same order (the row's maxima kept out of the sum, log1p of the rest),
+    without the array-API dispatch that made scipy's ~300 µs a call most of IRL's time."""
+    top = a.max(axis=1, keepdims=True)
+    is_top = a == top
+    m = is_top.sum(axis=1, keepdims=True, dtype=a.dtype)
+    s = np.exp(np.where(is_top, -np.inf, a) - top).sum(axis=1, keepdims=True)
+    s = np.where(s == 0, s, s / m)
+    return (np.log1p(s) + np.log(m) + top)[:, 0]
