@@ -30,7 +30,8 @@ test: $(STAMP)
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
 
-bench: $(STAMP)
+bench: $(STAMP)  # with the Ray extra, for the cluster run
+	$(BIN)/pip install --quiet -e '.[dev,ray]'
 	$(BIN)/python -m bench
 
 lint: $(STAMP)

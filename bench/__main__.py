@@ -6,6 +6,7 @@ the pairs, the ratio taken within each pair. The stage wall times are those of t
 `make run` (results/paper/timings.json).
 """
 
+import importlib.util
 import json
 import os
 import platform
@@ -67,6 +68,16 @@ def main() -> None:
         )
         w = results["eval_workers"] = scale.eval_workers(RUN)
         print(_workers(w))
+        if importlib.util.find_spec("ray") is None:
+            print("Ray is not installed (pip install 'aif_sumo[ray]'): no cluster run")
+        else:
+            c = results["cluster"] = scale.cluster(RUN)
+            print(
+                f"eval on a two-node Ray cluster (1 CPU a node), {c['pairs']} pairs: "
+                f"{_spread(c['cluster'], '.1f')} episodes/s against "
+                f"{_spread(c['local_2_workers'], '.1f')} with 2 local workers "
+                f"({_spread(c['cluster_over_local'])}x)"
+            )
         m = results["eval_memory"] = scale.memory(RUN)
         print(
             f"eval peak memory: {m['peak_mib_1000']:.0f} MiB at 1,000 episodes, "

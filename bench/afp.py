@@ -1,6 +1,7 @@
 """The AFP agent's cost per step against the SUMO step it drives, and its test success.
 
-(a) the bare loop: SUMO step, the road-frame getters and one control call per step;
+(a) the bare loop: SUMO, the adapter and the rollout replaying the controls the AFP agent
+    chose in the same episodes (so both loops run the same steps and resets);
 (b) the same loop with the AFP agent (256 particles) choosing the control.
 Both on single_left, in one process, in turn (`paired`).
 """
@@ -36,6 +37,34 @@ def _hold(scenario):
     return hold
 
 
+class _Tape:
+    """The controls a driver chose, episode by episode (`record`), played back (`play`):
+    the loop without the driver's decisions."""
+
+    def __init__(self):
+        self.episodes: list[list] = []
+
+    def record(self, driver, begin):
+        def recording(states):
+            self.episodes[-1].append(driver(states))
+            return self.episodes[-1][-1]
+
+        def start(rng):
+            begin(rng)
+            self.episodes.append([])
+
+        return recording, start
+
+    def rewind(self) -> None:
+        self._episodes = iter(self.episodes)
+
+    def begin(self, rng) -> None:
+        self._controls = iter(next(self._episodes))
+
+    def play(self, states):
+        return next(self._controls)
+
+
 def backends(episodes: int = 30) -> dict[str, float]:
     """(c) the bare loop over traci against libsumo, one after the other in this process."""
     scenario = find_scenario("", "single_left")  # the bundled one
@@ -52,33 +81,36 @@ def backends(episodes: int = 30) -> dict[str, float]:
 def step_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
     """(a, b) on single_left with the run's frozen AFP agent of training run 0 (its model as
     training left it, learned configurations included): blocks of `episodes` episodes of the
-    bare loop and of the AFP loop in turn, in one process."""
+    replayed loop and of the AFP loop in turn, in one process."""
     config = replay.run_config(run_dir)
     scenario = find_scenario(config.run.scenarios_dir, "single_left")
     agent = methods.get("afp").frozen(config, len(scenario.objects), 0)
-    hold = _hold(scenario)
     per_step: dict[str, list[float]] = {"bare": [], "afp": []}
+    tape = _Tape()
     with Simulation(scenario) as sim:
 
         def begin(rng):
             agent.begin("ego", ["obj0"], rng)
 
-        def rate(kind: str, driver, begin=None):
+        def rate(kind: str, driver, begin, rewind=lambda: None):
             def run() -> float:
+                rewind()
                 steps, seconds = _loop(sim, scenario, driver, episodes, begin=begin)
                 per_step[kind].append(seconds / steps)
                 return steps / seconds
 
             return run
 
-        # warm-up, untimed: compiled kernels load, the shared gains fill
-        _loop(sim, scenario, agent.act, 2, begin=begin)
-        p = paired(rate("bare", hold), rate("afp", agent.act, begin), pairs)
+        # untimed: compiled kernels load, the shared gains fill, the controls are recorded
+        recording, start = tape.record(agent.act, begin)
+        _loop(sim, scenario, recording, episodes, begin=start)
+        p = paired(rate("bare", tape.play, tape.begin, tape.rewind),
+                   rate("afp", agent.act, begin), pairs)  # fmt: skip
     agent_ms = [1000 * (b - a) for a, b in zip(per_step["bare"], per_step["afp"], strict=True)]
     return {
         "bare_steps_per_s": p.a.as_dict(), "afp_steps_per_s": p.b.as_dict(),
         "afp_over_bare": p.ratio.as_dict(), "pairs": pairs,
-        # per step: what the agent adds, against what SUMO and the adapter cost
+        # per step: what the agent adds, against what SUMO, the adapter and the rollout cost
         "agent_ms_per_step": Spread.of(agent_ms).as_dict(),
         "sumo_ms_per_step": Spread.of([1000 * a for a in per_step["bare"]]).as_dict(),
     }  # fmt: skip

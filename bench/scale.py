@@ -22,10 +22,12 @@ from bench.paired import paired
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _stage(stage: str, config_toml: str, copy: dict[Path, str], workers: int) -> dict[str, float]:
-    """Run `aif-sumo <stage>` once on a temporary results folder holding `copy` (source ->
-    name under the run folder): its wall seconds, the CPU seconds of its processes, the peak
-    RSS [MiB] of the largest of them, and how many processes of its session outlived it."""
+def _stage(stage: str, config_toml: str, copy: dict[Path, str], workers: int,
+           *options: str) -> dict[str, float]:  # fmt: skip
+    """Run `aif-sumo <stage> [options]` once on a temporary results folder holding `copy`
+    (source -> name under the run folder): its wall seconds, the CPU seconds of its
+    processes, the peak RSS [MiB] of the largest of them, and how many processes of its
+    session outlived it."""
     with tempfile.TemporaryDirectory() as tmp:
         results = Path(tmp) / "results"
         for source, name in copy.items():
@@ -33,7 +35,7 @@ def _stage(stage: str, config_toml: str, copy: dict[Path, str], workers: int) ->
         config = Path(tmp) / "bench.toml"
         config.write_text(f'[run]\nname = "bench"\nresults_dir = "{results}"\n' + config_toml)
         cli = [sys.executable, "-m", "aif_sumo.cli", stage, "--config", str(config),
-               "--workers", str(workers)]  # fmt: skip
+               "--workers", str(workers), *options]  # fmt: skip
         # a fresh parent per run, so that the usage of its children is this run's alone
         out = subprocess.run([sys.executable, "-c", _MEASURE, *cli], check=True, cwd=ROOT,
                              capture_output=True, text=True)  # fmt: skip
@@ -43,7 +45,8 @@ def _stage(stage: str, config_toml: str, copy: dict[Path, str], workers: int) ->
 
 
 _MEASURE = """
-import pathlib, resource, subprocess, sys, time
+import resource, subprocess, sys, time
+from bench import procs
 start = time.perf_counter()
 run = subprocess.Popen(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                        start_new_session=True)
@@ -51,15 +54,8 @@ _, err = run.communicate()
 seconds = time.perf_counter() - start
 if run.returncode:
     sys.exit(err.decode()[-2000:])
-left = 0  # processes of the stage's session still alive
-for stat in pathlib.Path("/proc").glob("[0-9]*/stat"):
-    try:
-        fields = stat.read_text().rsplit(")", 1)[1].split()
-    except OSError:
-        continue
-    left += int(fields[3]) == run.pid and fields[0] != "Z"
 usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-print(seconds, usage.ru_utime + usage.ru_stime, usage.ru_maxrss, left)
+print(seconds, usage.ru_utime + usage.ru_stime, usage.ru_maxrss, len(procs.session(run.pid)))
 """
 
 
@@ -67,13 +63,33 @@ def _models(run_dir: Path) -> dict[Path, str]:
     return {run_dir / s: s for s in ("online", "baselines") if (run_dir / s).is_dir()}
 
 
+def _eval_toml(episodes: int) -> str:
+    return ("training_seeds = 1\n[eval]\nmethods = [\"afp\"]\nscenarios = [\"single_left\"]\n"
+            f"episodes = {episodes}\n")  # fmt: skip
+
+
 def eval_workers(run_dir: Path, episodes: int = 1_000, pairs: int = 4) -> dict:
     """eval of the run's AFP agent (training run 0) on `episodes` single_left test paths,
     whole processes with 1 and with N workers in turn: episodes/s, its ratio, CPU time."""
     n = os.cpu_count() or 1
-    toml = ("training_seeds = 1\n[eval]\nmethods = [\"afp\"]\nscenarios = [\"single_left\"]\n"
-            f"episodes = {episodes}\n")  # fmt: skip
-    return _workers("eval", toml, _models(run_dir), episodes, n, pairs)
+    return _workers("eval", _eval_toml(episodes), _models(run_dir), episodes, n, pairs)
+
+
+def cluster(run_dir: Path, episodes: int = 1_000, pairs: int = 2) -> dict:
+    """The same eval on a two-node Ray cluster on this machine (one CPU a node,
+    `bench.cluster`) and on a local pool of 2 workers, in turn: episodes/s of each."""
+    from bench.cluster import LocalCluster
+
+    toml, models = _eval_toml(episodes), _models(run_dir)
+    with LocalCluster() as c:
+
+        def rate(*options: str):
+            return lambda: episodes / _stage("eval", toml, models, 2, *options)["seconds"]
+
+        p = paired(rate(), rate("--executor", "ray", "--address", c.address), pairs)
+    return {"episodes": episodes, "nodes": 2, "cpus_per_node": 1, "pairs": pairs,
+            "local_2_workers": p.a.as_dict(), "cluster": p.b.as_dict(),
+            "cluster_over_local": p.ratio.as_dict()}  # fmt: skip
 
 
 def training_workers(episodes_per_task: int = 300, pairs: int = 3) -> dict:

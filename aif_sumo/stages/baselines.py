@@ -71,8 +71,9 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
     counts = sorted({len(s.objects) for s in scenarios})
     fingerprint = STAGE.fingerprint(config)
     parts = {m: STAGE.work_folder(config, fingerprint, m) for m in config.baselines.methods}
-    runs = [(m, k, n) for m in config.baselines.methods
-            for k in range(config.run.training_seeds) for n in counts]  # fmt: skip
+    # the longer two-object runs first (as online orders them)
+    runs = [(m, k, n) for n in reversed(counts) for m in config.baselines.methods
+            for k in range(config.run.training_seeds)]  # fmt: skip
     tasks = [(config, m, n, k, str(parts[m]), i) for i, (m, k, n) in enumerate(runs)]
     executor.map(_train, tasks)
     shares = {}

@@ -100,7 +100,9 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
     fingerprint = STAGE.fingerprint(config)
     parts, meta = STAGE.work_folder(config, fingerprint), STAGE.meta(config, fingerprint)
     counts = sorted({len(s.objects) for s in scenarios})
-    runs = [(k, n) for k in range(config.run.training_seeds) for n in counts]
+    # the longer two-object runs first, so that the last tasks, which may leave a worker
+    # idle, are short ones
+    runs = [(k, n) for n in reversed(counts) for k in range(config.run.training_seeds)]
     tasks = [(config, n, k, str(parts), i) for i, (k, n) in enumerate(runs)]
     learned = executor.map(_train, tasks)
     for kind, schema in (("steps", STEPS_SCHEMA), ("episodes", EPISODE_SCHEMA)):

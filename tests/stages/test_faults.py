@@ -16,6 +16,7 @@ import pytest
 from aif_sumo import expert, store, training
 from aif_sumo.cli import main
 from aif_sumo.stages import online
+from bench import procs
 
 from ..conftest import ROOT, smoke_config_file
 
@@ -31,19 +32,6 @@ def _workers(pid: int) -> list[int]:
     ]  # fmt: skip
 
 
-def _session(sid: int) -> list[int]:
-    """The live processes of session `sid`."""
-    alive = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:  # gone while we looked
-            continue
-        if int(fields[3]) == sid and fields[0] != "Z":
-            alive.append(int(stat.parent.name))
-    return alive
-
-
 def test_a_stage_with_two_workers_leaves_no_process_behind(pipeline, tmp_path):
     results = tmp_path / "results"
     shutil.copytree(pipeline.run_dir, results / pipeline.run.name)
@@ -55,7 +43,7 @@ def test_a_stage_with_two_workers_leaves_no_process_behind(pipeline, tmp_path):
     _, stderr = run.communicate(timeout=300)
     assert run.returncode == 0, stderr
     # the stage's own session: its workers, trackers and SUMOs would still be in it
-    assert _session(run.pid) == []
+    assert procs.session(run.pid) == []
 
 
 def test_a_worker_killed_mid_eval_has_its_episodes_rerun(pipeline, tmp_path):
