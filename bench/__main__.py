@@ -67,7 +67,7 @@ def main() -> None:
             f"{t['overtake_pct']:.2f}% overtakes {t['outcomes']}"
         )
         w = results["eval_workers"] = scale.eval_workers(RUN)
-        print(_workers(w))
+        print(f"{_workers(w)}; start-up of an eval process {_spread(w['start_up_s'])} s")
         if importlib.util.find_spec("ray") is None:
             print("Ray is not installed (pip install 'aif_sumo[ray]'): no cluster run")
         else:

@@ -2,6 +2,7 @@
 
 - eval with 1 and with N workers, and training (`aif-sumo online`, one task per training run
   and object count) with 1 and with N, run in turn (1, N, 1, N, …: `paired`);
+- eval on a two-node Ray cluster against N local workers;
 - eval's peak memory at 1,000 and at 10,000 episodes;
 - whether a stage leaves any process behind when it exits.
 
@@ -17,7 +18,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from bench.paired import paired
+from bench.paired import Spread, paired
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -63,24 +64,29 @@ def _models(run_dir: Path) -> dict[Path, str]:
     return {run_dir / s: s for s in ("online", "baselines") if (run_dir / s).is_dir()}
 
 
-def _eval_toml(episodes: int) -> str:
-    return ("training_seeds = 1\n[eval]\nmethods = [\"afp\"]\nscenarios = [\"single_left\"]\n"
-            f"episodes = {episodes}\n")  # fmt: skip
+def _eval_toml(per_family: int) -> str:
+    """eval of training run 0's AFP agent on `per_family` test paths of each of the six
+    families: what eval does for each run of each learner."""
+    return f'training_seeds = 1\n[eval]\nmethods = ["afp"]\nepisodes = {per_family}\n'
 
 
-def eval_workers(run_dir: Path, episodes: int = 1_000, pairs: int = 4) -> dict:
-    """eval of the run's AFP agent (training run 0) on `episodes` single_left test paths,
-    whole processes with 1 and with N workers in turn: episodes/s, its ratio, CPU time."""
+def eval_workers(run_dir: Path, per_family: int = 500, pairs: int = 4) -> dict:
+    """That eval, whole processes with 1 and with N workers in turn: episodes/s, its ratio,
+    CPU time; and the start-up every eval process pays (one test path per family, 1
+    worker: Python, the imports, loading the models, gathering)."""
     n = os.cpu_count() or 1
-    return _workers("eval", _eval_toml(episodes), _models(run_dir), episodes, n, pairs)
+    toml, models = _eval_toml(per_family), _models(run_dir)
+    out = _workers("eval", toml, models, 6 * per_family, n, pairs)
+    start_up = [_stage("eval", _eval_toml(1), models, 1)["seconds"] for _ in range(3)]
+    return {**out, "start_up_s": Spread.of(start_up).as_dict()}
 
 
-def cluster(run_dir: Path, episodes: int = 1_000, pairs: int = 2) -> dict:
+def cluster(run_dir: Path, per_family: int = 500, pairs: int = 2) -> dict:
     """The same eval on a two-node Ray cluster on this machine (one CPU a node,
     `bench.cluster`) and on a local pool of 2 workers, in turn: episodes/s of each."""
     from bench.cluster import LocalCluster
 
-    toml, models = _eval_toml(episodes), _models(run_dir)
+    toml, models, episodes = _eval_toml(per_family), _models(run_dir), 6 * per_family
     with LocalCluster() as c:
 
         def rate(*options: str):

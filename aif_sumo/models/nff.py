@@ -54,19 +54,24 @@ class NullForceFilter:
     def step(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Filter the next observation (shaped as z0); returns (filtered position,
         innovation)."""
+        self.x, y = correct(self.x, z, self.gain())
+        return self.x[..., : z.shape[-1]], y
+
+    def gain(self) -> np.ndarray:
+        """The next step's Kalman gain (filterpy's, computed once per step since the start
+        and shared), for a caller that applies it itself (`correct`) and sets `x`."""
         if self.k == len(self.gains):
-            d = z.shape[-1]
+            d = self.x.shape[-1] // 2
             x, P = kalman.predict(np.zeros(2 * d), self.P, F=self.F, Q=self.Q)
             _, self.P, _, K, *_ = kalman.update(x, P, np.zeros(d), self.R, H=self.H,
                                                 return_all=True)  # fmt: skip
             self.gains.append(K)
-        self.x, y = _correct(self.x, z, self.gains[self.k])
         self.k += 1
-        return self.x[..., : z.shape[-1]], y
+        return self.gains[self.k - 1]
 
 
 @njit(cache=True)
-def _correct(x: np.ndarray, z: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def correct(x: np.ndarray, z: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The corrected states and the innovations; x: (..., 2d), z: (..., d). F X̃ holds the
     position and predicts no motion, so the innovation is z minus the last position."""
     d = z.shape[-1]

@@ -47,6 +47,7 @@ from aif_sumo.agents.afp.particle_filter import ParticleFilter, observation_indi
 from aif_sumo.agents.afp.qtable import QTable
 from aif_sumo.agents.compass import COMPASS
 from aif_sumo.config import Config
+from aif_sumo.models import nff
 from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
 from aif_sumo.models.nff import NullForceFilter
 from aif_sumo.models.situation import SituationModel
@@ -324,6 +325,25 @@ def _generalized(z: np.ndarray, position: np.ndarray, innovation: np.ndarray, dt
     return out
 
 
+@njit(cache=True)
+def _sense(seen, noise, std, road_width_m, nff_x, K, dt_s):
+    """(z, z̃, the NFFs' next state): `_relative`, the NFFs' correction with the step's gain
+    K and `_generalized`, in one compiled call (each call from Python costs microseconds)."""
+    z, rel = _relative(seen, noise, std, road_width_m)
+    x, innovation = nff.correct(nff_x, rel, K)
+    return z, _generalized(z, x[:, : rel.shape[1]], innovation, dt_s), x
+
+
+@njit(cache=True)
+def _assess(z, z_tilde, predicted, configuration, log_weight, pi_mean, pi_cov, R_obs, scale):
+    """(D̊_k, the KL of Eq. 7, Eq. 5's cosine) from a filter step, in one compiled call: the
+    active configuration is that of the particle of highest weight (the first of equals)."""
+    best = np.argmax(log_weight)
+    kl = free_energy.kl_from_observation(z, R_obs, pi_mean, pi_cov)
+    cos = abnormality.cosine_similarity(z_tilde, predicted[best : best + 1], scale)[0]
+    return configuration[best], kl, cos
+
+
 class AFPAgent:
     def __init__(self, model: AFPModel, params: AFPParams, frozen: bool = False):
         self.model = model
@@ -421,12 +441,13 @@ class AFPAgent:
         me = states[self.learner]
         seen = np.array([(v.s, v.d) for v in (me, *(states[o] for o in self.objects))])
         noise = self.rng.standard_normal(seen.shape)
-        z, rel = _relative(seen, noise, self._sensor_std, me.road_width_m)
         if self.nff is None:  # one NFF per object, side by side
+            z, rel = _relative(seen, noise, self._sensor_std, me.road_width_m)
             self.nff = NullForceFilter(rel, 2 * self.R_m2, self.params.nff_Q_m2, self._nff_gains)
             return z, _generalized(z, rel, np.zeros_like(rel), self.model.dt_s)
-        position, innovation = self.nff.step(rel)
-        return z, _generalized(z, position, innovation, self.model.dt_s)
+        z, z_tilde, self.nff.x = _sense(seen, noise, self._sensor_std, me.road_width_m,
+                                        self.nff.x, self.nff.gain(), self.model.dt_s)  # fmt: skip
+        return z, z_tilde
 
     def infer_states(self, z: np.ndarray, z_tilde: np.ndarray) -> Belief:
         """The particle filter over the expert's configurations, the free energy of the last
@@ -434,15 +455,14 @@ class AFPAgent:
         typical = self.configs.typicality(z_tilde)
         if len(self.records) == 1:  # the first estimate: the filter starts here
             self.pf.reset(z_tilde, self.configs, typical)
-            best_state, active = z_tilde, int(typical.argmax())
-            F = 0.0
+            active, F = int(typical.argmax()), 0.0
+            cos = abnormality.cosine_similarity(z_tilde, z_tilde[None], self.model.scale)[0]
         else:
             fs = self.pf.step(z, z_tilde, self.last_velocity, self.configs, typical)
-            best = int(fs.log_weight.argmax())
-            best_state, active = fs.predicted[best], int(fs.configuration[best])
-            kl = free_energy.kl_from_observation(z, self.R_obs, fs.pi_mean, fs.pi_cov)
+            active, kl, cos = _assess(z, z_tilde, fs.predicted, fs.configuration,
+                                      fs.log_weight, fs.pi_mean, fs.pi_cov, self.R_obs,
+                                      self.model.scale)  # fmt: skip
             F = free_energy.normalised(kl, self.params.fe_scale_nats)
-        cos = abnormality.cosine_similarity(z_tilde, best_state[None], self.model.scale)[0]
         alpha = abnormality.alpha(cos, typical[active])
         return Belief(active, alpha, 1.0 - alpha, F)
 

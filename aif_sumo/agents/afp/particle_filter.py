@@ -92,16 +92,20 @@ def _filter_step(m, x, u, TM_cumulative, object_velocity, own, dt_s, obs, z, z_t
     proposal = np.cumsum(typical + 1e-12)
     new_m = np.empty(N, np.int64)
     new_x = np.empty((N, D))
-    src = 0
+    src, corrected_src, corrected = 0, -1, np.empty(D)
     for n in range(N):
         position = (u_resample + n) / N
         while src < N - 1 and cumulative[src] < position:
             src += 1
         new_m[n] = m_pred[src]
-        for d in range(D):
-            new_x[n, d] = predicted[src, d]
-            for a in range(n_obs):
-                new_x[n, d] += K[d, a] * (z[a] - hx[src, a])
+        if src != corrected_src:  # sources come in order: each corrected once, however often drawn
+            corrected_src = src
+            for d in range(D):
+                acc = predicted[src, d]
+                for a in range(n_obs):
+                    acc += K[d, a] * (z[a] - hx[src, a])
+                corrected[d] = acc
+        new_x[n] = corrected
         # a few particles re-drawn from the configurations the observation is typical of
         if u_inject[n] < injection:
             new_m[n] = min(np.searchsorted(proposal, u_propose[n] * proposal[-1]), M - 1)
