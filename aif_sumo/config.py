@@ -122,7 +122,7 @@ class BaselinesConfig:
     # trained on [online] scenarios with its budget (start_positions x attempts) and actions;
     # methods: any registered method the baselines stage trains (aif_sumo.methods)
     methods: tuple[str, ...] = field(
-        default=("qlearning", "irl", "self_learning"), metadata=_range()
+        default=("qlearning", "irl", "self_learning", "bc"), metadata=_range()
     )
     alpha: float = field(default=0.1, metadata=_range(0.0, 1.0))  # Q-learning's learning rate
     gamma: float = field(default=0.95, metadata=_range(0.0, 1.0))
@@ -132,12 +132,18 @@ class BaselinesConfig:
     epsilon_min: float = field(default=0.05, metadata=_range(0.0, 1.0))
     # SUMO's driver demonstrates each training scenario this many times for IRL
     irl_demos: int = field(default=20, metadata=_range(1, 100_000))
-    # IRL's θ takes irl_gradient_steps MaxEnt steps of irl_learning_rate every irl_refit_every
-    # training episodes, over irl_horizon_steps (a 40 s episode at 0.2 s)
-    irl_refit_every: int = field(default=250, metadata=_range(1, 10_000_000))
-    irl_gradient_steps: int = field(default=40, metadata=_range(1, 100_000))
-    irl_learning_rate: float = field(default=0.05, metadata=_range(0.0, 100.0))
+    # every irl_refit_every training episodes IRL's θ is fitted again: Adam steps of
+    # irl_learning_rate, at most irl_gradient_steps, until the MaxEnt gradient's largest
+    # component is below irl_tolerance; the soft values and visitation discounted by
+    # irl_gamma over irl_horizon_steps (a 40 s episode at 0.2 s)
+    irl_refit_every: int = field(default=500, metadata=_range(1, 10_000_000))
+    irl_gradient_steps: int = field(default=50, metadata=_range(1, 100_000))
+    irl_learning_rate: float = field(default=0.1, metadata=_range(0.0, 100.0))
+    irl_tolerance: float = field(default=0.01, metadata=_range(0.0, 100.0))
+    irl_gamma: float = field(default=0.99, metadata=_range(0.0, 1.0))
     irl_horizon_steps: int = field(default=200, metadata=_range(1, 100_000))
+    # behaviour cloning's network: two ReLU layers of bc_hidden units
+    bc_hidden: int = field(default=64, metadata=_range(1, 10_000))
     # SL replays this many of its own overtakes after every episode
     sl_replays: int = field(default=4, metadata=_range(0, 10_000))
 
@@ -146,7 +152,8 @@ class BaselinesConfig:
 class EvalConfig:
     # any registered method (aif_sumo.methods)
     methods: tuple[str, ...] = field(
-        default=("afp", "qlearning", "irl", "self_learning", "rule", "sumo"), metadata=_range()
+        default=("afp", "qlearning", "irl", "self_learning", "bc", "rule", "sumo"),
+        metadata=_range(),
     )
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
     episodes: int = field(default=500, metadata=_range(1, 10_000_000))  # test seeds each

@@ -1,9 +1,9 @@
 """`OvertakeEnv`: a scenario as a Gymnasium environment, for any RL library.
 
 The same scenarios, the same 8 compass actions (A^+) and the same outcomes as the pipeline's
-learners. An observation is the learner's own view in the road frame: per object its
-position and velocity relative to the learner (Δs, Δd, Δspeed_s, Δspeed_d), then the
-learner's speed along and across the road and its distances to both road edges. The reward
+learners. An observation is the learner's own view in the road frame (`observation`): per
+object its position and velocity relative to the learner (Δs, Δd, Δspeed_s, Δspeed_d), then
+the learner's speed along and across the road and its distances to both road edges. The reward
 is the baselines' (`rollout.TERMINAL_REWARD`): +1 for an overtake, −1 for a collision or
 leaving the road, 0 for running out of time, minus [baselines] `step_cost` every step. An
 overtake, a collision or leaving the road terminates the episode; the scenario's time limit
@@ -27,6 +27,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from aif_sumo import observation
 from aif_sumo.agents import compass
 from aif_sumo.config import Config, load_config
 from aif_sumo.rollout import TERMINAL_REWARD, Rollout
@@ -95,17 +96,8 @@ class OvertakeEnv(gymnasium.Env):
         me = states.get(self.scenario.learner.id)
         if me is None:  # the learner is gone (its route ended, or SUMO lost it)
             return np.zeros(self.observation_space.shape)
-        out = []
-        for o in self.scenario.objects:
-            v = states.get(o.id)
-            out += (
-                [0.0] * 4
-                if v is None
-                else [v.s - me.s, v.d - me.d, v.speed_s - me.speed_s, v.speed_d - me.speed_d]
-            )
-        out += [me.speed_s, me.speed_d, me.d, me.road_width_m - me.d]
-        high = self.observation_space.high
-        return np.clip(np.array(out, dtype=np.float64), -high, high)
+        seen = observation.vector(me, [states.get(o.id) for o in self.scenario.objects])
+        return np.clip(seen, -self.observation_space.high, self.observation_space.high)
 
     def close(self):
         if self._sim is not None:

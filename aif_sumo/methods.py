@@ -19,6 +19,7 @@ from pathlib import Path
 
 from aif_sumo import expert
 from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.baselines.behaviour_cloning import BehaviourCloning
 from aif_sumo.agents.baselines.irl import MaxEntIRL
 from aif_sumo.agents.baselines.qlearning import QLearning
 from aif_sumo.agents.baselines.self_learning import SelfLearning
@@ -66,6 +67,8 @@ class Method:
     new: Callable[[Config, int], object] | None = None
     play: Callable[..., Episode] = play_agent
     paper: dict[str, float] = field(default_factory=dict)  # Table 1's overtake % per scenario
+    # trained by episodes in SUMO (False: fitted on the demonstrations, `new` takes them)
+    in_sumo: bool = True
 
     @property
     def trained(self) -> bool:
@@ -157,6 +160,14 @@ register(Method(
     paper={"single_left": 79.67, "single_right": 71.52, "single_both": 69.43,
            "multi_left": 73.51, "multi_right": 66.17, "multi_both": 64.09},
 ))
+register(Method(
+    "bc", "BC",
+    load=lambda config, path, n_objects: BehaviourCloning.load(path, stage="baselines"),
+    new=lambda config, n_objects, demos, seed: BehaviourCloning.from_demos(
+        demos, n_objects, config.baselines.bc_hidden, config.online.speed_step_mps,
+        config.online.lateral_mps, seed),
+    trained_by="baselines", model_file="bc_{difficulty}.json", in_sumo=False,
+))  # fmt: skip
 # what a SUMO user would pick instead of a learned agent
 register(Method("sumo", "SUMO's driver", lambda config, path, n_objects: None, play=play_expert))
 # the floor: a hand-written rule (its step dt_s is the bundled scenarios' 0.2 s), moving

@@ -28,7 +28,7 @@ from aif_sumo.seeds import episode_seeds
 from bench import afp
 
 TRAINS = {"demos": ("demos", "offline", "online"), "offline": ("demos", "offline", "online"),
-          "online": ("demos", "offline", "online"), "baselines": ("baselines",)}  # fmt: skip
+          "online": ("demos", "offline", "online"), "baselines": ("demos", "baselines")}  # fmt: skip
 
 
 def parse(config: Config, table: str, key: str, text: str):

@@ -183,11 +183,11 @@ ROWS = {
     ),
     "unknown method to evaluate": (
         "eval", None, "[eval]\nmethods = ['hold']\n", None,
-        r"\[eval\] methods = 'hold': expected one of afp, qlearning, irl, self_learning, sumo",
+        r"\[eval\] methods = 'hold': expected one of afp, qlearning, irl, self_learning, bc, sumo",
     ),
     "a baseline the baselines stage does not train": (
         "baselines", None, "[baselines]\nmethods = ['afp']\n", None,
-        r"\[baselines\] methods = 'afp': expected one of qlearning, irl, self_learning",
+        r"\[baselines\] methods = 'afp': expected one of qlearning, irl, self_learning, bc",
     ),
     "missing input": (
         "offline", None, "", None, r"demos.parquet: not found; run `aif-sumo demos` first",

@@ -24,3 +24,14 @@ def nearest(accel_s: float, speed_d: float, dead_band_mps2: float, dead_band_mps
     if (along, across) == (0, 0):
         along = 1  # holding speed and lane is closest to N among the 8
     return STEPS.index((along, across))
+
+
+# how a demonstration is read: speed changes under 0.3 m/s² and lateral speeds under 0.2 m/s
+# count as none
+DEAD_BANDS = (0.3, 0.2)
+
+
+def of_step(speed_s: float, d: float, next_speed_s: float, next_d: float, dt_s: float) -> int:
+    """The direction nearest to what a driver did over one step of `dt_s`, from its speed
+    along the road and its distance from the right edge before and after."""
+    return nearest((next_speed_s - speed_s) / dt_s, (next_d - d) / dt_s, *DEAD_BANDS)

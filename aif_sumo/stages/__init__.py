@@ -123,7 +123,7 @@ STAGES = {s.name: s for s in (
           reads=("run", "sensor", "demos", "offline", "online"), after=("offline",)),
     # the baselines' protocol (scenarios, budget, actions) is [online]'s
     Stage("baselines", "baselines", "the baselines learn in SUMO with the same budget",
-          reads=("run", "sensor", "online", "baselines"), after=()),
+          reads=("run", "sensor", "demos", "online", "baselines"), after=("demos",)),
     # [offline] and [online]: the frozen AFP agent's settings
     Stage("eval", "evaluate", "every method on every scenario's test seeds, learning frozen",
           reads=("run", "sensor", "offline", "online", "eval"), after=("online", "baselines")),

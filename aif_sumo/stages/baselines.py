@@ -1,12 +1,13 @@
 """baselines: Q-learning, MaxEnt IRL and self-learning trained in SUMO with the AFP agent's
-budget, actions and training scenarios.
+budget, actions and training scenarios, and behaviour cloning fitted on its demonstrations.
 
-Each method trains one agent per object count, over the same start positions × attempts as
-the online stage (`training.start_positions`), and writes `baselines/<method>/episodes.parquet`
-(one row per training episode, written as it ends and gathered at the end) and
-`baselines/<method>_<single|multi>.json`. A method trained here is one registered in
+Each method trains one agent per object count and training run. Those trained in SUMO go
+over the same start positions × attempts as the online stage (`training.start_positions`)
+and write `baselines/<method>/episodes.parquet` (one row per training episode, written as it
+ends and gathered at the end); every method writes
+`baselines/seed-<k>/<method>_<single|multi>.json`. A method trained here is one registered in
 `aif_sumo.methods` with `trained_by="baselines"`. IRL first watches SUMO's driver on every
-training scenario (`[baselines] irl_demos` each).
+training scenario (`[baselines] irl_demos` each); BC reads the demos stage's demonstrations.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import Episode
 from aif_sumo.scenario import Scenario, find_scenario
-from aif_sumo.seeds import episode_rng, episode_seeds
+from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
 from aif_sumo.sim import Simulation
 from aif_sumo.stages import STAGES
 
@@ -70,12 +71,16 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
     counts = sorted({len(s.objects) for s in scenarios})
     fingerprint = STAGE.fingerprint(config)
-    parts = {m: STAGE.work_folder(config, fingerprint, m) for m in config.baselines.methods}
-    # the longer two-object runs first (as online orders them)
-    runs = [(m, k, n) for n in reversed(counts) for m in config.baselines.methods
+    in_sumo = [m for m in config.baselines.methods if methods.get(m).in_sumo]
+    parts = {m: STAGE.work_folder(config, fingerprint, m) for m in in_sumo}
+    # the longer two-object runs in SUMO first (as online orders them), the quick fits on
+    # the demonstrations last
+    runs = [(m, k, n) for n in reversed(counts) for m in in_sumo
             for k in range(config.run.training_seeds)]  # fmt: skip
-    tasks = [(config, m, n, k, str(parts[m]), i) for i, (m, k, n) in enumerate(runs)]
-    executor.map(_train, tasks)
+    runs += [(m, k, n) for m in config.baselines.methods if m not in in_sumo
+             for n in counts for k in range(config.run.training_seeds)]  # fmt: skip
+    tasks = [(config, m, n, k, str(parts.get(m, "")), i) for i, (m, k, n) in enumerate(runs)]
+    executor.map(_task, tasks)
     shares = {}
     for method, folder in parts.items():
         path = out / method / "episodes.parquet"
@@ -85,6 +90,23 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
         outcomes = pq.read_table(path, columns=["outcome"]).column(0).to_pylist()
         shares[method] = outcomes.count("overtake") / len(outcomes)
     return BaselinesSummary(shares, str(out))
+
+
+def _task(config: Config, method: str, n_objects: int, k: int, parts: str,
+          bar_position: int = 0) -> None:  # fmt: skip
+    if methods.get(method).in_sumo:
+        _train(config, method, n_objects, k, parts, bar_position)
+    else:
+        _fit_on_demos(config, method, n_objects, k)
+
+
+def _fit_on_demos(config: Config, method: str, n_objects: int, k: int) -> None:
+    """Training run `k` of a method fitted on the demos stage's demonstrations (behaviour
+    cloning), with a seed of its own from the run's training seed; saves the agent."""
+    demos = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
+    rng = derive_rng(seeds.training_seed(config.run.seed, k), method, n_objects)
+    agent = methods.get(method).new(config, n_objects, demos, int(rng.integers(2**31)))
+    agent.save(methods.get(method).model_path(config, n_objects, k))
 
 
 def _train(config: Config, method: str, n_objects: int, k: int, parts: str,
@@ -152,12 +174,9 @@ def as_compass(episode: Episode, scenario: Scenario) -> EpisodeLog:
     for (t0, now), (t1, nxt) in itertools.pairwise(episode.steps):
         if learner not in nxt or learner not in now:
             break
-        dt = t1 - t0
         me, me_next = now[learner], nxt[learner]
-        accel = (me_next.speed_s - me.speed_s) / dt
-        lateral = (me_next.d - me.d) / dt
         log.states.append(discretise(me, [now[o] for o in objects]))
-        log.actions.append(compass.nearest(accel, lateral, 0.3, 0.2))
+        log.actions.append(compass.of_step(me.speed_s, me.d, me_next.speed_s, me_next.d, t1 - t0))
         log.explored.append(False)
     return log
 

@@ -29,7 +29,7 @@ DS_EDGES = (-15.0, -8.0, -3.0, 3.0, 8.0, 15.0, 25.0, 40.0)
 DD_EDGES = (-4.0, -2.4, -0.8, 0.8, 2.4, 4.0)
 SUBLANE_M = 0.8
 SPEED_EDGES = (6.0, 9.0, 12.0)
-SCHEMA_VERSION = 2  # 2: params hold IRL's and SL's settings too
+SCHEMA_VERSION = 3  # 2: params hold IRL's and SL's settings too; 3: IRL's gamma, tolerance
 
 
 def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]:
@@ -58,6 +58,8 @@ class TabularParams:
     irl_refit_every: int
     irl_gradient_steps: int
     irl_learning_rate: float
+    irl_tolerance: float
+    irl_gamma: float
     irl_horizon_steps: int
     sl_replays: int
 

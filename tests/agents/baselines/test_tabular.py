@@ -69,18 +69,10 @@ def test_a_saved_baseline_loads_frozen_with_the_same_table(tmp_path):
     assert all(np.allclose(loaded.Q[s], irl.Q[s]) for s in chain)
 
 
-# Our MaxEnt IRL does not learn to pass safely on this budget (nor on the paper's: 19.4% safe
-# overtakes over the scenarios in results/paper, 40.5% off the road): strict, so that the
-# day it does, this says so.
-IRL_DOES_NOT_LEARN = pytest.mark.xfail(strict=True, reason="IRL learns no safe pass here yet")
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    "method",
-    [pytest.param(m, marks=IRL_DOES_NOT_LEARN) if m == "irl" else m
-     for m in methods.trained_by("baselines")],
-)  # fmt: skip
+    "method", [m for m in methods.trained_by("baselines") if methods.get(m).in_sumo]
+)
 def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
     config = _config(tmp_path)
     config = dataclasses.replace(

@@ -1,0 +1,123 @@
+"""Baseline BC: behaviour cloning, the pure-imitation reference.
+
+A classifier from the learner's observation (`observation.vector`) to the compass action
+the expert took there, fitted on the demonstrations AFP learns from (`demos/demos.parquet`:
+SUMO's driver overtaking on the left) and never trained in SUMO: how far imitation alone
+gets before any online learning. The expert's action at a step is the compass direction
+nearest to what it did over that step (`compass.of_step`, as IRL reads its demonstrations).
+
+The classifier is scikit-learn's multi-layer perceptron (two ReLU layers of `bc_hidden`
+units) on standardised observations, fitted with the training run's own seed. The model
+file holds the scaler and the network's weights as JSON. Acting applies them with numpy:
+the same argmax as `MLPClassifier.predict`, which costs about a millisecond a call (its
+input checks and thread pools), more than ten SUMO steps; a test asserts they agree.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pandas as pd
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.neural_network import MLPClassifier
+from sklearn.preprocessing import StandardScaler
+
+from aif_sumo import observation, store
+from aif_sumo.agents import compass
+from aif_sumo.sim import VehicleState
+
+SCHEMA_VERSION = 1
+MAX_ITER = 500  # Adam epochs: enough for the loss to settle on the demonstrations
+
+
+class BehaviourCloning:
+    method = "bc"
+
+    def __init__(self, n_objects: int, speed_step_mps: float, lateral_mps: float,
+                 mean: np.ndarray, scale: np.ndarray, weights: list[np.ndarray],
+                 biases: list[np.ndarray], classes: np.ndarray):  # fmt: skip
+        self.n_objects = n_objects
+        self.speed_step_mps, self.lateral_mps = speed_step_mps, lateral_mps
+        self.mean, self.scale = np.asarray(mean, float), np.asarray(scale, float)
+        self.weights = [np.asarray(w, float) for w in weights]
+        self.biases = [np.asarray(b, float) for b in biases]
+        self.classes = np.asarray(classes, int)
+
+    @classmethod
+    def from_demos(cls, demos: pd.DataFrame, n_objects: int, hidden: int,
+                   speed_step_mps: float, lateral_mps: float, seed: int,
+                   ) -> BehaviourCloning:  # fmt: skip
+        """Fitted on the demonstrations in `demos` (the demos stage's rows) with `n_objects`
+        objects, its weights drawn and its batches shuffled with `seed`."""
+        X, y = fitting_set(demos, n_objects)
+        scaler = StandardScaler().fit(X)
+        mlp = MLPClassifier((hidden, hidden), max_iter=MAX_ITER, random_state=seed)
+        with warnings.catch_warnings():  # a fit stopped by MAX_ITER: its model says so
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            mlp.fit(scaler.transform(X), y)
+        return cls(n_objects, speed_step_mps, lateral_mps, scaler.mean_, scaler.scale_,
+                   mlp.coefs_, mlp.intercepts_, mlp.classes_)  # fmt: skip
+
+    def choose(self, X: np.ndarray) -> np.ndarray:
+        """The action index for each observation row of X: the network's argmax."""
+        h = (np.atleast_2d(X) - self.mean) / self.scale
+        for w, b in zip(self.weights[:-1], self.biases[:-1], strict=True):
+            h = np.maximum(h @ w + b, 0.0)
+        out = h @ self.weights[-1] + self.biases[-1]
+        if out.shape[1] == 1:  # two classes: one logistic output
+            return self.classes[(out[:, 0] > 0).astype(int)]
+        return self.classes[out.argmax(axis=1)]
+
+    # --- an episode ----------------------------------------------------------------------
+
+    def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
+        self.learner, self.objects = learner, sorted(objects)
+
+    def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
+        me = states[self.learner]
+        a = int(self.choose(observation.vector(me, [states.get(o) for o in self.objects]))[0])
+        return compass.velocity(a, me.speed_s, self.speed_step_mps, self.lateral_mps)
+
+    def finish(self, outcome: str) -> None:
+        pass
+
+    # --- files ---------------------------------------------------------------------------
+
+    def save(self, path) -> None:
+        store.write_model(path, self.method, SCHEMA_VERSION, {
+            "n_objects": self.n_objects, "speed_step_mps": self.speed_step_mps,
+            "lateral_mps": self.lateral_mps, "mean": self.mean, "scale": self.scale,
+            "weights": [w.tolist() for w in self.weights],
+            "biases": [b.tolist() for b in self.biases], "classes": self.classes,
+        })  # fmt: skip
+
+    @classmethod
+    def load(cls, path, stage: str) -> BehaviourCloning:
+        d = store.read_model(path, cls.method, SCHEMA_VERSION, stage=stage)
+        return cls(d["n_objects"], d["speed_step_mps"], d["lateral_mps"], d["mean"],
+                   d["scale"], d["weights"], d["biases"], d["classes"])  # fmt: skip
+
+
+def fitting_set(demos: pd.DataFrame, n_objects: int) -> tuple[np.ndarray, np.ndarray]:
+    """(observations, actions) of every demonstration in `demos` with `n_objects` objects."""
+    pairs = [examples(rows) for _, rows in demos.groupby(["scenario", "demo"], sort=True)]
+    pairs = [p for p in pairs if p[0].shape[1] == observation.size(n_objects) and len(p[1])]
+    if not pairs:
+        raise ValueError(f"no demonstration with {n_objects} objects to clone")
+    return np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs])
+
+
+def examples(rows: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """(observations, actions) of one demonstration (its rows of demos.parquet): at every
+    step but the last, the expert's view and the compass action of its next step."""
+    expert = rows[rows.role == "expert"].sort_values("step")
+    objects = rows[rows.role == "object"]
+    ids = sorted(objects.vehicle.unique())
+    at = {(r.step, r.vehicle): r for r in objects.itertuples()}
+    X, y = [], []
+    steps = list(expert.itertuples())
+    for me, nxt in zip(steps, steps[1:], strict=False):
+        X.append(observation.vector(me, [at.get((me.step, o)) for o in ids]))
+        y.append(compass.of_step(me.speed_s, me.d, nxt.speed_s, nxt.d, nxt.time_s - me.time_s))
+    return np.array(X).reshape(len(X), observation.size(len(ids))), np.array(y, dtype=int)
