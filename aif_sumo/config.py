@@ -140,10 +140,10 @@ class BaselinesConfig:
     irl_gradient_steps: int = field(default=50, metadata=_range(1, 100_000))
     irl_learning_rate: float = field(default=0.1, metadata=_range(0.0, 100.0))
     irl_tolerance: float = field(default=0.01, metadata=_range(0.0, 100.0))
-    irl_gamma: float = field(default=0.99, metadata=_range(0.0, 1.0))
+    irl_gamma: float = field(default=1.0, metadata=_range(0.0, 1.0))
     irl_horizon_steps: int = field(default=200, metadata=_range(1, 100_000))
     # behaviour cloning's network: two ReLU layers of bc_hidden units
-    bc_hidden: int = field(default=64, metadata=_range(1, 10_000))
+    bc_hidden: int = field(default=16, metadata=_range(1, 10_000))
     # SL replays this many of its own overtakes after every episode
     sl_replays: int = field(default=4, metadata=_range(0, 10_000))
 
