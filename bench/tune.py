@@ -27,8 +27,8 @@ from aif_sumo.executor import Executor
 from aif_sumo.seeds import episode_seeds
 from bench import afp
 
-TRAINS = {"demos": ("demos", "offline", "online"), "offline": ("demos", "offline", "online"),
-          "online": ("demos", "offline", "online"), "baselines": ("demos", "baselines")}  # fmt: skip
+AFP = ("demos", "offline", "online")
+TRAINS = {"demos": AFP, "offline": AFP, "online": AFP, "baselines": ("demos", "baselines")}
 
 
 def parse(config: Config, table: str, key: str, text: str):

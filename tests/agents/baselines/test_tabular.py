@@ -80,7 +80,8 @@ def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
         online=dataclasses.replace(
             config.online, scenarios=("single_left",), start_positions=60, attempts=5
         ),
-        baselines=dataclasses.replace(config.baselines, methods=(method,), irl_demos=5),
+        baselines=dataclasses.replace(config.baselines, methods=(method,), irl_demos=5,
+                                      irl_refit_every=50),  # a fit within 300 episodes
     )
     baselines.run(config)
     df = pq.read_table(config.run_dir / "baselines" / method / "episodes.parquet").to_pandas()
