@@ -91,3 +91,25 @@ def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
         first.append((run.outcome.iloc[:quarter] == "overtake").mean())  # ε near 1: random
         last.append((run.outcome.iloc[-quarter:] == "overtake").mean())
     assert np.mean(last) > np.mean(first)
+
+
+def test_irl_trained_twice_with_one_seed_gives_the_same_rows_and_model(tmp_path):
+    """Bit for bit on one machine: the fits (Adam, the compiled soft value iteration, sparse
+    products) have no source of difference but the data."""
+    out = []
+    for name in ("a", "b"):
+        config = _config(tmp_path / name)
+        config = dataclasses.replace(
+            config,
+            online=dataclasses.replace(config.online, scenarios=("single_left",),
+                                       start_positions=6, attempts=5),
+            baselines=dataclasses.replace(config.baselines, methods=("irl",), irl_demos=3,
+                                          irl_refit_every=10),
+        )  # fmt: skip
+        baselines.run(config)
+        rows = pq.read_table(config.run_dir / "baselines" / "irl" / "episodes.parquet")
+        model = methods.get("irl").model_path(config, 1, 0).read_bytes()
+        out.append((rows.replace_schema_metadata(None), model))
+    (rows_a, model_a), (rows_b, model_b) = out
+    assert rows_a.equals(rows_b) and model_a == model_b
+    assert len(rows_a) == 2 * 6 * 5  # two training runs, each fitted every 10 episodes
