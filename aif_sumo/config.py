@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import importlib.util
 import json
 import tomllib
 import types
@@ -18,6 +19,8 @@ from pathlib import Path
 
 from aif_sumo.errors import InputError
 
+# DQN and PPO are among the default methods when the optional extra aif_sumo[rl] is there
+DEEP_RL = ("dqn", "ppo") if importlib.util.find_spec("stable_baselines3") else ()
 FAMILIES = ("single_left", "single_right", "single_both", "multi_left", "multi_right", "multi_both")
 
 
@@ -122,7 +125,7 @@ class BaselinesConfig:
     # trained on [online] scenarios with its budget (start_positions x attempts) and actions;
     # methods: any registered method the baselines stage trains (aif_sumo.methods)
     methods: tuple[str, ...] = field(
-        default=("qlearning", "irl", "self_learning", "bc"), metadata=_range()
+        default=("qlearning", "irl", "self_learning", "bc", *DEEP_RL), metadata=_range()
     )
     alpha: float = field(default=0.1, metadata=_range(0.0, 1.0))  # Q-learning's learning rate
     gamma: float = field(default=0.95, metadata=_range(0.0, 1.0))
@@ -152,7 +155,7 @@ class BaselinesConfig:
 class EvalConfig:
     # any registered method (aif_sumo.methods)
     methods: tuple[str, ...] = field(
-        default=("afp", "qlearning", "irl", "self_learning", "bc", "rule", "sumo"),
+        default=("afp", "qlearning", "irl", "self_learning", "bc", *DEEP_RL, "rule", "sumo"),
         metadata=_range(),
     )
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())

@@ -65,10 +65,13 @@ class OvertakeEnv(gymnasium.Env):
         self._rollout: Rollout | None = None
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """A new episode from a start drawn with the environment's generator, or from
+        `options["start"]` (a list of `VehicleStart`: a protocol's own)."""
         super().reset(seed=seed)
         if self._sim is None:
             self._sim = Simulation(self.scenario, backend=self.backend)
-        self._rollout = Rollout(self._sim, self.scenario.sample_start(self.np_random))
+        start = (options or {}).get("start") or self.scenario.sample_start(self.np_random)
+        self._rollout = Rollout(self._sim, start)
         return self._observation(), {}
 
     def step(self, action):
@@ -98,6 +101,11 @@ class OvertakeEnv(gymnasium.Env):
             return np.zeros(self.observation_space.shape)
         seen = observation.vector(me, [states.get(o.id) for o in self.scenario.objects])
         return np.clip(seen, -self.observation_space.high, self.observation_space.high)
+
+    @property
+    def rollout(self) -> Rollout | None:
+        """The episode under way (or just ended): its steps and outcome."""
+        return self._rollout
 
     def close(self):
         if self._sim is not None:

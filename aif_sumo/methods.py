@@ -13,6 +13,7 @@ speed_d)` and `finish(outcome)` (`rollout.Driver` is its `act`). Frozen, it lear
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -31,6 +32,7 @@ from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.seeds import derive_rng, episode_rng
 from aif_sumo.sim import Simulation
 
+RL_INSTALLED = importlib.util.find_spec("stable_baselines3") is not None
 DIFFICULTY = {1: "single", 2: "multi"}  # Table 1's difficulty I and II, by object count
 
 
@@ -69,6 +71,10 @@ class Method:
     paper: dict[str, float] = field(default_factory=dict)  # Table 1's overtake % per scenario
     # trained by episodes in SUMO (False: fitted on the demonstrations, `new` takes them)
     in_sumo: bool = True
+    # its own training loop, (config, method, n_objects, training run, parts folder, the
+    # journal's schema, the agent's name, the model's path), for a learner that is not
+    # driven episode by episode (deep RL); None: the stage's
+    trainer: Callable | None = None
 
     @property
     def trained(self) -> bool:
@@ -168,6 +174,16 @@ register(Method(
         config.online.lateral_mps, seed),
     trained_by="baselines", model_file="bc_{difficulty}.json", in_sumo=False,
 ))  # fmt: skip
+if RL_INSTALLED:  # the optional extra aif_sumo[rl]
+    from aif_sumo.agents.baselines import deep_rl
+
+    for _name, _label in (("dqn", "DQN"), ("ppo", "PPO")):
+        register(Method(
+            _name, _label,
+            load=lambda config, path, n_objects, m=_name: deep_rl.DeepRLAgent(m, path, config),
+            trained_by="baselines", model_file=f"{_name}_{{difficulty}}.zip",
+            trainer=deep_rl.train,
+        ))  # fmt: skip
 # what a SUMO user would pick instead of a learned agent
 register(Method("sumo", "SUMO's driver", lambda config, path, n_objects: None, play=play_expert))
 # the floor: a hand-written rule (its step dt_s is the bundled scenarios' 0.2 s), moving

@@ -183,7 +183,7 @@ ROWS = {
     ),
     "unknown method to evaluate": (
         "eval", None, "[eval]\nmethods = ['hold']\n", None,
-        r"\[eval\] methods = 'hold': expected one of afp, qlearning, irl, self_learning, bc, sumo",
+        r"\[eval\] methods = 'hold': expected one of afp, qlearning, irl, self_learning, bc",
     ),
     "a baseline the baselines stage does not train": (
         "baselines", None, "[baselines]\nmethods = ['afp']\n", None,

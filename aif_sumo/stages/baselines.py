@@ -94,7 +94,11 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
 
 def _task(config: Config, method: str, n_objects: int, k: int, parts: str,
           bar_position: int = 0) -> None:  # fmt: skip
-    if methods.get(method).in_sumo:
+    m = methods.get(method)
+    if m.trainer is not None:
+        m.trainer(config, method, n_objects, k, Path(parts), EPISODE_SCHEMA,
+                  methods.difficulty(n_objects), m.model_path(config, n_objects, k))
+    elif m.in_sumo:
         _train(config, method, n_objects, k, parts, bar_position)
     else:
         _fit_on_demos(config, method, n_objects, k)

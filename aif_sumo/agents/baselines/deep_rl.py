@@ -1,0 +1,161 @@
+"""Baselines DQN and PPO from Stable-Baselines3 (the optional extra `aif_sumo[rl]`, CPU
+only), trained through the Gymnasium environment (`aif_sumo.gym.OvertakeEnv`) on the other
+learners' protocol: the same start positions × attempts over the same training scenarios,
+in the same order, with the same training seeds, observations and compass actions, and the
+baselines' reward. `ProtocolEnv` is that protocol as one environment; training stops when
+its episodes are spent. DQN's ε follows the tabular learners' schedule, by episode.
+
+A model is Stable-Baselines3's own file (`<method>_<single|multi>.zip`, its format); the
+frozen agent acts on the network's greedy (deterministic) choice. A training run stopped
+halfway starts again from its first episode (Stable-Baselines3 keeps no checkpoint of its
+replay buffer here), so it loses the run, not rows: the same seed gives the same rows.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+
+from aif_sumo import observation, seeds, store, training
+from aif_sumo.agents import compass
+from aif_sumo.agents.baselines import qlearning
+from aif_sumo.config import Config
+from aif_sumo.errors import InputError
+from aif_sumo.gym import OvertakeEnv
+from aif_sumo.scenario import find_scenario
+from aif_sumo.sim import VehicleState
+
+ALGORITHMS = ("dqn", "ppo")
+
+
+def _algorithm(method: str):
+    import stable_baselines3
+
+    return {"dqn": stable_baselines3.DQN, "ppo": stable_baselines3.PPO}[method]
+
+
+class ProtocolEnv(gymnasium.Env):
+    """Training run `k`'s episodes with `n_objects` objects, in protocol order: each reset
+    is the next one, each ended episode goes to `on_episode(episode, outcome, steps,
+    duration_s)`. Once they are spent, `spent` is True (a reset then replays the last
+    start, which the training's callback never lets run)."""
+
+    def __init__(self, config: Config, n_objects: int, k: int, on_episode):
+        scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
+        run_seed = seeds.training_seed(config.run.seed, k)
+        attempts = config.online.attempts
+        self.plan = [
+            (training.TrainingEpisode(position * attempts + a, position, a, scenario, seed, k),
+             start)
+            for position, scenario, seed, start in training.start_positions(config, scenarios,
+                                                                             run_seed)
+            if len(scenario.objects) == n_objects for a in range(attempts)
+        ]  # fmt: skip
+        self.config, self.on_episode = config, on_episode
+        self.done = 0  # episodes ended
+        self.env = OvertakeEnv(self.plan[0][0].scenario.name, config)
+        self.observation_space = self.env.observation_space
+        self.action_space = self.env.action_space
+        self._steps = 0
+
+    @property
+    def spent(self) -> bool:
+        return self.done >= len(self.plan)
+
+    @property
+    def current(self) -> training.TrainingEpisode:
+        return self.plan[min(self.done, len(self.plan) - 1)][0]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        episode, start = self.plan[min(self.done, len(self.plan) - 1)]
+        if episode.scenario.name != self.env.scenario.name:  # one libsumo SUMO a process
+            self.env.close()
+            self.env = OvertakeEnv(episode.scenario.name, self.config)
+        self._steps = 0
+        return self.env.reset(options={"start": start})
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._steps += 1
+        if terminated or truncated:
+            self.on_episode(self.current, info["outcome"], self._steps,
+                            self.env.rollout.episode().duration_s)  # fmt: skip
+            self.done += 1
+        return obs, reward, terminated, truncated, info
+
+    def close(self):
+        self.env.close()
+
+
+def train(config: Config, method: str, n_objects: int, k: int, parts, schema, name: str,
+          path) -> None:  # fmt: skip
+    """Training run `k` of DQN or PPO for `n_objects` objects (the agent `name`d), each
+    episode's row journaled in `parts` as it ends (`schema`: the baselines stage's); saves
+    the model at `path`."""
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    torch.set_num_threads(1)  # one worker, one core: the stage runs several side by side
+    b = config.baselines
+    with store.Journal(parts, f"{k:03d}-{name}", schema) as journal:
+        epsilon = [1.0]
+
+        def on_episode(ep: training.TrainingEpisode, outcome: str, steps: int, duration_s):
+            journal.append([{
+                "method": method, **ep.key(agent=name), "outcome": outcome, "steps": steps,
+                # Stable-Baselines3 keeps no record of which steps explored: null
+                "actions": steps, "exploration_share": None,
+                "epsilon": epsilon[0] if method == "dqn" else None,
+                "duration_s": duration_s,
+            }])  # fmt: skip
+
+        env = ProtocolEnv(config, n_objects, k, on_episode)
+
+        class Budget(BaseCallback):  # stop when the protocol's episodes are spent
+            def _on_step(self) -> bool:
+                return not env.spent
+
+        protocol = config.online.start_positions * config.online.attempts
+
+        def schedule(_progress):  # DQN's ε by the protocol's episode, as the tabular learners'
+            epsilon[0] = qlearning.epsilon(env.current.episode, protocol, b.explore_share,
+                                           b.epsilon_min)  # fmt: skip
+            return epsilon[0]
+
+        seed = int(seeds.derive_rng(seeds.training_seed(config.run.seed, k), method,
+                                    n_objects).integers(2**31))  # fmt: skip
+        model = _algorithm(method)("MlpPolicy", env, seed=seed, device="cpu", verbose=0)
+        if method == "dqn":
+            model.exploration_schedule = schedule
+        model.learn(total_timesteps=10**12, callback=Budget())  # Budget ends it
+        env.close()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(f".{path.stem}.partial.zip")  # written whole, then renamed
+    model.save(partial)
+    partial.replace(path)
+
+
+class DeepRLAgent:
+    """A trained DQN or PPO model, frozen: the greedy choice on the environment's view."""
+
+    def __init__(self, method: str, path, config: Config):
+        if not Path(path).is_file():
+            raise InputError(f"{path}: model file not found; run `aif-sumo baselines` first")
+        self.model = _algorithm(method).load(path, device="cpu")
+        self.speed_step_mps = config.online.speed_step_mps
+        self.lateral_mps = config.online.lateral_mps
+
+    def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
+        self.learner, self.objects = learner, objects
+
+    def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
+        me = states[self.learner]
+        seen = observation.vector(me, [states.get(o) for o in self.objects])
+        space = self.model.observation_space
+        a, _ = self.model.predict(np.clip(seen, space.low, space.high), deterministic=True)
+        return compass.velocity(int(a), me.speed_s, self.speed_step_mps, self.lateral_mps)
+
+    def finish(self, outcome: str) -> None:
+        pass
