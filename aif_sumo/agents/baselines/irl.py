@@ -291,14 +291,3 @@ class MaxEntIRL(TabularAgent):
         keys, bins = self._known
         return self.Q[keys[int(np.argmax((bins == np.array(state)).sum(axis=1)))]]
 
-
-def logsumexp_rows(a: np.ndarray) -> np.ndarray:
-    """scipy.special.logsumexp(a, axis=1), bit for bit, for a real 2-D array: the same
-    operations in the same order (the row's maxima kept out of the sum, log1p of the rest),
-    without the array-API dispatch that made scipy's ~300 µs a call most of IRL's time."""
-    top = a.max(axis=1, keepdims=True)
-    is_top = a == top
-    m = is_top.sum(axis=1, keepdims=True, dtype=a.dtype)
-    s = np.exp(np.where(is_top, -np.inf, a) - top).sum(axis=1, keepdims=True)
-    s = np.where(s == 0, s, s / m)
-    return (np.log1p(s) + np.log(m) + top)[:, 0]

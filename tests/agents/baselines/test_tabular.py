@@ -3,13 +3,9 @@ import dataclasses
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
-from hypothesis.extra import numpy as hnp
-from scipy.special import logsumexp
 
 from aif_sumo import methods
-from aif_sumo.agents.baselines.irl import MaxEntIRL, logsumexp_rows
+from aif_sumo.agents.baselines.irl import MaxEntIRL
 from aif_sumo.agents.baselines.tabular import EpisodeLog, TabularParams, discretise
 from aif_sumo.config import Config
 from aif_sumo.sim import VehicleState
@@ -51,13 +47,6 @@ def test_maxent_irl_recovers_the_experts_choice():
     assert all(int(np.argmax(irl.Q[s])) == 0 for s in chain)
     phi = irl.features(["overtake", "collision"])
     assert phi[0] @ irl.theta > phi[1] @ irl.theta  # the expert's outcome is worth more
-
-
-@given(hnp.arrays(np.float64, hnp.array_shapes(min_dims=2, max_dims=2, max_side=12),
-                  elements=st.sampled_from([-3.0, 0.0, 0.5, 2.0]) | st.floats(-700, 700)))
-def test_irls_logsumexp_is_scipys_bit_for_bit(a):
-    # ties (several maxima in a row) take scipy's other branch: drawn often on purpose
-    assert logsumexp_rows(a).tobytes() == logsumexp(a, axis=1).tobytes()
 
 
 def test_a_saved_baseline_loads_frozen_with_the_same_table(tmp_path):
