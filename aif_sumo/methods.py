@@ -13,7 +13,6 @@ speed_d)` and `finish(outcome)` (`rollout.Driver` is its `act`). Frozen, it lear
 
 from __future__ import annotations
 
-import importlib.util
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -26,13 +25,12 @@ from aif_sumo.agents.baselines.qlearning import QLearning
 from aif_sumo.agents.baselines.self_learning import SelfLearning
 from aif_sumo.agents.baselines.tabular import TabularAgent, TabularParams
 from aif_sumo.agents.rule import OvertakingRule
-from aif_sumo.config import Config
+from aif_sumo.config import DEEP_RL, Config
 from aif_sumo.errors import InputError
 from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.seeds import derive_rng, episode_rng
 from aif_sumo.sim import Simulation
 
-RL_INSTALLED = importlib.util.find_spec("stable_baselines3") is not None
 DIFFICULTY = {1: "single", 2: "multi"}  # Table 1's difficulty I and II, by object count
 
 
@@ -174,12 +172,12 @@ register(Method(
         config.online.lateral_mps, seed),
     trained_by="baselines", model_file="bc_{difficulty}.json", in_sumo=False,
 ))  # fmt: skip
-if RL_INSTALLED:  # the optional extra aif_sumo[rl]
+if DEEP_RL:  # the optional extra aif_sumo[rl] is installed
     from aif_sumo.agents.baselines import deep_rl
 
-    for _name, _label in (("dqn", "DQN"), ("ppo", "PPO")):
+    for _name in DEEP_RL:
         register(Method(
-            _name, _label,
+            _name, _name.upper(),
             load=lambda config, path, n_objects, m=_name: deep_rl.DeepRLAgent(m, path, config),
             trained_by="baselines", model_file=f"{_name}_{{difficulty}}.zip",
             trainer=deep_rl.train,

@@ -24,10 +24,9 @@ from aif_sumo.agents.baselines import qlearning
 from aif_sumo.config import Config
 from aif_sumo.errors import InputError
 from aif_sumo.gym import OvertakeEnv
+from aif_sumo.rollout import Episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.sim import VehicleState
-
-ALGORITHMS = ("dqn", "ppo")
 
 
 def _algorithm(method: str):
@@ -38,8 +37,8 @@ def _algorithm(method: str):
 
 class ProtocolEnv(gymnasium.Env):
     """Training run `k`'s episodes with `n_objects` objects, in protocol order: each reset
-    is the next one, each ended episode goes to `on_episode(episode, outcome, steps,
-    duration_s)`. Once they are spent, `spent` is True (a reset then replays the last
+    is the next one, each ended episode goes to `on_episode(training episode, outcome,
+    the rollout's Episode)`. Once they are spent, `spent` is True (a reset then replays the last
     start, which the training's callback never lets run)."""
 
     def __init__(self, config: Config, n_objects: int, k: int, on_episode):
@@ -58,7 +57,6 @@ class ProtocolEnv(gymnasium.Env):
         self.env = OvertakeEnv(self.plan[0][0].scenario.name, config)
         self.observation_space = self.env.observation_space
         self.action_space = self.env.action_space
-        self._steps = 0
 
     @property
     def spent(self) -> bool:
@@ -73,15 +71,12 @@ class ProtocolEnv(gymnasium.Env):
         if episode.scenario.name != self.env.scenario.name:  # one libsumo SUMO a process
             self.env.close()
             self.env = OvertakeEnv(episode.scenario.name, self.config)
-        self._steps = 0
         return self.env.reset(options={"start": start})
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        self._steps += 1
         if terminated or truncated:
-            self.on_episode(self.current, info["outcome"], self._steps,
-                            self.env.rollout.episode().duration_s)  # fmt: skip
+            self.on_episode(self.current, info["outcome"], self.env.rollout.episode())
             self.done += 1
         return obs, reward, terminated, truncated, info
 
@@ -102,13 +97,14 @@ def train(config: Config, method: str, n_objects: int, k: int, parts, schema, na
     with store.Journal(parts, f"{k:03d}-{name}", schema) as journal:
         epsilon = [1.0]
 
-        def on_episode(ep: training.TrainingEpisode, outcome: str, steps: int, duration_s):
+        def on_episode(ep: training.TrainingEpisode, outcome: str, result: Episode):
             journal.append([{
-                "method": method, **ep.key(agent=name), "outcome": outcome, "steps": steps,
+                # as the other learners count them: every observation, one action fewer
+                "method": method, **ep.key(agent=name), "outcome": outcome,
+                "steps": len(result.steps), "actions": len(result.steps) - 1,
                 # Stable-Baselines3 keeps no record of which steps explored: null
-                "actions": steps, "exploration_share": None,
-                "epsilon": epsilon[0] if method == "dqn" else None,
-                "duration_s": duration_s,
+                "exploration_share": None, "epsilon": epsilon[0] if method == "dqn" else None,
+                "duration_s": result.duration_s,
             }])  # fmt: skip
 
         env = ProtocolEnv(config, n_objects, k, on_episode)

@@ -176,7 +176,6 @@ class MaxEntIRL(TabularAgent):
         self.transitions: dict[tuple, dict] = {}  # (state, action) -> {next (state | outcome): n}
         self.theta: np.ndarray | None = None
         self.episodes = 0
-        self.fit_steps: list[int] = []  # Adam steps of each fit, for the log
         self._outcome = "timeout"  # how the episode being recorded ended, set by `finish`
         self._known: tuple[list, np.ndarray] | None = None  # Q's states, as rows of bins
 
@@ -269,7 +268,6 @@ class MaxEntIRL(TabularAgent):
         fit = maxent_irl(mdp, mu_expert, p.irl_gamma, p.irl_horizon_steps, p.irl_learning_rate,
                          p.irl_gradient_steps, p.irl_tolerance, self.theta)  # fmt: skip
         self.theta = fit.theta
-        self.fit_steps.append(fit.steps)
         Q = np.where(np.isfinite(fit.Q), fit.Q, UNTRIED)
         acted = ~mdp.leaf
         self.Q = {s: Q[i].copy() for i, s in enumerate(states) if acted[i]}
