@@ -21,6 +21,8 @@ from aif_sumo.errors import InputError
 
 # DQN and PPO are among the default methods when the optional extra aif_sumo[rl] is there
 DEEP_RL = ("dqn", "ppo") if importlib.util.find_spec("stable_baselines3") else ()
+# the methods the baselines stage can train, each of which may have its own settings
+BASELINES = ("qlearning", "irl", "self_learning", "bc", "dqn", "ppo")
 FAMILIES = ("single_left", "single_right", "single_both", "multi_left", "multi_right", "multi_both")
 
 
@@ -127,8 +129,10 @@ class BaselinesConfig:
     methods: tuple[str, ...] = field(
         default=("qlearning", "irl", "self_learning", "bc", *DEEP_RL), metadata=_range()
     )
-    alpha: float = field(default=0.1, metadata=_range(0.0, 1.0))  # Q-learning's learning rate
-    gamma: float = field(default=0.95, metadata=_range(0.0, 1.0))
+    alpha: float = field(default=0.1, metadata=_range(0.0, 1.0))  # the tabular learning rate
+    gamma: float = field(default=0.95, metadata=_range(0.0, 1.0))  # every learner's discount
+    # every reward learner's reward: +1 overtake, -1 near miss, collision or off road, 0 timeout,
+    # minus step_cost every step
     step_cost: float = field(default=0.01, metadata=_range(0.0, 1.0))
     # ε falls from 1 to epsilon_min over the first explore_share of training
     explore_share: float = field(default=0.5, metadata=_range(0.0, 1.0))
@@ -145,10 +149,21 @@ class BaselinesConfig:
     irl_tolerance: float = field(default=0.01, metadata=_range(0.0, 100.0))
     irl_gamma: float = field(default=1.0, metadata=_range(0.0, 1.0))
     irl_horizon_steps: int = field(default=200, metadata=_range(1, 100_000))
-    # behaviour cloning's network: two ReLU layers of bc_hidden units
+    # behaviour cloning's network: two ReLU layers of bc_hidden units, L2 penalty bc_l2
     bc_hidden: int = field(default=16, metadata=_range(1, 10_000))
+    bc_l2: float = field(default=1e-4, metadata=_range(0.0, 1e3))
     # SL replays this many of its own overtakes after every episode
     sl_replays: int = field(default=4, metadata=_range(0, 10_000))
+    # DQN's and PPO's networks (two ReLU layers of rl_hidden units each) and Adam's step
+    rl_hidden: int = field(default=64, metadata=_range(1, 10_000))
+    rl_learning_rate: float = field(default=3e-4, metadata=_range(0.0, 1.0))
+    # a method's own settings, from its table [baselines.<method>] (any key above but
+    # methods): ((method, ((key, value), ...)), ...); `of(method)` applies them
+    per_method: tuple = field(default=(), metadata=_range())
+
+    def of(self, method: str) -> BaselinesConfig:
+        """The settings `method` trains with: these, with its own table's in their place."""
+        return dataclasses.replace(self, **dict(dict(self.per_method).get(method, ())))
 
 
 @dataclass(frozen=True)
@@ -177,6 +192,11 @@ class Config:
     eval: EvalConfig = EvalConfig()
     path: str = ""
 
+    def for_method(self, method: str) -> Config:
+        """This config as the baselines stage trains `method` with: its [baselines.<method>]
+        settings in place of the shared ones."""
+        return dataclasses.replace(self, baselines=self.baselines.of(method))
+
     @property
     def run_dir(self) -> Path:
         return Path(self.run.results_dir) / self.run.name
@@ -188,11 +208,14 @@ class Config:
         for section in dataclasses.fields(self):
             if section.name == "path":
                 continue
-            lines.append(f"[{section.name}]")
-            for key, value in dataclasses.asdict(getattr(self, section.name)).items():
-                value = list(value) if isinstance(value, tuple) else value
-                lines.append(f"{key} = {json.dumps(value)}")  # JSON's scalars and lists are TOML's
-            lines.append("")
+            table = dataclasses.asdict(getattr(self, section.name))
+            own = [(f"{section.name}.{m}", pairs) for m, pairs in table.pop("per_method", ())]
+            for name, values in [(section.name, table.items()), *own]:
+                lines.append(f"[{name}]")
+                for key, value in values:
+                    value = list(value) if isinstance(value, tuple) else value
+                    lines.append(f"{key} = {json.dumps(value)}")  # JSON's scalars, lists: TOML's
+                lines.append("")
         return "\n".join(lines)
 
     def section_hash(self, *sections: str) -> str:
@@ -222,16 +245,29 @@ def load_config(path: str | Path) -> Config:
     return Config(**built, path=str(path))
 
 
-def _build(path: Path, section: str, cls: type, table: dict):
-    fields = {f.name: f for f in dataclasses.fields(cls)}
+def _build(path: Path, section: str, cls: type, table: dict, own: bool = False):
+    """The table's dataclass; a method's own table ([baselines.<method>]: `own`) may set
+    every key but `methods` and holds no tables itself."""
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.name != "per_method"}
+    if own:
+        del fields["methods"]
     hints = typing.get_type_hints(cls)
-    values = {}
+    values, per_method = {}, []
     for key, value in table.items():
+        if isinstance(value, dict) and not own and cls is BaselinesConfig:
+            if key not in BASELINES:
+                raise InputError(f"{path}: unknown table [{section}.{key}] (expected one of: "
+                                 f"{', '.join(f'{section}.{m}' for m in BASELINES)})")  # fmt: skip
+            mine = _build(path, f"{section}.{key}", cls, value, own=True)
+            per_method.append((key, tuple((k, getattr(mine, k)) for k in value)))
+            continue
         if key not in fields:
             raise InputError(
                 f"{path}: unknown key [{section}] {key} (expected one of: {', '.join(fields)})"
             )
         values[key] = _check(f"{path}: [{section}] {key}", value, hints[key], fields[key].metadata)
+    if per_method:
+        values["per_method"] = tuple(per_method)
     return cls(**values)
 
 

@@ -168,8 +168,8 @@ register(Method(
     "bc", "BC",
     load=lambda config, path, n_objects: BehaviourCloning.load(path, stage="baselines"),
     new=lambda config, n_objects, demos, seed: BehaviourCloning.from_demos(
-        demos, n_objects, config.baselines.bc_hidden, config.online.speed_step_mps,
-        config.online.lateral_mps, seed),
+        demos, n_objects, config.baselines.bc_hidden, config.baselines.bc_l2,
+        config.online.speed_step_mps, config.online.lateral_mps, seed),
     trained_by="baselines", model_file="bc_{difficulty}.json", in_sumo=False,
 ))  # fmt: skip
 if DEEP_RL:  # the optional extra aif_sumo[rl] is installed

@@ -3,6 +3,10 @@ frozen learners on validation seeds, and print the table the choice is made from
 
     python -m bench.tune online.position_gain_per_s 0.5 1 2 [--config pipelines/paper.toml]
         [--runs 2] [--episodes 100]
+    python -m bench.tune baselines.qlearning.alpha 0.1 0.3 0.5
+
+A baseline's own setting (`baselines.<method>.<key>`, its [baselines.<method>] table) is
+tuned on that method alone: only it is trained and played.
 
 Each candidate is the config with that one value changed, trained by the stages that read
 its table (`aif-sumo demos`, `offline`, `online` for AFP's settings, `aif-sumo baselines` for
@@ -31,9 +35,10 @@ AFP = ("demos", "offline", "online")
 TRAINS = {"demos": AFP, "offline": AFP, "online": AFP, "baselines": ("demos", "baselines")}
 
 
-def parse(config: Config, table: str, key: str, text: str):
+def parse(config: Config, table: str, key: str, text: str, method: str | None = None):
     """A candidate value typed like the setting: "0.5", or "0.3,0.6" for a pair."""
-    current = getattr(getattr(config, table), key)
+    section = config.baselines.of(method) if method else getattr(config, table)
+    current = getattr(section, key)
     if isinstance(current, tuple):
         return tuple(type(current[0])(v) for v in text.split(","))
     return type(current)(text)
@@ -43,13 +48,21 @@ def label(value) -> str:
     return ",".join(f"{v:g}" for v in value) if isinstance(value, tuple) else f"{value:g}"
 
 
-def candidate(config: Config, table: str, key: str, value, runs: int) -> Config:
-    """The config with `[table] key = value`, `runs` training runs, in its own run folder."""
-    current = getattr(config, table)
-    run = dataclasses.replace(config.run, name=f"{key}-{label(value)}", training_seeds=runs,
+def candidate(config: Config, table: str, key: str, value, runs: int,
+              method: str | None = None) -> Config:  # fmt: skip
+    """The config with `[table] key = value` (`method`: `[baselines.<method>] key = value`,
+    and that method alone), `runs` training runs, in its own run folder."""
+    name = f"{method}.{key}" if method else key
+    run = dataclasses.replace(config.run, name=f"{name}-{label(value)}", training_seeds=runs,
                               results_dir=str(Path(config.run.results_dir) / "tune"))  # fmt: skip
-    return dataclasses.replace(config, run=run,
-                               **{table: dataclasses.replace(current, **{key: value})})  # fmt: skip
+    current = getattr(config, table)
+    if method:
+        own = dict(current.per_method)
+        own[method] = (*((k, v) for k, v in own.get(method, ()) if k != key), (key, value))
+        changed = dataclasses.replace(current, methods=(method,), per_method=tuple(own.items()))
+    else:
+        changed = dataclasses.replace(current, **{key: value})
+    return dataclasses.replace(config, run=run, **{table: changed})
 
 
 def train(config: Config, table: str) -> None:
@@ -70,19 +83,22 @@ def validation_pct(config_path: str, method: str, scenario: str, k: int, episode
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("setting", help="TABLE.KEY, e.g. online.position_gain_per_s")
+    parser.add_argument("setting", help="TABLE.KEY, e.g. online.position_gain_per_s, or "
+                        "baselines.METHOD.KEY")  # fmt: skip
     parser.add_argument("values", nargs="+", help='candidates; a pair as "0.3,0.6"')
     parser.add_argument("--config", default="pipelines/paper.toml")
     parser.add_argument("--runs", type=int, default=2)
     parser.add_argument("--episodes", type=int, default=100)
     args = parser.parse_args()
-    table, key = args.setting.split(".")
+    table, *method, key = args.setting.split(".")
+    method = method[0] if method else None
     base = load_config(args.config)
-    learners = list(base.baselines.methods) if table == "baselines" else ["afp"]
+    learners = ([method] if method else list(base.baselines.methods)
+                if table == "baselines" else ["afp"])  # fmt: skip
     scenarios = base.eval.scenarios
     rows = {}
-    for value in (parse(base, table, key, text) for text in args.values):
-        config = candidate(base, table, key, value, args.runs)
+    for value in (parse(base, table, key, text, method) for text in args.values):
+        config = candidate(base, table, key, value, args.runs, method)
         train(config, table)
         path = str(config.run_dir / "config.toml")
         tasks = [(path, m, s, k, args.episodes)
@@ -90,7 +106,8 @@ def main() -> None:
         pct = iter(Executor(workers=2).map(validation_pct, tasks))
         rows[value] = {m: sum(next(pct) for _ in scenarios for _ in range(args.runs))
                        / (len(scenarios) * args.runs) for m in learners}  # fmt: skip
-    print(f"[{table}] {key}: safe overtake % on {args.episodes} validation seeds per scenario, "
+    where = f"{table}.{method}" if method else table
+    print(f"[{where}] {key}: safe overtake % on {args.episodes} validation seeds per scenario, "
           f"mean over {len(scenarios)} scenarios and {args.runs} training runs")  # fmt: skip
     print("| value | " + " | ".join(methods.get(m).label for m in learners) + " | mean |")
     print("|---" * (len(learners) + 2) + "|")
@@ -98,7 +115,7 @@ def main() -> None:
         cells = " | ".join(f"{figures[m]:.2f}" for m in learners)
         print(f"| {label(value)} | {cells} | {sum(figures.values()) / len(learners):.2f} |")
     best = max(rows, key=lambda v: sum(rows[v].values()))
-    print(f"best: [{table}] {key} = {label(best)}")
+    print(f"best: {args.setting} = {label(best)}")
 
 
 if __name__ == "__main__":

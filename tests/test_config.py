@@ -28,6 +28,9 @@ def test_bundled_configs_load(name):
         ("[sensor]\nR_m2 = [-0.1, 0.1]\n", r"R_m2 = -0.1: expected a value in \[0.0, 100.0\]"),
         ("[run]\nseed = true\n", r"\[run\] seed = True: expected int"),
         ("[run\n", r"not valid TOML"),
+        ("[baselines.qlerning]\nalpha = 0.5\n", r"unknown table \[baselines.qlerning\] \("),
+        ("[baselines.irl]\nmethods = ['irl']\n", r"unknown key \[baselines.irl\] methods \("),
+        ("[baselines.irl]\nalpha = 2\n", r"\[baselines.irl\] alpha = 2.0: expected a value in"),
     ],
 )
 def test_bad_config_is_one_line_naming_file_and_key(tmp_path, text, message):
@@ -80,4 +83,18 @@ def test_a_config_written_as_toml_reads_back_the_same(tmp_path):
     config = load_config(path)
     again = tmp_path / "again.toml"
     again.write_text(config.to_toml())
+    assert dataclasses.replace(load_config(again), path=config.path) == config
+
+
+def test_a_baselines_own_table_sets_its_settings_alone(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text("[baselines]\nalpha = 0.3\ngamma = 0.9\n"
+                    "[baselines.self_learning]\nalpha = 0.1\n[baselines.dqn]\ngamma = 0.99\n")
+    config = load_config(path)
+    sl, q = config.for_method("self_learning").baselines, config.for_method("qlearning").baselines
+    assert (sl.alpha, sl.gamma, q.alpha, q.gamma) == (0.1, 0.9, 0.3, 0.9)
+    assert config.for_method("dqn").baselines.gamma == 0.99
+    again = tmp_path / "again.toml"
+    again.write_text(config.to_toml())
+    assert "[baselines.self_learning]\nalpha = 0.1\n" in again.read_text()
     assert dataclasses.replace(load_config(again), path=config.path) == config

@@ -94,6 +94,7 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
 
 def _task(config: Config, method: str, n_objects: int, k: int, parts: str,
           bar_position: int = 0) -> None:  # fmt: skip
+    config = config.for_method(method)  # its own [baselines.<method>] settings
     m = methods.get(method)
     if m.trainer is not None:
         m.trainer(config, method, n_objects, k, Path(parts), EPISODE_SCHEMA,

@@ -7,10 +7,11 @@ gets before any online learning. The expert's action at a step is the compass di
 nearest to what it did over that step (`compass.of_step`, as IRL reads its demonstrations).
 
 The classifier is scikit-learn's multi-layer perceptron (two ReLU layers of `bc_hidden`
-units) on standardised observations, fitted with the training run's own seed. The model
-file holds the scaler and the network's weights as JSON. Acting applies them with numpy:
-the same argmax as `MLPClassifier.predict`, which costs about a millisecond a call (its
-input checks and thread pools), more than ten SUMO steps; a test asserts they agree.
+units, L2 penalty `bc_l2`) on standardised observations, fitted with the training run's own
+seed. The model file holds the scaler and the network's weights as JSON. Acting applies
+them with numpy: the same argmax as `MLPClassifier.predict`, which costs about a
+millisecond a call (its input checks and thread pools), more than ten SUMO steps; a test
+asserts they agree.
 """
 
 from __future__ import annotations
@@ -45,14 +46,15 @@ class BehaviourCloning:
         self.classes = np.asarray(classes, int)
 
     @classmethod
-    def from_demos(cls, demos: pd.DataFrame, n_objects: int, hidden: int,
+    def from_demos(cls, demos: pd.DataFrame, n_objects: int, hidden: int, l2: float,
                    speed_step_mps: float, lateral_mps: float, seed: int,
                    ) -> BehaviourCloning:  # fmt: skip
         """Fitted on the demonstrations in `demos` (the demos stage's rows) with `n_objects`
-        objects, its weights drawn and its batches shuffled with `seed`."""
+        objects (two layers of `hidden` units, L2 penalty `l2`), its weights drawn and its
+        batches shuffled with `seed`."""
         X, y = fitting_set(demos, n_objects)
         scaler = StandardScaler().fit(X)
-        mlp = MLPClassifier((hidden, hidden), max_iter=MAX_ITER, random_state=seed)
+        mlp = MLPClassifier((hidden, hidden), alpha=l2, max_iter=MAX_ITER, random_state=seed)
         with warnings.catch_warnings():  # a fit stopped by MAX_ITER: its model says so
             warnings.simplefilter("ignore", ConvergenceWarning)
             mlp.fit(scaler.transform(X), y)

@@ -3,7 +3,10 @@ only), trained through the Gymnasium environment (`aif_sumo.gym.OvertakeEnv`) on
 learners' protocol: the same start positions × attempts over the same training scenarios,
 in the same order, with the same training seeds, observations and compass actions, and the
 baselines' reward. `ProtocolEnv` is that protocol as one environment; training stops when
-its episodes are spent. DQN's ε follows the tabular learners' schedule, by episode.
+its episodes are spent. DQN's ε follows the tabular learners' schedule, by episode. The
+discount is [baselines] `gamma`, the networks two ReLU layers of `rl_hidden` units, Adam's
+step `rl_learning_rate` (each method may set its own: [baselines.dqn], [baselines.ppo]); the
+rest are Stable-Baselines3's defaults.
 
 A model is Stable-Baselines3's own file (`<method>_<single|multi>.zip`, its format); the
 frozen agent acts on the network's greedy (deterministic) choice. A training run stopped
@@ -122,7 +125,10 @@ def train(config: Config, method: str, n_objects: int, k: int, parts, schema, na
 
         seed = int(seeds.derive_rng(seeds.training_seed(config.run.seed, k), method,
                                     n_objects).integers(2**31))  # fmt: skip
-        model = _algorithm(method)("MlpPolicy", env, seed=seed, device="cpu", verbose=0)
+        model = _algorithm(method)(
+            "MlpPolicy", env, learning_rate=b.rl_learning_rate, gamma=b.gamma,
+            policy_kwargs={"net_arch": [b.rl_hidden] * 2}, seed=seed, device="cpu", verbose=0,
+        )  # fmt: skip
         if method == "dqn":
             model.exploration_schedule = schedule
         model.learn(total_timesteps=10**12, callback=Budget())  # Budget ends it

@@ -28,7 +28,7 @@ def demonstrations(tmp_path_factory):
 
 
 def _clone(demonstrations, n_objects=1, seed=0):
-    return BehaviourCloning.from_demos(demonstrations, n_objects, 16, 1.0, 1.0, seed)
+    return BehaviourCloning.from_demos(demonstrations, n_objects, 16, 1e-4, 1.0, 1.0, seed)
 
 
 def test_the_experts_steps_are_read_as_its_compass_actions(demonstrations):
@@ -45,7 +45,7 @@ def test_the_clone_chooses_as_scikit_learns_classifier_does(demonstrations):
     X, y = fitting_set(demonstrations, 2)
     scaler = StandardScaler().fit(X)
     mlp = MLPClassifier((16, 16), max_iter=MAX_ITER, random_state=3).fit(scaler.transform(X), y)
-    bc = BehaviourCloning.from_demos(demonstrations, 2, 16, 1.0, 1.0, 3)
+    bc = BehaviourCloning.from_demos(demonstrations, 2, 16, 1e-4, 1.0, 1.0, 3)
     assert np.array_equal(bc.choose(X), mlp.predict(scaler.transform(X)))
     assert (bc.choose(X) == y).mean() > 0.5  # it learned something of the expert
 

@@ -1,4 +1,5 @@
 import dataclasses
+import json
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -102,3 +103,20 @@ def test_irl_trained_twice_with_one_seed_gives_the_same_rows_and_model(tmp_path)
     (rows_a, model_a), (rows_b, model_b) = out
     assert rows_a.equals(rows_b) and model_a == model_b
     assert len(rows_a) == 2 * 6 * 5  # two training runs, each fitted every 10 episodes
+
+
+def test_a_baseline_trains_with_its_own_settings(tmp_path):
+    config = _config(tmp_path)
+    config = dataclasses.replace(
+        config,
+        online=dataclasses.replace(config.online, scenarios=("single_left",),
+                                   start_positions=2, attempts=1),
+        baselines=dataclasses.replace(
+            config.baselines, methods=("qlearning", "self_learning"), alpha=0.3,
+            per_method=(("self_learning", (("alpha", 0.7),)),),
+        ),
+    )  # fmt: skip
+    baselines.run(config)
+    saved = {m: json.loads(methods.get(m).model_path(config, 1, 0).read_text())["params"]["alpha"]
+             for m in ("qlearning", "self_learning")}  # fmt: skip
+    assert saved == {"qlearning": 0.3, "self_learning": 0.7}
