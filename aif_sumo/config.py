@@ -149,9 +149,12 @@ class BaselinesConfig:
     irl_tolerance: float = field(default=0.01, metadata=_range(0.0, 100.0))
     irl_gamma: float = field(default=1.0, metadata=_range(0.0, 1.0))
     irl_horizon_steps: int = field(default=200, metadata=_range(1, 100_000))
-    # behaviour cloning's network: two ReLU layers of bc_hidden units, L2 penalty bc_l2
+    # behaviour cloning's network: two ReLU layers of bc_hidden units, L2 penalty bc_l2,
+    # fitted by Adam steps of bc_learning_rate over at most bc_epochs passes
     bc_hidden: int = field(default=16, metadata=_range(1, 10_000))
     bc_l2: float = field(default=1e-4, metadata=_range(0.0, 1e3))
+    bc_learning_rate: float = field(default=1e-3, metadata=_range(0.0, 1.0))
+    bc_epochs: int = field(default=500, metadata=_range(1, 100_000))
     # SL replays this many of its own overtakes after every episode
     sl_replays: int = field(default=4, metadata=_range(0, 10_000))
     # DQN's and PPO's networks (two ReLU layers of rl_hidden units each) and Adam's step

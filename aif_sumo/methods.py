@@ -19,6 +19,7 @@ from pathlib import Path
 
 from aif_sumo import expert
 from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.baselines import behaviour_cloning
 from aif_sumo.agents.baselines.behaviour_cloning import BehaviourCloning
 from aif_sumo.agents.baselines.irl import MaxEntIRL
 from aif_sumo.agents.baselines.qlearning import QLearning
@@ -168,8 +169,8 @@ register(Method(
     "bc", "BC",
     load=lambda config, path, n_objects: BehaviourCloning.load(path, stage="baselines"),
     new=lambda config, n_objects, demos, seed: BehaviourCloning.from_demos(
-        demos, n_objects, config.baselines.bc_hidden, config.baselines.bc_l2,
-        config.online.speed_step_mps, config.online.lateral_mps, seed),
+        demos, n_objects, config.online.speed_step_mps, config.online.lateral_mps, seed,
+        **behaviour_cloning.mlp_settings(config.baselines)),
     trained_by="baselines", model_file="bc_{difficulty}.json", in_sumo=False,
 ))  # fmt: skip
 if DEEP_RL:  # the optional extra aif_sumo[rl] is installed

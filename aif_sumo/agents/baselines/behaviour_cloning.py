@@ -6,12 +6,13 @@ SUMO's driver overtaking on the left) and never trained in SUMO: how far imitati
 gets before any online learning. The expert's action at a step is the compass direction
 nearest to what it did over that step (`compass.of_step`, as IRL reads its demonstrations).
 
-The classifier is scikit-learn's multi-layer perceptron (two ReLU layers of `bc_hidden`
-units, L2 penalty `bc_l2`) on standardised observations, fitted with the training run's own
-seed. The model file holds the scaler and the network's weights as JSON. Acting applies
-them with numpy: the same argmax as `MLPClassifier.predict`, which costs about a
-millisecond a call (its input checks and thread pools), more than ten SUMO steps; a test
-asserts they agree.
+The classifier is scikit-learn's multi-layer perceptron on standardised observations, with
+the settings [baselines] `bc_*` give it (`mlp_settings`: two ReLU layers of `bc_hidden`
+units, L2 penalty `bc_l2`, Adam's step `bc_learning_rate`, at most `bc_epochs` passes),
+fitted with the training run's own seed. The model file holds the scaler and the network's
+weights as JSON. Acting applies them with numpy: the same argmax as `MLPClassifier.predict`,
+which costs about a millisecond a call (its input checks and thread pools), more than ten
+SUMO steps; a test asserts they agree.
 """
 
 from __future__ import annotations
@@ -26,10 +27,16 @@ from sklearn.preprocessing import StandardScaler
 
 from aif_sumo import observation, store
 from aif_sumo.agents import compass
+from aif_sumo.config import BaselinesConfig
 from aif_sumo.sim import VehicleState
 
 SCHEMA_VERSION = 1
-MAX_ITER = 500  # Adam epochs: enough for the loss to settle on the demonstrations
+
+
+def mlp_settings(b: BaselinesConfig) -> dict:
+    """[baselines] bc_* as MLPClassifier's arguments."""
+    return {"hidden_layer_sizes": (b.bc_hidden,) * 2, "alpha": b.bc_l2,
+            "learning_rate_init": b.bc_learning_rate, "max_iter": b.bc_epochs}  # fmt: skip
 
 
 class BehaviourCloning:
@@ -46,16 +53,15 @@ class BehaviourCloning:
         self.classes = np.asarray(classes, int)
 
     @classmethod
-    def from_demos(cls, demos: pd.DataFrame, n_objects: int, hidden: int, l2: float,
-                   speed_step_mps: float, lateral_mps: float, seed: int,
-                   ) -> BehaviourCloning:  # fmt: skip
+    def from_demos(cls, demos: pd.DataFrame, n_objects: int, speed_step_mps: float,
+                   lateral_mps: float, seed: int, **mlp) -> BehaviourCloning:  # fmt: skip
         """Fitted on the demonstrations in `demos` (the demos stage's rows) with `n_objects`
-        objects (two layers of `hidden` units, L2 penalty `l2`), its weights drawn and its
+        objects, `mlp` the classifier's settings (`mlp_settings`), its weights drawn and its
         batches shuffled with `seed`."""
         X, y = fitting_set(demos, n_objects)
         scaler = StandardScaler().fit(X)
-        mlp = MLPClassifier((hidden, hidden), alpha=l2, max_iter=MAX_ITER, random_state=seed)
-        with warnings.catch_warnings():  # a fit stopped by MAX_ITER: its model says so
+        mlp = MLPClassifier(**mlp, random_state=seed)
+        with warnings.catch_warnings():  # a fit stopped by max_iter: its model says so
             warnings.simplefilter("ignore", ConvergenceWarning)
             mlp.fit(scaler.transform(X), y)
         return cls(n_objects, speed_step_mps, lateral_mps, scaler.mean_, scaler.scale_,

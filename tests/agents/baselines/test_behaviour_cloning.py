@@ -7,12 +7,12 @@ from sklearn.preprocessing import StandardScaler
 from aif_sumo import methods, observation
 from aif_sumo.agents import compass
 from aif_sumo.agents.baselines.behaviour_cloning import (
-    MAX_ITER,
     BehaviourCloning,
     examples,
     fitting_set,
+    mlp_settings,
 )
-from aif_sumo.config import Config
+from aif_sumo.config import BaselinesConfig, Config
 from aif_sumo.scenario import find_scenario
 from aif_sumo.sim import Simulation
 from aif_sumo.stages import demos
@@ -28,7 +28,8 @@ def demonstrations(tmp_path_factory):
 
 
 def _clone(demonstrations, n_objects=1, seed=0):
-    return BehaviourCloning.from_demos(demonstrations, n_objects, 16, 1e-4, 1.0, 1.0, seed)
+    return BehaviourCloning.from_demos(demonstrations, n_objects, 1.0, 1.0, seed,
+                                       **mlp_settings(BaselinesConfig()))  # fmt: skip
 
 
 def test_the_experts_steps_are_read_as_its_compass_actions(demonstrations):
@@ -44,8 +45,9 @@ def test_the_experts_steps_are_read_as_its_compass_actions(demonstrations):
 def test_the_clone_chooses_as_scikit_learns_classifier_does(demonstrations):
     X, y = fitting_set(demonstrations, 2)
     scaler = StandardScaler().fit(X)
-    mlp = MLPClassifier((16, 16), max_iter=MAX_ITER, random_state=3).fit(scaler.transform(X), y)
-    bc = BehaviourCloning.from_demos(demonstrations, 2, 16, 1e-4, 1.0, 1.0, 3)
+    settings = {"hidden_layer_sizes": (8, 8), "alpha": 1e-3, "max_iter": 300}
+    mlp = MLPClassifier(**settings, random_state=3).fit(scaler.transform(X), y)
+    bc = BehaviourCloning.from_demos(demonstrations, 2, 1.0, 1.0, 3, **settings)
     assert np.array_equal(bc.choose(X), mlp.predict(scaler.transform(X)))
     assert (bc.choose(X) == y).mean() > 0.5  # it learned something of the expert
 
