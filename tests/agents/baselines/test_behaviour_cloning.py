@@ -42,6 +42,7 @@ def test_the_experts_steps_are_read_as_its_compass_actions(demonstrations):
     assert {compass.COMPASS.index(k) for k in ("W", "SW", "NW")} & set(y)
 
 
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 def test_the_clone_chooses_as_scikit_learns_classifier_does(demonstrations):
     X, y = fitting_set(demonstrations, 2)
     scaler = StandardScaler().fit(X)
