@@ -19,10 +19,11 @@ from pathlib import Path
 
 from aif_sumo.errors import InputError
 
-# DQN and PPO are among the default methods when the optional extra aif_sumo[rl] is there
-DEEP_RL = ("dqn", "ppo") if importlib.util.find_spec("stable_baselines3") else ()
-# the methods the baselines stage can train, each of which may have its own settings
-BASELINES = ("qlearning", "irl", "self_learning", "bc", "dqn", "ppo")
+# the methods the baselines stage can train, each of which may have its own settings; the
+# last two need the optional extra aif_sumo[rl], and are default methods when it is there
+LEARNERS, RL_LEARNERS = ("qlearning", "irl", "self_learning", "bc"), ("dqn", "ppo")
+BASELINES = (*LEARNERS, *RL_LEARNERS)
+DEEP_RL = RL_LEARNERS if importlib.util.find_spec("stable_baselines3") else ()
 FAMILIES = ("single_left", "single_right", "single_both", "multi_left", "multi_right", "multi_both")
 
 
@@ -126,9 +127,7 @@ class OnlineConfig:
 class BaselinesConfig:
     # trained on [online] scenarios with its budget (start_positions x attempts) and actions;
     # methods: any registered method the baselines stage trains (aif_sumo.methods)
-    methods: tuple[str, ...] = field(
-        default=("qlearning", "irl", "self_learning", "bc", *DEEP_RL), metadata=_range()
-    )
+    methods: tuple[str, ...] = field(default=(*LEARNERS, *DEEP_RL), metadata=_range())
     alpha: float = field(default=0.1, metadata=_range(0.0, 1.0))  # the tabular learning rate
     gamma: float = field(default=0.95, metadata=_range(0.0, 1.0))  # every learner's discount
     # every reward learner's reward: +1 overtake, -1 near miss, collision or off road, 0 timeout,
@@ -173,7 +172,7 @@ class BaselinesConfig:
 class EvalConfig:
     # any registered method (aif_sumo.methods)
     methods: tuple[str, ...] = field(
-        default=("afp", "qlearning", "irl", "self_learning", "bc", *DEEP_RL, "rule", "sumo"),
+        default=("afp", *LEARNERS, *DEEP_RL, "rule", "sumo"),
         metadata=_range(),
     )
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
