@@ -3,8 +3,8 @@
 
 Local workers are forked on Linux: they start with what this process has imported already
 (numba, scipy, pyarrow, libsumo: about two seconds a worker when each imports them anew),
-which is safe because this process runs no SUMO of its own while they start; otherwise they
-are spawned.
+which is safe because this process runs no SUMO of its own while they start, and each worker
+holds torch (if this process has it) to one thread; otherwise they are spawned.
 
 A task is a top-level function and its arguments; it must depend on nothing but them (each
 episode's generator derives from the run seed and the episode's own keys), so the rows are
@@ -66,7 +66,7 @@ def _pool_map(fn: Callable, tasks: Sequence[tuple], done: Callable, workers: int
     results, todo, deaths = [None] * len(tasks), set(range(len(tasks))), 0
     context = multiprocessing.get_context(start_method())
     while todo:
-        pool = ProcessPoolExecutor(workers, mp_context=context, initializer=interrupts.worker_init)
+        pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init)
         with pool:
             futures = {pool.submit(fn, *tasks[i]): i for i in sorted(todo)}
             try:
@@ -92,6 +92,16 @@ def _pool_map(fn: Callable, tasks: Sequence[tuple], done: Callable, workers: int
                 print(f"aif-sumo: a worker process died; rerunning {len(todo)} unfinished tasks",
                       file=sys.stderr)  # fmt: skip
     return results
+
+
+def _worker_init() -> None:
+    interrupts.worker_init()
+    # torch's thread pool does not survive a fork: a forked worker's first parallel operation
+    # waits forever for the parent's threads (pytorch/pytorch#17199), as eval's did once the
+    # parent had loaded the DQN and PPO models. One thread each is right anyway: one worker
+    # runs per core.
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(1)
 
 
 def start_method() -> str:

@@ -2,6 +2,10 @@
 journal and model, a frozen test episode, and the same rows from the same seed."""
 
 import dataclasses
+import os
+import signal
+import subprocess
+import sys
 
 import pyarrow.parquet as pq
 import pytest
@@ -45,3 +49,27 @@ def test_a_deep_rl_learner_trains_on_the_protocol_and_plays_frozen(tmp_path, met
     with Simulation(scenario) as sim:
         episode = methods.get(method).test_episode(config, sim, agent, 1)
     assert episode.outcome is not None and len(episode.steps) > 1
+
+
+def test_forked_workers_run_torch_once_this_process_has(tmp_path):
+    # eval loads the DQN and PPO models (torch's thread pool starts) before it forks its
+    # workers; a forked worker's first parallel operation used to wait forever
+    script = tmp_path / "fork_after_torch.py"
+    script.write_text(
+        "import torch\n"
+        "from aif_sumo.executor import Executor\n"
+        "def total(n):\n"
+        "    return float(torch.ones(n, n).sum())\n"
+        "if __name__ == '__main__':\n"
+        "    total(1000)  # large enough to run on the thread pool\n"
+        "    print(Executor(workers=2).map(total, [(1000,), (1000,)]))\n"
+    )
+    with subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True,
+                          start_new_session=True) as run:  # fmt: skip
+        try:
+            out, _ = run.communicate(timeout=120)
+        except subprocess.TimeoutExpired:
+            os.killpg(run.pid, signal.SIGKILL)  # the hung workers too
+            raise
+    assert run.returncode == 0
+    assert out.split() == ["[1000000.0,", "1000000.0]"]
