@@ -4,6 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CONFIG ?= pipelines/paper.toml
 STAMP  := $(VENV)/.installed
+RL     := $(VENV)/.installed-rl
 
 .PHONY: run test test-all bench lint networks demos offline online baselines eval report clean
 
@@ -14,8 +15,13 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[dev]'
 	touch $@
 
+# The protocol's DQN and PPO baselines need the rl extra (torch); the tests do not.
+$(RL): $(STAMP)
+	$(BIN)/pip install --quiet -e '.[dev,rl]'
+	touch $@
+
 # The whole protocol, stage by stage; the report prints Table 1 at the end.
-run: $(STAMP)
+run: $(RL)
 	$(BIN)/aif-sumo demos --config $(CONFIG)
 	$(BIN)/aif-sumo offline --config $(CONFIG)
 	$(BIN)/aif-sumo online --config $(CONFIG)
@@ -41,7 +47,7 @@ lint: $(STAMP)
 networks: $(STAMP)
 	cd aif_sumo/scenarios/networks && for c in *.netccfg; do ../../../$(BIN)/netconvert -c $$c; done
 
-demos offline online baselines eval report: $(STAMP)
+demos offline online baselines eval report: $(RL)
 	$(BIN)/aif-sumo $@ --config $(CONFIG)
 
 clean:
