@@ -1,5 +1,6 @@
 """DQN and PPO (the optional extra aif_sumo[rl]): a short training on the protocol, its
-journal and model, a frozen test episode, and the same rows from the same seed."""
+journal and model, a frozen test episode, the same rows from the same seed, and forked
+workers that run torch after the parent has."""
 
 import dataclasses
 import os
