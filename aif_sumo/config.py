@@ -121,6 +121,9 @@ class OnlineConfig:
     # step back
     novel_eta: float = field(default=0.5, metadata=_range(0.0, 1.0))
     novel_gamma: float = field(default=0.99, metadata=_range(0.0, 1.0))
+    # every incremental_every training episodes the D^+ met so far become configurations the
+    # particle filter runs over (0: only at the end of training)
+    incremental_every: int = field(default=250, metadata=_range(0, 10_000_000))
 
 
 @dataclass(frozen=True)

@@ -18,10 +18,12 @@ row whatever it is worth. So Eq. 8 updates the expert's configurations' rows, an
 learns from how its episode ended: at the end, every pair (D^+_k, a_k) of the episode moves
 P(a_k | D^+_k) a share `novel_eta` towards (1 − F_T) γ⁺^(T−1−k), F_T the prior preference's
 score of the outcome. Exploring in a D^+ draws a^+ from its row, so what was learned there
-guides the next visit. After training every D^+ becomes a configuration (`incremental`);
-the particle filter still runs over the expert's configurations only — they say what is
-normal — and a situation abnormal for them is acted on in the nearest learned one, its row
-drawn from with the test's action precision (`AFPParams.action_precision`).
+guides the next visit. Every `incremental_every` episodes, and at the end of training, every
+D^+ becomes a configuration (`incremental`) and joins the dictionary the particle filter runs
+over: a learned situation is then normal, exploited from its row (which goes on learning from
+outcomes), and only what neither the expert nor the agent has met is explored. A frozen
+agent acts on a situation abnormal for every configuration in the nearest learned one, its
+row drawn from with the test's action precision (`AFPParams.action_precision`).
 
 A frozen agent (test time) runs the same policy and makes no update at all: no Q-table
 change, no new or moved configuration, no transition counted.
@@ -38,6 +40,7 @@ from numba import njit
 from aif_sumo import store
 from aif_sumo.agents import compass
 from aif_sumo.agents.afp import abnormality, free_energy
+from aif_sumo.agents.afp.incremental import learned_model
 from aif_sumo.agents.afp.configurations import (
     ConfigurationSet,
     from_first_person,
@@ -79,6 +82,7 @@ class AFPParams:
     novel_radius: float  # this object count's
     novel_eta: float
     novel_gamma: float
+    incremental_every: int  # episodes between incremental learnings while training; 0: at the end
     # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
     # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice
     action_precision: float = 1.0
@@ -156,13 +160,13 @@ class AFPModel:
         return transition_matrix(self.counts)
 
     def configurations(self, params: AFPParams) -> ConfigurationSet:
-        """The expert's configurations: the dictionary the particle filter runs over."""
-        M = self.n_offline
+        """Every configuration, the expert's and the learned: the dictionary the particle
+        filter runs over."""
         return ConfigurationSet(
-            self.mean[:M],
-            self.cov[:M],
-            self.object_velocity[:M],
-            self.counts[:M, :M],
+            self.mean,
+            self.cov,
+            self.object_velocity,
+            self.counts,
             observation_indices(self.n_objects),
             params.floor(self.n_objects),
             params.sigma_units,
@@ -347,6 +351,7 @@ def _assess(z, z_tilde, predicted, configuration, log_weight, pi_mean, pi_cov, R
 class AFPAgent:
     def __init__(self, model: AFPModel, params: AFPParams, frozen: bool = False):
         self.model = model
+        self.offline = model  # what incremental learning starts from (when it is offline)
         self.params = params
         self.frozen = frozen
         self.configs = model.configurations(params)
@@ -486,7 +491,10 @@ class AFPAgent:
         no D^+ row (a frozen agent that learned none)."""
         M = self.model.n_offline
         if not explore:
-            return self.q.best(row, self.rng)
+            a = self.q.best(row, self.rng)
+            if row >= M and not self.frozen:  # a learned row goes on learning from outcomes
+                self.novel_pairs.append((len(self.records), row, a))
+            return a
         if row >= M:
             a = self.q.sample(row, self.rng, self.params.action_precision)
             if not self.frozen:
@@ -525,16 +533,28 @@ class AFPAgent:
     def finish(self, outcome: str) -> None:
         """End the episode: the prior preference scores it (F = 0 overtake, 1 otherwise);
         Eq. 8 updates the last pair with nothing after it if it was the expert's, and every
-        D^+ pair of the episode learns the outcome, discounted by how far back it was."""
+        D^+ or learned pair of the episode learns the outcome, discounted by how far back it
+        was. Every `incremental_every` episodes, incremental learning."""
         p = self.params
         self.episodes += 1
-        if outcome == "error":  # SUMO's failure, not the agent's: nothing to learn
+        if outcome == "error":  # SUMO's failure, not the agent's: nothing to learn from it
+            self.terminal_free_energy = None
+        else:
+            self.terminal_free_energy = 0.0 if outcome == "overtake" else 1.0
+        if self.frozen:
             return
-        F = 0.0 if outcome == "overtake" else 1.0
-        self.terminal_free_energy = F
-        if not self.frozen and self.last is not None:
+        F = self.terminal_free_energy
+        if F is not None and self.last is not None:
             if self.last[0] < self.model.n_offline:
                 self.q.update(*self.last, F, None, p.eta, p.gamma)
             T = len(self.records)
             for k, row, a in self.novel_pairs:
                 self.q.reinforce(row, a, (1 - F) * p.novel_gamma ** (T - 1 - k), p.novel_eta)
+        if p.incremental_every and self.episodes % p.incremental_every == 0:
+            self.learn_configurations()
+
+    def learn_configurations(self) -> None:
+        """Incremental learning: every D^+ met so far becomes a configuration the particle
+        filter runs over, with the TM re-estimated (`incremental`)."""
+        self.model = learned_model(self.offline, self.experience, self.q.P, len(self.novel))
+        self.configs = self.model.configurations(self.params)

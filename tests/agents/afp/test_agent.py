@@ -127,13 +127,13 @@ def test_novel_rows_learn_from_how_the_episode_ended(smoke):
     assert np.array_equal(won.q.P[:M], lost.q.P[:M])
 
 
-def test_each_novel_situation_becomes_a_configuration_the_frozen_agent_acts_in(smoke):
+def test_each_novel_situation_becomes_a_configuration_and_is_then_normal(smoke):
     from aif_sumo.agents.afp.incremental import incremental_learning
 
     config, situation = smoke
     params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
-    _feed(agent, _right_side_pass())
+    before = _feed(agent, _right_side_pass())
     agent.finish("overtake")
     model = incremental_learning(agent)
     M = model.n_offline
@@ -142,13 +142,32 @@ def test_each_novel_situation_becomes_a_configuration_the_frozen_agent_acts_in(s
     assert model.TM.shape == (len(model.mean),) * 2
     assert model.TM.sum(axis=1) == pytest.approx(np.ones(len(model.mean)))
     frozen = AFPAgent(model, params, frozen=True)
-    assert len(frozen.configs) == M  # the particle filter runs over the expert's ones
-    records = _feed(frozen, _right_side_pass())
-    explored = [r for r in records if r.mode == "explore"]
-    assert explored and all(r.configuration >= M for r in explored)
-    for r in explored:  # drawn from the learned row
+    assert len(frozen.configs) == len(model.mean)  # the learned ones join the filter's
+    after = _feed(frozen, _right_side_pass())
+    # the pass it learned is no longer abnormal: ε falls, and it acts from the learned rows
+    mean_epsilon = [np.mean([r.epsilon for r in rs[1:]]) for rs in (before, after)]
+    assert mean_epsilon[1] < mean_epsilon[0]
+    learned = [r for r in after if r.configuration >= M]
+    assert any(r.mode == "exploit" for r in learned)
+    for r in learned:
         assert model.q[r.configuration, M + COMPASS.index(r.action)] > 0
     assert len(frozen.novel) == len(agent.novel)  # no D^+ added at test time
+
+
+def test_incremental_learning_runs_during_training_every_few_episodes(smoke):
+    import dataclasses
+
+    config, situation = smoke
+    params = dataclasses.replace(AFPParams.from_config(config, 1), incremental_every=2)
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
+    M = len(agent.configs)
+    _feed(agent, _right_side_pass())
+    agent.finish("collision")
+    assert len(agent.configs) == M  # one episode: not yet
+    _feed(agent, _right_side_pass())
+    agent.finish("overtake")
+    assert len(agent.configs) == M + len(agent.novel) > M
+    assert agent.model.n_offline == M and len(agent.offline.mean) == M
 
 
 def test_imitating_the_expert_closes_the_offset_from_where_the_expert_was(smoke):
