@@ -96,6 +96,8 @@ class OnlineConfig:
     # imitating A^E_m also closes the learner's lateral offset from the expert's mean position
     # in D_m at this rate [1/s]: the expert's mean lateral speed alone is open loop
     position_gain_per_s: float = field(default=1.0, metadata=_range(0.0, 100.0))
+    # and closes on the nearest object at the expert's relative speed in D_m, at this rate [1/s]
+    closing_gain_per_s: float = field(default=0.0, metadata=_range(0.0, 100.0))
     # A^+, every learner's compass actions: forward / back change the speed by speed_step_mps,
     # left / right move across the road at lateral_mps
     speed_step_mps: float = field(default=1.0, metadata=_range(0.0, 100.0))

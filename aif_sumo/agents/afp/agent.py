@@ -76,6 +76,7 @@ class AFPParams:
     lateral_mps: float
     expert_prior: float
     position_gain_per_s: float
+    closing_gain_per_s: float
     nff_Q_m2: tuple[float, float]
     position_floor_m: tuple[float, float]
     sigma_units: float
@@ -359,8 +360,11 @@ class AFPAgent:
         self.R_m2 = np.asarray(model.R_m2, dtype=float)
         self._sensor_std = np.sqrt(self.R_m2)
         self._expert_actions = [tuple(map(float, a)) for a in model.expert_actions]
-        # where the expert was across the road in each of its configurations
-        self._expert_d = model.mean[: model.n_offline, OBJECT_DIMS * model.n_objects].tolist()
+        # where the expert was across the road in each of its configurations, and how fast
+        # each object came towards it there (relative speed along the road)
+        M, n = model.n_offline, model.n_objects
+        self._expert_d = model.mean[:M, OBJECT_DIMS * n].tolist()
+        self._expert_closing = model.mean[:M, [OBJECT_DIMS * i + 2 for i in range(n)]]
         n = model.n_objects
         # relative positions carry the noise of two sensors, the edges that of one
         self.R_obs = np.concatenate([np.tile(2 * self.R_m2, n), [self.R_m2[1]] * EDGE_DIMS])
@@ -390,14 +394,24 @@ class AFPAgent:
     def action_name(self, a: int) -> str:
         return f"E{a}" if a < self.model.n_offline else COMPASS[a - self.model.n_offline]
 
-    def velocity(self, a: int, speed_mps: float, d_m: float) -> tuple[float, float]:
+    def velocity(self, a: int, speed_mps: float, d_m: float,
+                 z_tilde: np.ndarray | None = None) -> tuple[float, float]:  # fmt: skip
         """The target road-frame velocity (along s, across d) [m/s] of action a at the current
-        speed and distance from the road's right edge."""
+        speed and distance from the road's right edge; imitating, also closing on the nearest
+        object (in z̃, along the road) at the expert's relative speed in that configuration."""
         p = self.params
         if a < self.model.n_offline:
             accel_s, speed_d = self._expert_actions[a]
             speed_d += p.position_gain_per_s * (self._expert_d[a] - d_m)
-            return max(speed_mps + accel_s * self.model.dt_s, 0.0), speed_d
+            speed = speed_mps + accel_s * self.model.dt_s
+            if z_tilde is not None and p.closing_gain_per_s:
+                n = self.model.n_objects
+                i = int(np.argmin(np.abs(z_tilde[0 : OBJECT_DIMS * n : OBJECT_DIMS])))
+                # relative speed = the object's − ours: closing faster than the expert did
+                # (more negative) slows us down
+                rel = z_tilde[OBJECT_DIMS * i + 2]
+                speed += p.closing_gain_per_s * self.model.dt_s * (rel - self._expert_closing[a, i])
+            return max(speed, 0.0), speed_d
         return compass.velocity(
             a - self.model.n_offline, speed_mps, p.speed_step_mps, p.lateral_mps
         )
@@ -431,7 +445,7 @@ class AFPAgent:
             self.learn(belief.free_energy, row)
             self._remember(z_tilde, me, row, explore)
         a = self.sample_action(row, explore)
-        velocity = self.velocity(a, me.speed_s, me.d)
+        velocity = self.velocity(a, me.speed_s, me.d, z_tilde)
         mode = "explore" if explore else "exploit"
         F = belief.free_energy
         self.records.append(StepRecord(row, self.action_name(a), mode, belief.alpha,
