@@ -301,6 +301,13 @@ def _nearest(leaders: np.ndarray, n: int, x: np.ndarray) -> tuple[int, float]:
     return best, best_d
 
 
+def _nearest_ahead(z_tilde: np.ndarray, n_objects: int) -> int | None:
+    """The object nearest ahead of the learner along the road in z̃, if any is ahead."""
+    ds = z_tilde[0 : OBJECT_DIMS * n_objects : OBJECT_DIMS]
+    ahead = np.flatnonzero(ds > 0)
+    return None if not len(ahead) else int(ahead[np.argmin(ds[ahead])])
+
+
 @njit(cache=True)
 def _relative(seen: np.ndarray, noise: np.ndarray, std: np.ndarray, road_width_m: float):
     """(z, rel): the (s, d) of the learner (row 0) and the objects seen through sensor noise
@@ -397,20 +404,20 @@ class AFPAgent:
     def velocity(self, a: int, speed_mps: float, d_m: float,
                  z_tilde: np.ndarray | None = None) -> tuple[float, float]:  # fmt: skip
         """The target road-frame velocity (along s, across d) [m/s] of action a at the current
-        speed and distance from the road's right edge; imitating, also closing on the nearest
-        object (in z̃, along the road) at the expert's relative speed in that configuration."""
+        speed and distance from the road's right edge; imitating, also closing on the object
+        nearest ahead (in z̃) at the expert's relative speed to it in that configuration."""
         p = self.params
         if a < self.model.n_offline:
             accel_s, speed_d = self._expert_actions[a]
             speed_d += p.position_gain_per_s * (self._expert_d[a] - d_m)
             speed = speed_mps + accel_s * self.model.dt_s
-            if z_tilde is not None and p.closing_gain_per_s:
-                n = self.model.n_objects
-                i = int(np.argmin(np.abs(z_tilde[0 : OBJECT_DIMS * n : OBJECT_DIMS])))
+            ahead = None if z_tilde is None else _nearest_ahead(z_tilde, self.model.n_objects)
+            if ahead is not None and p.closing_gain_per_s:
                 # relative speed = the object's − ours: closing faster than the expert did
                 # (more negative) slows us down
-                rel = z_tilde[OBJECT_DIMS * i + 2]
-                speed += p.closing_gain_per_s * self.model.dt_s * (rel - self._expert_closing[a, i])
+                rel = z_tilde[OBJECT_DIMS * ahead + 2]
+                speed += (p.closing_gain_per_s * self.model.dt_s
+                          * (rel - self._expert_closing[a, ahead]))  # fmt: skip
             return max(speed, 0.0), speed_d
         return compass.velocity(
             a - self.model.n_offline, speed_mps, p.speed_step_mps, p.lateral_mps
