@@ -98,6 +98,9 @@ class OnlineConfig:
     position_gain_per_s: float = field(default=1.0, metadata=_range(0.0, 100.0))
     # and closes on the nearest object at the expert's relative speed in D_m, at this rate [1/s]
     closing_gain_per_s: float = field(default=0.0, metadata=_range(0.0, 100.0))
+    # and aims at where the expert was across the road given the objects' distances along it
+    # (E[d | Δs] under D_m's Gaussian), blended with its mean d by this share
+    gap_conditioning: float = field(default=0.0, metadata=_range(0.0, 1.0))
     # A^+, every learner's compass actions: forward / back change the speed by speed_step_mps,
     # left / right move across the road at lateral_mps
     speed_step_mps: float = field(default=1.0, metadata=_range(0.0, 100.0))

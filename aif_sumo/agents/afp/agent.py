@@ -77,6 +77,7 @@ class AFPParams:
     expert_prior: float
     position_gain_per_s: float
     closing_gain_per_s: float
+    gap_conditioning: float
     nff_Q_m2: tuple[float, float]
     position_floor_m: tuple[float, float]
     sigma_units: float
@@ -301,6 +302,20 @@ def _nearest(leaders: np.ndarray, n: int, x: np.ndarray) -> tuple[int, float]:
     return best, best_d
 
 
+def _conditional_d(mean: np.ndarray, cov: np.ndarray, n_objects: int):
+    """Per configuration, where the expert was across the road given how far along the road
+    each object was: E[d | Δs] = μ_d + β · (Δs − μ_Δs) under its Gaussian, β = Σ_dΔs Σ_ΔsΔs⁻¹,
+    the gaps clipped to μ ± 2σ (a line fitted inside a configuration, not beyond it).
+    Returns (μ_Δs, β, lo, hi), each (M, n_objects)."""
+    gaps = [OBJECT_DIMS * i for i in range(n_objects)]
+    d = OBJECT_DIMS * n_objects
+    S = cov[:, gaps][:, :, gaps] + 1e-6 * np.eye(n_objects)
+    beta = np.linalg.solve(S, cov[:, gaps, d][:, :, None])[:, :, 0]
+    mu = mean[:, gaps]
+    sd = np.sqrt(np.diagonal(S, axis1=1, axis2=2))
+    return mu, beta, mu - 2 * sd, mu + 2 * sd
+
+
 def _nearest_ahead(z_tilde: np.ndarray, n_objects: int) -> int | None:
     """The object nearest ahead of the learner along the road in z̃, if any is ahead."""
     ds = z_tilde[0 : OBJECT_DIMS * n_objects : OBJECT_DIMS]
@@ -372,6 +387,7 @@ class AFPAgent:
         M, n = model.n_offline, model.n_objects
         self._expert_d = model.mean[:M, OBJECT_DIMS * n].tolist()
         self._expert_closing = model.mean[:M, [OBJECT_DIMS * i + 2 for i in range(n)]]
+        self._expert_d_given_gap = _conditional_d(model.mean[:M], model.cov[:M], n)
         n = model.n_objects
         # relative positions carry the noise of two sensors, the edges that of one
         self.R_obs = np.concatenate([np.tile(2 * self.R_m2, n), [self.R_m2[1]] * EDGE_DIMS])
@@ -409,7 +425,13 @@ class AFPAgent:
         p = self.params
         if a < self.model.n_offline:
             accel_s, speed_d = self._expert_actions[a]
-            speed_d += p.position_gain_per_s * (self._expert_d[a] - d_m)
+            target_d = self._expert_d[a]
+            if z_tilde is not None and p.gap_conditioning:
+                mu, beta, lo, hi = self._expert_d_given_gap
+                gaps = np.clip(z_tilde[0 : OBJECT_DIMS * self.model.n_objects : OBJECT_DIMS],
+                               lo[a], hi[a])  # fmt: skip
+                target_d += p.gap_conditioning * float(beta[a] @ (gaps - mu[a]))
+            speed_d += p.position_gain_per_s * (target_d - d_m)
             speed = speed_mps + accel_s * self.model.dt_s
             ahead = None if z_tilde is None else _nearest_ahead(z_tilde, self.model.n_objects)
             if ahead is not None and p.closing_gain_per_s:
