@@ -25,6 +25,7 @@ LEARNERS, RL_LEARNERS = ("qlearning", "irl", "self_learning", "bc"), ("dqn", "pp
 BASELINES = (*LEARNERS, *RL_LEARNERS)
 DEEP_RL = RL_LEARNERS if importlib.util.find_spec("stable_baselines3") else ()
 FAMILIES = ("single_left", "single_right", "single_both", "multi_left", "multi_right", "multi_both")
+ABLATIONS = ("none", "uniform_rows", "eq8_only", "uniform_exploration", "no_incremental")
 
 
 def _range(lo=None, hi=None, *, choices=None, length=None):
@@ -129,6 +130,12 @@ class OnlineConfig:
     # every incremental_every training episodes the D^+ met so far become configurations the
     # particle filter runs over (0: only at the end of training)
     incremental_every: int = field(default=250, metadata=_range(0, 10_000_000))
+    # one component taken out, to measure what it is worth (bench.ablations): "none", or
+    # "uniform_rows" (no imitation prior: every row starts uniform), "eq8_only" (Eq. 8 for
+    # every row, D^+ and learned ones too, no outcome learning), "uniform_exploration" (a^+
+    # drawn uniformly from A^+, not from its D^+ row), "no_incremental" (the particle filter
+    # runs over the expert's configurations alone, as the paper's Fig. 4b leaves it)
+    ablation: str = field(default="none", metadata=_range(choices=ABLATIONS))
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,9 @@ def parse(config: Config, table: str, key: str, text: str, method: str | None = 
 
 
 def label(value) -> str:
-    return ",".join(f"{v:g}" for v in value) if isinstance(value, tuple) else f"{value:g}"
+    if isinstance(value, tuple):
+        return ",".join(f"{v:g}" for v in value)
+    return value if isinstance(value, str) else f"{value:g}"
 
 
 def candidate(config: Config, table: str, key: str, value, runs: int,

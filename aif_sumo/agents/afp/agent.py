@@ -40,12 +40,12 @@ from numba import njit
 from aif_sumo import store
 from aif_sumo.agents import compass
 from aif_sumo.agents.afp import abnormality, free_energy
-from aif_sumo.agents.afp.incremental import learned_model
 from aif_sumo.agents.afp.configurations import (
     ConfigurationSet,
     from_first_person,
     transition_matrix,
 )
+from aif_sumo.agents.afp.incremental import learned_model
 from aif_sumo.agents.afp.particle_filter import ParticleFilter, observation_indices
 from aif_sumo.agents.afp.qtable import QTable
 from aif_sumo.agents.compass import COMPASS
@@ -85,6 +85,7 @@ class AFPParams:
     novel_eta: float
     novel_gamma: float
     incremental_every: int  # episodes between incremental learnings while training; 0: at the end
+    ablation: str  # "none", or the component taken out (config.OnlineConfig.ablation)
     # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
     # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice
     action_precision: float = 1.0
@@ -126,13 +127,15 @@ class AFPModel:
     scale: np.ndarray
 
     @classmethod
-    def from_situation(cls, model: SituationModel, expert_prior: float) -> AFPModel:
+    def from_situation(cls, model: SituationModel, expert_prior: float | None) -> AFPModel:
         """The starting point of online learning: the FP model, each configuration's row
-        putting `expert_prior` on the expert's action in it (imitation first)."""
+        putting `expert_prior` on the expert's action in it (imitation first); None: every
+        row uniform (the ablation without the imitation prior)."""
         mean, cov, object_velocity, counts = from_first_person(model)
         fp = model.first_person
         M = len(fp.count)
         n_actions = M + len(COMPASS)
+        expert_prior = 1 / n_actions if expert_prior is None else expert_prior
         q = np.full((M, n_actions), (1 - expert_prior) / (n_actions - 1))
         q[np.arange(M), np.arange(M)] = expert_prior
         # the spread of the FP state over all demonstration steps, per feature
@@ -163,12 +166,13 @@ class AFPModel:
 
     def configurations(self, params: AFPParams) -> ConfigurationSet:
         """Every configuration, the expert's and the learned: the dictionary the particle
-        filter runs over."""
+        filter runs over (the expert's alone in the ablation "no_incremental")."""
+        M = self.n_offline if params.ablation == "no_incremental" else len(self.mean)
         return ConfigurationSet(
-            self.mean,
-            self.cov,
-            self.object_velocity,
-            self.counts,
+            self.mean[:M],
+            self.cov[:M],
+            self.object_velocity[:M],
+            self.counts[:M, :M],
             observation_indices(self.n_objects),
             params.floor(self.n_objects),
             params.sigma_units,
@@ -523,10 +527,13 @@ class AFPAgent:
         return belief.active, False
 
     def learn(self, F: float, row: int) -> None:
-        """Eq. 8 on the last (configuration, action) pair, if it was an expert's one."""
-        p = self.params
-        if self.last is not None and self.last[0] < self.model.n_offline:
-            self.q.update(*self.last, F, row, p.eta, p.gamma)
+        """Eq. 8 on the last (configuration, action) pair, if it was an expert's one (any
+        one in the ablation "eq8_only")."""
+        if self.last is not None and self._by_eq8(self.last[0]):
+            self.q.update(*self.last, F, row, self.params.eta, self.params.gamma)
+
+    def _by_eq8(self, row: int) -> bool:
+        return row < self.model.n_offline or self.params.ablation == "eq8_only"
 
     def sample_action(self, row: int, explore: bool) -> int:
         """Eq. 6: exploit the row's best action, or explore: a^+ drawn from a D^+ row with the
@@ -538,12 +545,15 @@ class AFPAgent:
             if row >= M and not self.frozen:  # a learned row goes on learning from outcomes
                 self.novel_pairs.append((len(self.records), row, a))
             return a
-        if row >= M:
+        if row >= M and self.params.ablation != "uniform_exploration":
             a = self.q.sample(row, self.rng, self.params.action_precision)
             if not self.frozen:
                 self.novel_pairs.append((len(self.records), row, a))
             return a
-        return M + int(self.rng.integers(len(COMPASS)))
+        a = M + int(self.rng.integers(len(COMPASS)))
+        if row >= M and not self.frozen:
+            self.novel_pairs.append((len(self.records), row, a))
+        return a
 
     def _novel_row(self, z_tilde: np.ndarray, active: int) -> int:
         """The Q-table row of the D^+ the observation falls in (new while learning, the
@@ -588,11 +598,12 @@ class AFPAgent:
             return
         F = self.terminal_free_energy
         if F is not None and self.last is not None:
-            if self.last[0] < self.model.n_offline:
+            if self._by_eq8(self.last[0]):
                 self.q.update(*self.last, F, None, p.eta, p.gamma)
             T = len(self.records)
             for k, row, a in self.novel_pairs:
-                self.q.reinforce(row, a, (1 - F) * p.novel_gamma ** (T - 1 - k), p.novel_eta)
+                if not self._by_eq8(row):
+                    self.q.reinforce(row, a, (1 - F) * p.novel_gamma ** (T - 1 - k), p.novel_eta)
         if p.incremental_every and self.episodes % p.incremental_every == 0:
             self.learn_configurations()
 

@@ -170,6 +170,43 @@ def test_incremental_learning_runs_during_training_every_few_episodes(smoke):
     assert agent.model.n_offline == M and len(agent.offline.mean) == M
 
 
+def _ablated(config, situation, ablation, **changes):
+    import dataclasses
+
+    params = dataclasses.replace(AFPParams.from_config(config, 1), ablation=ablation, **changes)
+    prior = None if ablation == "uniform_rows" else params.expert_prior
+    return AFPAgent(AFPModel.from_situation(situation, prior), params)
+
+
+def test_each_ablation_takes_out_its_component_alone(smoke):
+    config, situation = smoke
+    assert np.allclose(_ablated(config, situation, "uniform_rows").q.P, 1 / _n_actions(situation))
+    # Eq. 8 for every row: the outcome no longer reaches a D^+ row, only the last step's F
+    eq8 = _ablated(config, situation, "eq8_only")
+    _feed(eq8, _right_side_pass())
+    kept = eq8.q.P.copy()
+    eq8.finish("overtake")
+    changed = np.flatnonzero((eq8.q.P != kept).any(axis=1))
+    assert list(changed) == [eq8.last[0]]
+    # uniform exploration: a^+ ignores what its D^+ row learned
+    uniform = _ablated(config, situation, "uniform_exploration")
+    _feed(uniform, _right_side_pass())
+    row = uniform.novel_pairs[0][1]
+    uniform.q._rows[row] = np.eye(uniform.n_actions)[uniform.n_actions - 1]  # all on one action
+    draws = {uniform.sample_action(row, explore=True) for _ in range(50)}
+    assert len(draws) > 1
+    # without incremental learning the filter keeps the expert's configurations alone
+    frozen = _ablated(config, situation, "no_incremental", incremental_every=1)
+    M = len(frozen.configs)
+    _feed(frozen, _right_side_pass())
+    frozen.finish("overtake")
+    assert len(frozen.model.mean) > M == len(frozen.configs)
+
+
+def _n_actions(situation):
+    return situation.first_person.count.size + len(COMPASS)
+
+
 def test_imitating_the_expert_closes_the_offset_from_where_the_expert_was(smoke):
     config, situation = smoke
     params = AFPParams.from_config(config, 1)
