@@ -254,3 +254,31 @@ def learning_curves(curve_df, labels: dict[str, str], path: Path) -> None:
     fig.suptitle("Success over training (mean over training seeds, 95% bootstrap interval)")
     fig.tight_layout()
     _save(fig, path)
+
+
+def afp_dynamics(over_seeds_df, labels: dict[str, str], path: Path) -> None:
+    """AFP's learning over training (Figs. 3a and 5 over training seeds): one panel per
+    measure, x the agent's training episodes (the end of each block), one line per scenario
+    family (the mean over training seeds) with its 95% bootstrap interval shaded.
+
+    over_seeds_df: `aif_sumo.dynamics.over_seeds`'s table; labels: each measure's name."""
+    families = list(dict.fromkeys(sorted(over_seeds_df.scenario)))
+    colours = dict(zip(families, plt.get_cmap("tab10").colors, strict=False))
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8), squeeze=False)
+    for ax, (measure, label) in zip(axes.flat, labels.items(), strict=False):
+        for family in families:
+            df = over_seeds_df
+            rows = df[(df.scenario == family) & (df.measure == measure)].sort_values("block")
+            if rows.empty:
+                continue
+            x = rows.episodes_end.to_numpy(dtype=float)
+            ax.plot(x, rows["mean"].to_numpy(dtype=float), color=colours[family], marker="o",
+                    markersize=3, label=family)  # fmt: skip
+            ax.fill_between(x, rows.lo.to_numpy(dtype=float), rows.hi.to_numpy(dtype=float),
+                            color=colours[family], alpha=0.2, lw=0)  # fmt: skip
+        ax.set(xlabel="the agent's training episodes", title=label)
+    axes.flat[0].legend(title="family", fontsize="small")
+    fig.suptitle("AFP over training, per block of 500 episodes (mean over training seeds, "
+                 "95% bootstrap interval)")  # fmt: skip
+    fig.tight_layout()
+    _save(fig, path)

@@ -19,6 +19,7 @@ from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import OUTCOMES
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import derive_rng
+from aif_sumo.stats import bootstrap_mean
 
 FIGURES = [
     ("Fig. 2 — situation model (single object)", "offline/fig2_single_left.png"),
@@ -207,6 +208,70 @@ def learning(config: Config) -> list[str]:
     ]  # fmt: skip
 
 
+DYNAMICS_FIGURE = "figures/afp_dynamics.png"
+
+
+def afp_dynamics(config: Config) -> list[str]:
+    """The report's section on AFP's own learning: its exploring share, ε, free energy and
+    actions per safe overtake over training per family (a figure, and the first and last 500
+    episodes as numbers), and the ROC AUC of ε before and after incremental learning."""
+    from aif_sumo import dynamics, figures  # matplotlib: slow to import, so only where it draws
+
+    if not (config.run_dir / "online" / "steps.parquet").is_file():
+        return ["No online training log in this run."]
+    rng = derive_rng(config.run.seed, "report", "dynamics")
+    episodes, steps = dynamics.training_steps(config.run_dir)
+    curves = dynamics.over_seeds(dynamics.per_block(episodes, steps), rng)
+    figures.afp_dynamics(curves, dynamics.MEASURES, config.run_dir / DYNAMICS_FIGURE)
+    ends = dynamics.over_seeds(dynamics.first_and_last(episodes, steps), rng)
+
+    def cell(family: str, measure: str, window: int) -> str:
+        rows = ends[(ends.scenario == family) & (ends.measure == measure) & (ends.block == window)]
+        if rows.empty:
+            return "—"
+        r, f = rows.iloc[0], ".1f" if measure == "actions" else ".2f"
+        return f"{r['mean']:{f}} ({r.lo:{f}}–{r.hi:{f}})"
+
+    head = ["family", *[f"{label}: first 500 → last 500" for label in dynamics.MEASURES.values()]]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for family in sorted(set(ends.scenario)):
+        cells = [f"{cell(family, m, 0)} → {cell(family, m, 1)}" for m in dynamics.MEASURES]
+        lines.append(f"| {family} | " + " | ".join(cells) + " |")
+    before = config.online.incremental_every or int(steps.order.max()) + 1
+    tables = {
+        f"first {before} episodes (before any learned configuration)":
+            dynamics.epsilon_auc(steps, first=before),
+        "last 250 episodes": dynamics.epsilon_auc(steps, last=250),
+    }  # fmt: skip
+    auc = ["| agent | " + " | ".join(tables) + " |", "|---" * (len(tables) + 1) + "|"]
+    for agent in ("single", "multi"):
+        cells = []
+        for table in tables.values():
+            values = table.auc[table.agent == agent].to_numpy()
+            if len(values) < 2:
+                cells.append(f"{values.mean():.3f}" if len(values) else "—")
+                continue
+            lo, hi = bootstrap_mean(values, rng)
+            cells.append(f"{values.mean():.3f} ({lo:.3f}–{hi:.3f})")
+        auc.append(f"| {agent} | " + " | ".join(cells) + " |")
+    shown, unshown = dynamics.SHOWN, dynamics.UNSHOWN
+    return [
+        "What the paper's Figs. 3a and 5 claim for AFP, over its training runs: per scenario "
+        "family and block of 500 of the agent's own training episodes, the share of its "
+        "decisions that explore (ε ≥ ρ), its mean ε, the mean free energy of its episodes and "
+        "the actions of its safe overtakes, each the mean over the training runs with a 95% "
+        "bootstrap interval over them.", "",
+        f"![AFP over training]({DYNAMICS_FIGURE})", "", *lines, "",
+        "Whether ε means something: the ROC AUC of ε at telling the steps of a family the "
+        f"expert never showed ({', '.join(unshown.values())}) from those of its own "
+        f"({', '.join(shown.values())}), over training steps; 1 separates them perfectly, "
+        "0.5 not at all. Once the agent has learned the unshown situations they are meant to "
+        "look normal, so the AUC late in training measures how much of them it learned, not a "
+        "fault. Mean over the training runs with a 95% bootstrap interval.", "",
+        *auc, "",
+    ]  # fmt: skip
+
+
 def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
     """Write the report (in this process: `executor` unused)."""
     out = config.run_dir
@@ -228,6 +293,7 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
         "its 95% bootstrap interval excludes 0.", "", differences_table(config), "",
         "## Safety and comfort", "", *safety(config),
         "## Learning over training", "", *learning(config),
+        "## AFP's learning dynamics", "", *afp_dynamics(config),
         "## Figures", "",
         *[f"### {title}\n\n![{title}]({path})\n" for title, path in FIGURES
           if (out / path).is_file()],

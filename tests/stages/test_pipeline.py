@@ -24,6 +24,15 @@ def test_the_report_names_every_method_and_scenario(pipeline):
     assert 'src="offline/' not in html  # images are inlined, the page stands alone
 
 
+def test_the_report_draws_afp_dynamics_and_the_auc_of_epsilon(pipeline):
+    md = (pipeline.run_dir / "report.md").read_text()
+    section = md.split("## AFP's learning dynamics")[1].split("\n## ")[0]
+    assert (pipeline.run_dir / "figures" / "afp_dynamics.png").is_file()
+    for family in pipeline.online.scenarios:
+        assert f"| {family} | " in section
+    assert "| single | " in section and "ROC AUC" in section
+
+
 def test_the_summary_is_derived_from_the_episode_rows(pipeline):
     out = pipeline.run_dir / "eval"
     episodes = pq.read_table(out / "episodes.parquet").to_pandas()
