@@ -35,7 +35,23 @@ def typicality(Z: np.ndarray, mean: np.ndarray, cov_inv: np.ndarray, dims=None) 
     """(M,) χ² tail probability of Z: (D,) under each configuration N(mean[m], cov[m]), on
     the dimensions `dims` of Z (all of them when None)."""
     dims = np.arange(len(Z)) if dims is None else dims
-    return chdtrc(len(dims), _mahalanobis2(Z, dims, mean, cov_inv))
+    d2 = _mahalanobis2(Z, dims, mean, cov_inv)
+    if len(dims) % 2:
+        return chdtrc(len(dims), d2)
+    return _chi2_tail_even(len(dims), d2)  # every step, over every configuration: compiled
+
+
+@njit(cache=True)
+def _chi2_tail_even(k: int, x: np.ndarray) -> np.ndarray:
+    """chdtrc(k, x) for even k, in closed form: e^(−x/2) Σ_{i<k/2} (x/2)^i / i!."""
+    out = np.empty(len(x))
+    for m in range(len(x)):
+        h, term, total = x[m] / 2, 1.0, 1.0
+        for i in range(1, k // 2):
+            term *= h / i
+            total += term
+        out[m] = np.exp(-h) * total
+    return out
 
 
 @njit(cache=True)
