@@ -61,6 +61,15 @@ def main() -> None:
             f"{_spread(c['agent_ms_per_step'], '.3f')} ms to a "
             f"{_spread(c['sumo_ms_per_step'], '.3f')} ms step"
         )
+        g = results["afp_growth_cost"] = afp.growth_cost(RUN)
+        n = g["configurations"]
+        print(
+            f"AFP's decision with its {n['learned']} configurations against the expert's "
+            f"{n['expert']} alone, on the same single_left states, {g['pairs']} pairs: "
+            f"{_spread(g['cost_learned_over_expert'])}x the cost "
+            f"({_spread(g['learned_decisions_per_s'], '.0f')} against "
+            f"{_spread(g['expert_decisions_per_s'], '.0f')} decisions/s)"
+        )
         t = results["afp_single_left"] = afp.test_success(RUN)
         print(
             f"AFP ({RUN}) on its {t['episodes']} single_left test paths: "

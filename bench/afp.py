@@ -9,10 +9,12 @@ Both on single_left, in one process, in turn (`paired`).
 from __future__ import annotations
 
 import collections
+import dataclasses
 import time
 from pathlib import Path
 
 from aif_sumo import methods, replay
+from aif_sumo.agents.afp.agent import AFPAgent
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
@@ -113,6 +115,51 @@ def step_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
         # per step: what the agent adds, against what SUMO, the adapter and the rollout cost
         "agent_ms_per_step": Spread.of(agent_ms).as_dict(),
         "sumo_ms_per_step": Spread.of([1000 * a for a in per_step["bare"]]).as_dict(),
+    }  # fmt: skip
+
+
+def growth_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
+    """What the learned configurations cost per decision: the run's frozen AFP agent of
+    training run 0 with its whole dictionary (expert's and learned configurations) against
+    the same model with the particle filter over the expert's alone (the ablation
+    "no_incremental"), each deciding on the same recorded single_left states, in turn."""
+    config = replay.run_config(run_dir)
+    scenario = find_scenario(config.run.scenarios_dir, "single_left")
+    learned = methods.get("afp").frozen(config, len(scenario.objects), 0)
+    expert = AFPAgent(learned.model, dataclasses.replace(learned.params, ablation="no_incremental"),
+                      frozen=True)  # fmt: skip
+    tape: list[list[dict]] = []
+
+    def recording(states):
+        tape[-1].append(dict(states))
+        return learned.act(states)
+
+    def begin(rng):
+        learned.begin("ego", ["obj0"], rng)
+        tape.append([])
+
+    with Simulation(scenario) as sim:
+        _loop(sim, scenario, recording, episodes, begin=begin)
+
+    def decide(agent):
+        def run() -> float:
+            start, steps = time.perf_counter(), 0
+            for k, states in enumerate(tape):
+                agent.begin("ego", ["obj0"], episode_rng(0, scenario.name, k))
+                for s in states:
+                    agent.act(s)
+                steps += len(states)
+            return steps / (time.perf_counter() - start)
+
+        return run
+
+    decide(expert)()  # untimed: compiled kernels load, the shared gains fill
+    p = paired(decide(learned), decide(expert), pairs)
+    return {
+        "configurations": {"expert": len(expert.configs), "learned": len(learned.configs)},
+        "learned_decisions_per_s": p.a.as_dict(), "expert_decisions_per_s": p.b.as_dict(),
+        # the rate of the expert's over the learned: the cost per decision, learned over expert
+        "cost_learned_over_expert": p.ratio.as_dict(), "pairs": pairs,
     }  # fmt: skip
 
 
