@@ -53,10 +53,11 @@ def training_steps(run_dir: Path | str) -> tuple[pd.DataFrame, pd.DataFrame]:
 def per_block(episodes: pd.DataFrame, steps: pd.DataFrame, block: int = 500) -> pd.DataFrame:
     """Per (training seed, scenario, block of `block` of its agent's episodes) every measure
     of `MEASURES`. Columns: training_seed, scenario, block, episodes_end, and the measures."""
-    out = _measures(episodes.assign(block=episodes.order // block),
-                    steps.assign(block=steps.order // block))  # fmt: skip
-    out["episodes_end"] = (out.block + 1) * block
-    return out
+    episodes = episodes.assign(block=episodes.order // block)
+    out = _measures(episodes, steps.assign(block=steps.order // block))
+    # where a block ends: the last one may be short (a run of 2,510 episodes)
+    ends = episodes.groupby(["training_seed", "scenario", "block"]).order.max() + 1
+    return out.merge(ends.rename("episodes_end").reset_index())
 
 
 def first_and_last(episodes: pd.DataFrame, steps: pd.DataFrame, n: int = 500) -> pd.DataFrame:
