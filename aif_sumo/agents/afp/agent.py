@@ -502,7 +502,7 @@ class AFPAgent:
         return z, z_tilde
 
     def infer_states(self, z: np.ndarray, z_tilde: np.ndarray) -> Belief:
-        """The particle filter over the expert's configurations, the free energy of the last
+        """The particle filter over every configuration, the free energy of the last
         action (Eq. 7) and the abnormality of the observation (Eq. 5)."""
         typical = self.configs.typicality(z_tilde)
         if len(self.records) == 1:  # the first estimate: the filter starts here
