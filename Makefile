@@ -43,9 +43,10 @@ bench: $(STAMP)  # with the Ray extra, for the cluster run
 lint: $(STAMP)
 	$(BIN)/ruff check aif_sumo tests bench
 
-# Rebuild the bundled networks from their plain node and edge files.
+# Rebuild the bundled and the held-out networks from their plain node and edge files.
 networks: $(STAMP)
 	cd aif_sumo/scenarios/networks && for c in *.netccfg; do ../../../$(BIN)/netconvert -c $$c; done
+	cd sumo_scenarios/held_out/networks && for c in *.netccfg; do ../../../$(BIN)/netconvert -c $$c; done
 
 demos offline online baselines eval report: $(RL)
 	$(BIN)/aif-sumo $@ --config $(CONFIG)

@@ -13,7 +13,9 @@ from aif_sumo.sim import sumo_binary
 
 from .conftest import DATA, SCENARIOS
 
-SHIPPED = sorted(SCENARIOS.glob("*/*.sumocfg")) + sorted(DATA.glob("*/*.sumocfg"))
+HELD_OUT = SCENARIOS.parent.parent / "sumo_scenarios" / "held_out"
+SHIPPED = sorted([*SCENARIOS.glob("*/*.sumocfg"), *DATA.glob("*/*.sumocfg"),
+                  *HELD_OUT.glob("*/*.sumocfg")])  # fmt: skip
 
 
 @pytest.mark.parametrize("sumocfg", SHIPPED, ids=lambda p: p.stem)

@@ -1,0 +1,24 @@
+<?xml version='1.0' encoding='UTF-8'?>
+<routes xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/routes_file.xsd">
+  <!-- three_lane_left: the single_left family on three_lane.net.xml, route road; written by aif-sumo scenario new -->
+  <vType id="expert" vClass="passenger" length="4.5" width="1.8" maxSpeed="14.0" accel="2.6" decel="4.5" sigma="0.0" laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="1.5" lcSpeedGain="10.0" lcOvertakeRight="0" lcKeepRight="1.0">
+    <param key="aif.role" value="expert" />
+  </vType>
+  <vType id="learner" vClass="passenger" length="4.5" width="1.8" maxSpeed="16.0" accel="3.0" decel="6.0" sigma="0.0" laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="3.0" lcAccelLat="50">
+    <param key="aif.role" value="learner" />
+  </vType>
+  <vType id="object" vClass="passenger" length="4.5" width="1.8" maxSpeed="10.0" sigma="0.0" laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="0.3" lcStrategic="-1" lcSpeedGain="0" lcKeepRight="0" lcCooperative="-1" lcSublane="0">
+    <param key="aif.role" value="object" />
+  </vType>
+  <route id="ahead" edges="road" />
+  <vehicle id="ego" type="learner" route="ahead" depart="0" departLane="0" departPos="20" departSpeed="12">
+    <param key="aif.start.pos_m" value="10 30" />
+    <param key="aif.start.speed_mps" value="10 13" />
+    <param key="aif.success_margin_m" value="10" />
+    <param key="aif.time_limit_s" value="40" />
+  </vehicle>
+  <vehicle id="obj0" type="object" route="ahead" depart="0" departLane="0" departPos="50" departSpeed="7">
+    <param key="aif.start.gap_m" value="20 40" />
+    <param key="aif.start.speed_mps" value="5 8" />
+  </vehicle>
+</routes>
