@@ -131,11 +131,11 @@ class OnlineConfig:
     # particle filter runs over (0: only at the end of training)
     incremental_every: int = field(default=250, metadata=_range(0, 10_000_000))
     # one component taken out, to measure what it is worth (python -m bench.tune
-    # online.ablation ...): "none", or
-    # "uniform_rows" (no imitation prior: every row starts uniform), "eq8_only" (Eq. 8 for
-    # every row, D^+ and learned ones too, no outcome learning), "uniform_exploration" (a^+
-    # drawn uniformly from A^+, not from its D^+ row), "no_incremental" (the particle filter
-    # runs over the expert's configurations alone, learned ones acting only when ε ≥ ρ)
+    # online.ablation ...): "none", or "uniform_rows" (no imitation prior: every row starts
+    # uniform), "eq8_only" (Eq. 8 for every row, D^+ and learned ones too, no outcome
+    # learning), "uniform_exploration" (a^+ drawn uniformly from A^+, not from its D^+ row),
+    # "no_incremental" (the particle filter runs over the expert's configurations alone,
+    # learned ones acting only when ε ≥ ρ)
     ablation: str = field(default="none", metadata=_range(choices=ABLATIONS))
 
 

@@ -5,6 +5,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "aif_sumo" / "scenarios"
 DATA = Path(__file__).resolve().parent / "data"
+HELD_OUT = ROOT / "sumo_scenarios" / "held_out"  # the held-out suite: nobody trains on it
 
 
 @pytest.fixture

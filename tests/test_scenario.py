@@ -11,9 +11,8 @@ from aif_sumo.scenario import find_scenario, load_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import sumo_binary
 
-from .conftest import DATA, SCENARIOS
+from .conftest import DATA, HELD_OUT, SCENARIOS
 
-HELD_OUT = SCENARIOS.parent.parent / "sumo_scenarios" / "held_out"
 SHIPPED = sorted([*SCENARIOS.glob("*/*.sumocfg"), *DATA.glob("*/*.sumocfg"),
                   *HELD_OUT.glob("*/*.sumocfg")])  # fmt: skip
 
@@ -45,8 +44,13 @@ def test_every_family_is_bundled():
     assert sorted(p.stem for p in SCENARIOS.glob("*/*.sumocfg")) == sorted(FAMILIES)
 
 
+NETWORKS = [SCENARIOS / "networks", HELD_OUT / "networks"]
+
+
 @pytest.mark.parametrize(
-    "netccfg", sorted((SCENARIOS / "networks").glob("*.netccfg")), ids=lambda p: p.stem
+    "netccfg",
+    sorted(n for folder in NETWORKS for n in folder.glob("*.netccfg")),
+    ids=lambda p: f"{p.parent.parent.name}/{p.stem}",
 )
 def test_networks_are_what_netconvert_builds_from_the_plain_files(netccfg, tmp_path):
     for f in netccfg.parent.glob(f"{netccfg.stem}.*"):

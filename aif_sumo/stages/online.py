@@ -131,8 +131,7 @@ def _train(config: Config, n_objects: int, k: int, parts: str, bar_position: int
     agent, first = checkpoint.load() or (None, 0)
     if agent is None:
         situation = offline_models(config)[n_objects]
-        prior = None if params.ablation == "uniform_rows" else params.expert_prior
-        agent = AFPAgent(AFPModel.from_situation(situation, prior), params)
+        agent = AFPAgent(AFPModel.from_situation(situation, params.imitation_prior), params)
     with (
         store.Journal(parts, f"steps-{k:03d}-{name}", STEPS_SCHEMA) as steps,
         store.Journal(parts, f"episodes-{k:03d}-{name}", EPISODE_SCHEMA) as episodes,

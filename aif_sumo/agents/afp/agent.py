@@ -90,6 +90,12 @@ class AFPParams:
     # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice
     action_precision: float = 1.0
 
+    @property
+    def imitation_prior(self) -> float | None:
+        """The initial P(a^E_m | D_m) of `AFPModel.from_situation`: None (uniform rows) in the
+        ablation "uniform_rows"."""
+        return None if self.ablation == "uniform_rows" else self.expert_prior
+
     @classmethod
     def from_config(cls, config: Config, n_objects: int) -> AFPParams:
         """The training agent's settings for `n_objects` objects."""
@@ -392,7 +398,6 @@ class AFPAgent:
         self._expert_d = model.mean[:M, OBJECT_DIMS * n].tolist()
         self._expert_closing = model.mean[:M, [OBJECT_DIMS * i + 2 for i in range(n)]]
         self._expert_d_given_gap = _conditional_d(model.mean[:M], model.cov[:M], n)
-        n = model.n_objects
         # relative positions carry the noise of two sensors, the edges that of one
         self.R_obs = np.concatenate([np.tile(2 * self.R_m2, n), [self.R_m2[1]] * EDGE_DIMS])
         self.novel = NovelSituations(
@@ -542,16 +547,11 @@ class AFPAgent:
         M = self.model.n_offline
         if not explore:
             a = self.q.best(row, self.rng)
-            if row >= M and not self.frozen:  # a learned row goes on learning from outcomes
-                self.novel_pairs.append((len(self.records), row, a))
-            return a
-        if row >= M and self.params.ablation != "uniform_exploration":
+        elif row >= M and self.params.ablation != "uniform_exploration":
             a = self.q.sample(row, self.rng, self.params.action_precision)
-            if not self.frozen:
-                self.novel_pairs.append((len(self.records), row, a))
-            return a
-        a = M + int(self.rng.integers(len(COMPASS)))
-        if row >= M and not self.frozen:
+        else:
+            a = M + int(self.rng.integers(len(COMPASS)))
+        if row >= M and not self.frozen:  # a D^+ or learned row learns from the outcome
             self.novel_pairs.append((len(self.records), row, a))
         return a
 

@@ -174,8 +174,7 @@ def _ablated(config, situation, ablation, **changes):
     import dataclasses
 
     params = dataclasses.replace(AFPParams.from_config(config, 1), ablation=ablation, **changes)
-    prior = None if ablation == "uniform_rows" else params.expert_prior
-    return AFPAgent(AFPModel.from_situation(situation, prior), params)
+    return AFPAgent(AFPModel.from_situation(situation, params.imitation_prior), params)
 
 
 def test_each_ablation_takes_out_its_component_alone(smoke):
