@@ -98,7 +98,7 @@ def main() -> None:
     learners = ([method] if method else list(base.baselines.methods)
                 if table == "baselines" else ["afp"])  # fmt: skip
     scenarios = base.eval.scenarios
-    rows = {}
+    rows, per_scenario = {}, {}
     for value in (parse(base, table, key, text, method) for text in args.values):
         config = candidate(base, table, key, value, args.runs, method)
         train(config, table)
@@ -106,7 +106,9 @@ def main() -> None:
         tasks = [(path, m, s, k, args.episodes)
                  for m in learners for s in scenarios for k in range(args.runs)]  # fmt: skip
         pct = iter(Executor(workers=2).map(validation_pct, tasks))
-        rows[value] = {m: sum(next(pct) for _ in scenarios for _ in range(args.runs))
+        per_scenario[value] = {(m, s): [next(pct) for _ in range(args.runs)]
+                               for m in learners for s in scenarios}  # fmt: skip
+        rows[value] = {m: sum(sum(per_scenario[value][m, s]) for s in scenarios)
                        / (len(scenarios) * args.runs) for m in learners}  # fmt: skip
     where = f"{table}.{method}" if method else table
     print(f"[{where}] {key}: safe overtake % on {args.episodes} validation seeds per scenario, "
@@ -118,6 +120,14 @@ def main() -> None:
         print(f"| {label(value)} | {cells} | {sum(figures.values()) / len(learners):.2f} |")
     best = max(rows, key=lambda v: sum(rows[v].values()))
     print(f"best: {args.setting} = {label(best)}")
+    print("\nper scenario: the mean over the training runs (their range)")
+    print("| value | method | " + " | ".join(scenarios) + " |")
+    print("|---" * (len(scenarios) + 2) + "|")
+    for value, figures in per_scenario.items():
+        for m in learners:
+            cells = " | ".join(f"{sum(f) / len(f):.1f} ({min(f):.0f}–{max(f):.0f})"
+                               for f in (figures[m, s] for s in scenarios))  # fmt: skip
+            print(f"| {label(value)} | {methods.get(m).label} | {cells} |")
 
 
 if __name__ == "__main__":
