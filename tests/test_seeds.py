@@ -31,8 +31,9 @@ def test_training_draws_only_training_seeds_for_every_training_run():
     assert len({seeds.training_seed(0, k) for k in range(5)}) == 5  # independent runs
 
 
-# the modules that may draw test seeds: eval, and the benchmark that replays eval's paths
-MAY_TEST = {"aif_sumo.stages.evaluate", "bench.afp"}
+# the modules that may draw test seeds: eval, the benchmark that replays eval's paths, and
+# the held-out suite's report of the frozen models (it chooses nothing)
+MAY_TEST = {"aif_sumo.stages.evaluate", "bench.afp", "bench.held_out"}
 
 
 def _splits_drawn(path) -> set[str]:
