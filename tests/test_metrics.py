@@ -17,7 +17,7 @@ LENGTH_M, WIDTH_M = 5.0, 1.8
 def car(vid, s, d, speed_s=10.0, speed_d=0.0, lane=0):
     role = "learner" if vid == "L" else "object"
     return VehicleState(vid, role, 0.0, 0.0, s, d, speed_s, speed_d, lane, LENGTH_M, WIDTH_M,
-                        ROAD_M)  # fmt: skip
+                        ROAD_M, ROAD_M / 2)  # fmt: skip
 
 
 def episode(steps):

@@ -9,10 +9,11 @@ and its mean lateral speed. (Its mean velocity, which Eq. 3 uses, is kept beside
 velocity, a learner that enters a configuration slower than the expert did would stay
 slower; as an acceleration, it speeds up where the expert sped up.
 
-Our addition: the state also holds the first person's distances to the road's right and left
-edges. Relative distance alone cannot tell "the object ahead, room on my left" from "the
-object ahead, room on my right", and that is what makes a right-side overtake a situation
-the expert never showed.
+Our addition: the state also holds the first person's room to the road's right and left
+edges (`observation.room`: in lanes, capped, so that it reads alike on any road). Relative
+distance alone cannot tell "the object ahead, room on my left" from "the object ahead, room
+on my right", and that is what makes a right-side overtake a situation the expert never
+showed.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from aif_sumo import observation
 
 
 @dataclass(frozen=True)
@@ -36,7 +39,7 @@ class FirstPersonModel:
 
 
 OBJECT_DIMS = 4  # [Δs, Δd, Δspeed_s, Δspeed_d] per object
-EDGE_DIMS = 2  # distances of the first person's centre to the right and left road edges [m]
+EDGE_DIMS = 2  # the first person's room to the right and left road edges (observation.room)
 
 
 def state_dim(n_objects: int) -> int:
@@ -44,13 +47,15 @@ def state_dim(n_objects: int) -> int:
 
 
 def relative_state(
-    ego_gs: np.ndarray, object_gs: list[np.ndarray], road_width_m: np.ndarray
+    ego_gs: np.ndarray, object_gs: list[np.ndarray], road: np.ndarray
 ) -> np.ndarray:
-    """(T, 4n + 2): [x^O − x^E, ẋ^O − ẋ^E] for each object, then [d^E, road width − d^E].
+    """(T, 4n + 2): [x^O − x^E, ẋ^O − ẋ^E] for each object, then E's room to the right and
+    left edges.
 
-    ego_gs, object_gs[i]: (T, 4) generalized states [s, d, speed_s, speed_d]; road_width_m: (T,)."""
-    d = ego_gs[:, 1]
-    return np.hstack([*(o - ego_gs for o in object_gs), d[:, None], (road_width_m - d)[:, None]])
+    ego_gs, object_gs[i]: (T, 4) generalized states [s, d, speed_s, speed_d]; road: (T, 2)
+    the road's width and the lane's where E is [m]."""
+    right, left = observation.room(ego_gs[:, 1], road[:, 0], road[:, 1])
+    return np.hstack([*(o - ego_gs for o in object_gs), right[:, None], left[:, None]])
 
 
 def build_first_person(

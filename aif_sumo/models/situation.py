@@ -22,7 +22,7 @@ from aif_sumo.models.first_person import FirstPersonModel
 from aif_sumo.models.gng import GNGU, GNGUParams
 
 SCHEMA = "situation_model"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: the first person's edges are its room (observation.room)
 
 GS_NAMES = ("s", "d", "speed_s", "speed_d")
 # What the vocabularies are clustered over. Absolute s carries no meaning (every episode
@@ -213,7 +213,7 @@ class DemoLabels:
 def learn_situation_model(
     scenario: str,
     demos: list[list[np.ndarray]],
-    road_widths: list[np.ndarray],
+    roads: list[np.ndarray],
     dt_s: float,
     R_m2: tuple[float, float],
     Q_m2: tuple[float, float],
@@ -224,7 +224,7 @@ def learn_situation_model(
     """Offline learning for one scenario.
 
     demos: per demonstration, the observations Z (T, 2) of E then of each object;
-    road_widths: per demonstration, (T,) the road's width where E is;
+    roads: per demonstration, (T, 2) the road's width and the lane's where E is [m];
     scale: per agent, the clustering scale of each of its FEATURES.
     """
     from aif_sumo.models.first_person import acceleration, build_first_person, relative_state
@@ -257,7 +257,7 @@ def learn_situation_model(
     counts, TM = transition_matrix(per_demo, len(members))
 
     relative = np.vstack(
-        [relative_state(demo[0], demo[1:], w) for demo, w in zip(gs, road_widths, strict=True)]
+        [relative_state(demo[0], demo[1:], w) for demo, w in zip(gs, roads, strict=True)]
     )
     ego_accel = np.concatenate([acceleration(demo[0][:, 2], dt_s) for demo in gs])
     first_person = build_first_person(flat, relative, ego_gs[:, 2:], ego_accel, len(members))

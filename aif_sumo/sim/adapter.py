@@ -78,6 +78,7 @@ class VehicleState:
     length: float  # [m]
     width: float  # [m]
     road_width_m: float  # the road's width where the vehicle is: d_left = road_width_m - d
+    lane_width_m: float  # the width of the lane it is on
 
 
 class Simulation:
@@ -291,6 +292,7 @@ class Simulation:
             id=vid, role=self._roles[vid], x=x, y=y, s=s - length / 2, d=d, speed_s=speed,
             speed_d=speed_lat, lane=lane, length=length, width=width,
             road_width_m=self.frame.road_width_m(edge),
+            lane_width_m=self.frame.lane_width(edge, lane),
         )  # fmt: skip
 
     def drive_learner(self, speed_s: float, speed_d: float, me: VehicleState | None = None) -> None:

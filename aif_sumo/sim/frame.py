@@ -47,6 +47,13 @@ class RoadFrame:
         edge = self.internal[edge][0] if edge in self.internal else edge
         return self.lane_right_m[edge][-1] + self.lane_width_m[edge][-1]
 
+    def lane_width(self, edge: str, lane: int) -> float:
+        """The width of lane `lane` of `edge` (a route edge or an internal edge on the route)."""
+        if edge in self.internal:
+            edge, from_lanes = self.internal[edge]
+            lane = from_lanes[min(lane, len(from_lanes) - 1)]
+        return self.lane_width_m[edge][lane]
+
     def to_road(self, edge: str, lane: int, lane_pos_m: float, lat_m: float) -> tuple[float, float]:
         """(s, d) of a point `lane_pos_m` along lane `lane` of `edge` (a route edge or a
         junction's internal edge on the route), `lat_m` left of the lane's centre line

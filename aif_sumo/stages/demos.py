@@ -27,7 +27,7 @@ DEMO_SCHEMA = pa.schema([
     ("scenario", pa.string()), ("demo", _I32), ("seed", pa.int64()), ("step", _I32),
     ("time_s", _F64), ("vehicle", pa.string()), ("role", pa.string()), ("x", _F64), ("y", _F64),
     ("s", _F64), ("d", _F64), ("speed_s", _F64), ("speed_d", _F64), ("lane", _I32),
-    ("road_width_m", _F64), ("z_s", _F64), ("z_d", _F64),
+    ("road_width_m", _F64), ("lane_width_m", _F64), ("z_s", _F64), ("z_d", _F64),
 ])  # fmt: skip
 OUTCOME_SCHEMA = pa.schema([
     ("scenario", pa.string()), ("demo", _I32), ("seed", pa.int64()), ("outcome", pa.string()),

@@ -24,7 +24,8 @@ from aif_sumo.stages import STAGES
 
 STAGE = STAGES["offline"]
 
-DEMO_COLUMNS = ["scenario", "demo", "step", "vehicle", "role", "road_width_m", "z_s", "z_d"]
+DEMO_COLUMNS = ["scenario", "demo", "step", "vehicle", "role", "road_width_m",
+                "lane_width_m", "z_s", "z_d"]
 
 
 @dataclass(frozen=True)
@@ -78,15 +79,15 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OfflineSummary:
         scenario = find_scenario(config.run.scenarios_dir, name)
         df = rows[rows.scenario == name].sort_values(["demo", "step"])
         order = [v.id for v in scenario.vehicles]  # E first, then the objects
-        demos, widths, keys = [], [], []
+        demos, roads, keys = [], [], []
         for demo, d in df.groupby("demo", sort=True):
             demos.append([d[d.vehicle == v][["z_s", "z_d"]].to_numpy() for v in order])
-            widths.append(d[d.vehicle == order[0]].road_width_m.to_numpy())
+            roads.append(d[d.vehicle == order[0]][["road_width_m", "lane_width_m"]].to_numpy())
             keys.append(demo)
         model, labels = learn_situation_model(
             name,
             demos,
-            widths,
+            roads,
             scenario.step_length_s,
             config.sensor.R_m2,
             config.offline.nff_Q_m2,

@@ -63,7 +63,7 @@ def test_foreign_file_and_other_schema_version_are_refused(tmp_path):
         SituationModel.load(binary)
     old = tmp_path / "old.json"
     old.write_text(json.dumps({"schema": "situation_model", "schema_version": 0}))
-    with pytest.raises(InputError, match="schema version 0, expected 1; rerun `aif-sumo offline`"):
+    with pytest.raises(InputError, match="schema version 0, expected 2; rerun `aif-sumo offline`"):
         SituationModel.load(old)
     with pytest.raises(InputError, match="run `aif-sumo offline` first"):
         SituationModel.load(tmp_path / "missing.json")

@@ -13,7 +13,7 @@ DEFAULT = Margins(2.5, 0.6)
 
 
 def _car(vid, s, d, speed=10.0):
-    return VehicleState(vid, "object", s, d, s, d, speed, 0.0, 0, 4.5, 1.8, 6.4)
+    return VehicleState(vid, "object", s, d, s, d, speed, 0.0, 0, 4.5, 1.8, 6.4, 3.2)
 
 
 def test_the_margins_in_the_road_frame():

@@ -54,6 +54,7 @@ def test_demos_rows_have_the_documented_columns(smoke):
         "speed_d",
         "lane",
         "road_width_m",
+        "lane_width_m",
         "z_s",
         "z_d",
     ]

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from aif_sumo import store
+from aif_sumo import observation, store
 from aif_sumo.agents import compass
 from aif_sumo.agents.afp import abnormality, free_energy
 from aif_sumo.agents.afp.configurations import (
@@ -57,7 +57,8 @@ from aif_sumo.models.situation import SituationModel
 from aif_sumo.sim import VehicleState
 
 SCHEMA = "afp_model"
-SCHEMA_VERSION = 2  # 2: configurations past n_offline are learned D^+ (not GNG-U clusters)
+# 2: configurations past n_offline are learned D^+ (not GNG-U clusters); 3: edges are room
+SCHEMA_VERSION = 3
 
 
 @dataclass(frozen=True)
@@ -334,10 +335,11 @@ def _nearest_ahead(z_tilde: np.ndarray, n_objects: int) -> int | None:
 
 
 @njit(cache=True)
-def _relative(seen: np.ndarray, noise: np.ndarray, std: np.ndarray, road_width_m: float):
+def _relative(seen: np.ndarray, noise: np.ndarray, std: np.ndarray, road: np.ndarray):
     """(z, rel): the (s, d) of the learner (row 0) and the objects seen through sensor noise
     (`noise`: standard normal draws, `std`: per axis) as z — the objects' (Δs, Δd), then the
-    learner's distances to both road edges — and the objects' rows of it, (n, 2)."""
+    learner's room to both road edges (`road`: the road's and the lane's width [m]) — and the
+    objects' rows of it, (n, 2)."""
     n = len(seen) - 1
     z = np.empty(2 * n + EDGE_DIMS)
     own_s = seen[0, 0] + std[0] * noise[0, 0]
@@ -345,8 +347,9 @@ def _relative(seen: np.ndarray, noise: np.ndarray, std: np.ndarray, road_width_m
     for i in range(n):
         z[2 * i] = seen[i + 1, 0] + std[0] * noise[i + 1, 0] - own_s
         z[2 * i + 1] = seen[i + 1, 1] + std[1] * noise[i + 1, 1] - own_d
-    z[2 * n] = own_d
-    z[2 * n + 1] = road_width_m - own_d
+    right, left = observation.room(own_d, road[0], road[1])
+    z[2 * n] = right
+    z[2 * n + 1] = left
     return z, z[: 2 * n].copy().reshape(n, 2)
 
 
@@ -363,10 +366,10 @@ def _generalized(z: np.ndarray, position: np.ndarray, innovation: np.ndarray, dt
 
 
 @njit(cache=True)
-def _sense(seen, noise, std, road_width_m, nff_x, K, dt_s):
+def _sense(seen, noise, std, road, nff_x, K, dt_s):
     """(z, z̃, the NFFs' next state): `_relative`, the NFFs' correction with the step's gain
     K and `_generalized`, in one compiled call (each call from Python costs microseconds)."""
-    z, rel = _relative(seen, noise, std, road_width_m)
+    z, rel = _relative(seen, noise, std, road)
     x, innovation = nff.correct(nff_x, rel, K)
     return z, _generalized(z, x[:, : rel.shape[1]], innovation, dt_s), x
 
@@ -392,10 +395,10 @@ class AFPAgent:
         self.R_m2 = np.asarray(model.R_m2, dtype=float)
         self._sensor_std = np.sqrt(self.R_m2)
         self._expert_actions = [tuple(map(float, a)) for a in model.expert_actions]
-        # where the expert was across the road in each of its configurations, and how fast
+        # the expert's room to the road's edges in each of its configurations, and how fast
         # each object came towards it there (relative speed along the road)
         M, n = model.n_offline, model.n_objects
-        self._expert_d = model.mean[:M, OBJECT_DIMS * n].tolist()
+        self._expert_room = model.mean[:M, OBJECT_DIMS * n :].tolist()
         self._expert_closing = model.mean[:M, [OBJECT_DIMS * i + 2 for i in range(n)]]
         self._expert_d_given_gap = _conditional_d(model.mean[:M], model.cov[:M], n)
         # relative positions carry the noise of two sensors, the edges that of one
@@ -426,21 +429,24 @@ class AFPAgent:
     def action_name(self, a: int) -> str:
         return f"E{a}" if a < self.model.n_offline else COMPASS[a - self.model.n_offline]
 
-    def velocity(self, a: int, speed_mps: float, d_m: float,
+    def velocity(self, a: int, speed_mps: float, room: tuple[float, float],
                  z_tilde: np.ndarray | None = None) -> tuple[float, float]:  # fmt: skip
         """The target road-frame velocity (along s, across d) [m/s] of action a at the current
-        speed and distance from the road's right edge; imitating, also closing on the object
-        nearest ahead (in z̃) at the expert's relative speed to it in that configuration."""
+        speed and room to the road's edges (`observation.room`); imitating, also closing on
+        the object nearest ahead (in z̃) at the expert's relative speed to it there."""
         p = self.params
         if a < self.model.n_offline:
             accel_s, speed_d = self._expert_actions[a]
-            target_d = self._expert_d[a]
+            (right, left), (to_right, to_left) = self._expert_room[a], room
+            # how far to the left the expert was: by the room on both sides, so that room
+            # beyond the cap on one side (a wide road) leaves the other side to tell
+            offset = 0.5 * ((right - to_right) - (left - to_left))
             if z_tilde is not None and p.gap_conditioning:
                 mu, beta, lo, hi = self._expert_d_given_gap
                 gaps = np.clip(z_tilde[0 : OBJECT_DIMS * self.model.n_objects : OBJECT_DIMS],
                                lo[a], hi[a])  # fmt: skip
-                target_d += p.gap_conditioning * float(beta[a] @ (gaps - mu[a]))
-            speed_d += p.position_gain_per_s * (target_d - d_m)
+                offset += p.gap_conditioning * float(beta[a] @ (gaps - mu[a]))
+            speed_d += p.position_gain_per_s * offset
             speed = speed_mps + accel_s * self.model.dt_s
             ahead = None if z_tilde is None else _nearest_ahead(z_tilde, self.model.n_objects)
             if ahead is not None and p.closing_gain_per_s:
@@ -483,7 +489,7 @@ class AFPAgent:
             self.learn(belief.free_energy, row)
             self._remember(z_tilde, me, row, explore)
         a = self.sample_action(row, explore)
-        velocity = self.velocity(a, me.speed_s, me.d, z_tilde)
+        velocity = self.velocity(a, me.speed_s, observation.room_of(me), z_tilde)
         mode = "explore" if explore else "exploit"
         F = belief.free_energy
         self.records.append(StepRecord(row, self.action_name(a), mode, belief.alpha,
@@ -498,11 +504,12 @@ class AFPAgent:
         me = states[self.learner]
         seen = np.array([(v.s, v.d) for v in (me, *(states[o] for o in self.objects))])
         noise = self.rng.standard_normal(seen.shape)
+        road = np.array([me.road_width_m, me.lane_width_m])
         if self.nff is None:  # one NFF per object, side by side
-            z, rel = _relative(seen, noise, self._sensor_std, me.road_width_m)
+            z, rel = _relative(seen, noise, self._sensor_std, road)
             self.nff = NullForceFilter(rel, 2 * self.R_m2, self.params.nff_Q_m2, self._nff_gains)
             return z, _generalized(z, rel, np.zeros_like(rel), self.model.dt_s)
-        z, z_tilde, self.nff.x = _sense(seen, noise, self._sensor_std, me.road_width_m,
+        z, z_tilde, self.nff.x = _sense(seen, noise, self._sensor_std, road,
                                         self.nff.x, self.nff.gain(), self.model.dt_s)  # fmt: skip
         return z, z_tilde
 

@@ -30,7 +30,7 @@ from aif_sumo.agents import compass
 from aif_sumo.config import BaselinesConfig
 from aif_sumo.sim import VehicleState
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: the observation ends with the room to the edges
 
 
 def mlp_settings(b: BaselinesConfig) -> dict:

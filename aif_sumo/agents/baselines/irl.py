@@ -31,6 +31,7 @@ from aif_sumo.agents import compass
 from aif_sumo.agents.baselines.tabular import (
     DD_EDGES,
     DS_EDGES,
+    ROOM_BINS,
     SPEED_EDGES,
     EpisodeLog,
     TabularAgent,
@@ -39,7 +40,6 @@ from aif_sumo.agents.baselines.tabular import (
 from aif_sumo.rollout import TERMINAL_REWARD
 
 ENDINGS = tuple(TERMINAL_REWARD)  # the absorbing states: every outcome a learner learns from
-MAX_SUBLANES = 16  # the learner's sublane bin, capped: roads of up to 12.8 m
 UNTRIED = np.finfo(float).min  # the saved Q of an action never tried in a state
 ADAM = (0.9, 0.999, 1e-8)  # β1, β2, ε: Kingma & Ba's defaults
 
@@ -183,7 +183,7 @@ class MaxEntIRL(TabularAgent):
 
     def _sizes(self) -> list[int]:
         per_object = [len(DS_EDGES) + 1, len(DD_EDGES) + 1]
-        return per_object * self.n_objects + [MAX_SUBLANES, len(SPEED_EDGES) + 1]
+        return per_object * self.n_objects + [ROOM_BINS, ROOM_BINS, len(SPEED_EDGES) + 1]
 
     def _n_features(self) -> int:
         return sum(self._sizes()) + len(ENDINGS)

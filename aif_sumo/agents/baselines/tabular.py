@@ -2,10 +2,10 @@
 compass actions and the episode interface the AFP agent has (`begin`, `act`, `finish`).
 
 The state is what the AFP agent sees, in bins: per object its offset from the learner
-along the road (Δs) and across it (Δd), then the learner's own distance to the right edge in
-sublanes and its speed. Rewards are every learner's (`rollout.TERMINAL_REWARD`): +1 for an
-overtake, −1 for a collision or leaving the road, nothing for a timeout, and a small cost
-per step (README, "The baselines").
+along the road (Δs) and across it (Δd), then the learner's own room to the right and left
+edges (`observation.room`) in sublanes and its speed. Rewards are every learner's
+(`rollout.TERMINAL_REWARD`): +1 for an overtake, −1 for a collision or leaving the road,
+nothing for a timeout, and a small cost per step (README, "The baselines").
 """
 
 from __future__ import annotations
@@ -16,31 +16,36 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aif_sumo import store
+from aif_sumo import observation, store
 from aif_sumo.agents import compass
 from aif_sumo.agents.afp.qtable import greedy
 from aif_sumo.config import Config
 from aif_sumo.rollout import TERMINAL_REWARD
 from aif_sumo.sim import VehicleState
 
-# bin edges: Δs object − learner [m], Δd [m] (a lane is 3.2 m), the learner's d from the right
-# edge [m], its speed [m/s]
+# bin edges: Δs object − learner [m], Δd [m] (a lane is 3.2 m), the learner's room to each
+# edge [m of a reference lane], its speed [m/s]
 DS_EDGES = (-15.0, -8.0, -3.0, 3.0, 8.0, 15.0, 25.0, 40.0)
 DD_EDGES = (-4.0, -2.4, -0.8, 0.8, 2.4, 4.0)
 SUBLANE_M = 0.8
+ROOM_BINS = int(observation.ROOM_LANES * observation.REFERENCE_LANE_M / SUBLANE_M) + 1
 SPEED_EDGES = (6.0, 9.0, 12.0)
-SCHEMA_VERSION = 3  # 2: params hold IRL's and SL's settings too; 3: IRL's gamma, tolerance
+# 2: params hold IRL's and SL's settings too; 3: IRL's gamma, tolerance; 4: the state holds
+# the room on both sides, not the sublane
+SCHEMA_VERSION = 4
 
 
 def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]:
-    """The state key: (Δs bin, Δd bin) per object, then the learner's sublane and speed bin."""
+    """The state key: (Δs bin, Δd bin) per object, then the learner's room to the right and
+    left edges in sublanes (on any one road, the two tell its sublane) and its speed bin."""
     key = []
     for o in objects:
         key += [
             bisect_left(DS_EDGES, o.s - me.s),
             bisect_left(DD_EDGES, o.d - me.d),
         ]
-    key += [int(me.d // SUBLANE_M), bisect_left(SPEED_EDGES, me.speed_s)]
+    right, left = observation.room_of(me)
+    key += [int(right // SUBLANE_M), int(left // SUBLANE_M), bisect_left(SPEED_EDGES, me.speed_s)]
     return tuple(key)
 
 

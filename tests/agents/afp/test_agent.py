@@ -24,7 +24,7 @@ def smoke(tmp_path_factory):
 
 
 def _vehicle(vid, role, s, d, speed_s, speed_d=0.0):
-    return VehicleState(vid, role, s, d - 6.4, s, d, speed_s, speed_d, 0, 4.5, 1.8, 6.4)
+    return VehicleState(vid, role, s, d - 6.4, s, d, speed_s, speed_d, 0, 4.5, 1.8, 6.4, 3.2)
 
 
 def _feed(agent, trajectory):
@@ -211,11 +211,14 @@ def test_imitating_the_expert_closes_the_offset_from_where_the_expert_was(smoke)
     params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     m = int(np.argmax(agent.model.expert_actions[:, 1]))  # the expert pulling out fastest
-    expert_d = agent.model.mean[m, 4]  # the first person's distance from the right edge
-    _, on_line = agent.velocity(m, 10.0, expert_d)
-    _, further_left = agent.velocity(m, 10.0, expert_d + 1.0)
+    right, left = agent.model.mean[m, 4:]  # the first person's room to the road's edges
+    _, on_line = agent.velocity(m, 10.0, (right, left))
+    _, further_left = agent.velocity(m, 10.0, (right + 1.0, left - 1.0))
+    # room beyond the cap on the left: the room on the right alone tells the offset, half
+    _, capped = agent.velocity(m, 10.0, (right + 1.0, left))
     assert on_line == pytest.approx(agent.model.expert_actions[m, 1])
     assert further_left == pytest.approx(on_line - params.position_gain_per_s * 1.0)
+    assert capped == pytest.approx(on_line - params.position_gain_per_s * 0.5)
 
 
 def test_experience_pickles_as_arrays_and_comes_back_the_same():

@@ -16,7 +16,7 @@ from ...stages.test_offline import _config
 
 
 def _vehicle(s, d, speed_s=10.0):
-    return VehicleState("v", "learner", s, d, s, d, speed_s, 0.0, 0, 4.5, 1.8, 6.4)
+    return VehicleState("v", "learner", s, d, s, d, speed_s, 0.0, 0, 4.5, 1.8, 6.4, 3.2)
 
 
 def test_discretised_state_tells_ahead_from_beside():
@@ -31,7 +31,7 @@ def _chain_irl():
     """A toy MDP on one object's Δs bins: N moves one bin on towards an overtake, S stays
     (a timeout in the end), E hits the object; the expert always drives N."""
     irl = MaxEntIRL(1, TabularParams.from_config(Config()))
-    chain = [(b, 3, 2, 2) for b in range(8, 0, -1)]
+    chain = [(b, 3, 2, 6, 2) for b in range(8, 0, -1)]
     irl.add_demonstration(EpisodeLog(chain, [0] * len(chain), [False] * len(chain)), "overtake")
     for here, there in zip(chain, chain[1:] + [None], strict=True):
         irl._outcome = "overtake"
