@@ -6,7 +6,10 @@ CONFIG ?= pipelines/paper.toml
 STAMP  := $(VENV)/.installed
 RL     := $(VENV)/.installed-rl
 
-.PHONY: run test test-all bench lint networks demos offline online baselines eval report clean
+GENERALIZE := pipelines/generalize.toml
+
+.PHONY: run test test-all bench lint networks demos offline online baselines eval report \
+	generalize clean
 
 # The virtual environment is rebuilt whenever pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -28,6 +31,12 @@ run: $(RL)
 	$(BIN)/aif-sumo baselines --config $(CONFIG)
 	$(BIN)/aif-sumo eval --config $(CONFIG)
 	$(BIN)/aif-sumo report --config $(CONFIG)
+	$(MAKE) generalize
+
+# The models `make run` trained, as they are, on the held-out suite (sumo_scenarios/held_out).
+generalize: $(RL)
+	$(BIN)/aif-sumo eval --config $(GENERALIZE)
+	$(BIN)/aif-sumo report --config $(GENERALIZE)
 
 test: $(STAMP)
 	$(BIN)/ruff check aif_sumo tests bench

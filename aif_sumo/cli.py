@@ -30,6 +30,9 @@ def _record_time(config, stage: str, seconds: float, executor: Executor) -> None
 def _stage(args) -> int:
     stage = STAGES[args.stage]
     config = load_config(args.config)
+    if stage.trains and config.run.models_of:
+        raise InputError(f"{args.config}: [run] models_of = {config.run.models_of!r}: this run "
+                         f"plays those models; run `aif-sumo {stage.name}` with that config")
     store.check_writable(config.run_dir)
     executor = Executor(args.executor, args.workers, args.address)
     if stage.up_to_date(config):

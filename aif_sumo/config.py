@@ -8,6 +8,7 @@ with one line naming the file and the key.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import importlib.util
 import json
@@ -28,8 +29,9 @@ FAMILIES = ("single_left", "single_right", "single_both", "multi_left", "multi_r
 ABLATIONS = ("none", "uniform_rows", "eq8_only", "uniform_exploration", "no_incremental")
 
 
-def _range(lo=None, hi=None, *, choices=None, length=None):
-    return {"lo": lo, "hi": hi, "choices": choices, "length": length}
+def _range(lo=None, hi=None, *, choices=None, length=None, unset_ok=False):
+    """A field's allowed values; `unset_ok`: a list may also be [] (the field is unset)."""
+    return {"lo": lo, "hi": hi, "choices": choices, "length": length, "unset_ok": unset_ok}
 
 
 @dataclass(frozen=True)
@@ -42,6 +44,9 @@ class RunConfig:
     # a folder of scenarios, <name>/<name>.sumocfg each; "": the bundled ones
     scenarios_dir: str = field(default="", metadata=_range())
     results_dir: str = field(default="results", metadata=_range())
+    # a pipeline config whose trained models this run plays as they are (no training here:
+    # `eval` and `report` only, e.g. on held-out roads); its training tables are this run's
+    models_of: str = field(default="", metadata=_range())
 
 
 @dataclass(frozen=True)
@@ -197,6 +202,13 @@ class EvalConfig:
     # training's draw (it collides), the greedy choice gets stuck behind the objects (it
     # times out); chosen on held-out training seeds (`python -m bench.precision`)
     afp_precision: float = field(default=4.0, metadata=_range(0.0, 1e3))
+    # the world's sensor at test (`sensing`): noise variances along s and d [m^2], and the
+    # share of steps that deliver nothing; unset ([]), each scenario's own (aif.sensor.*,
+    # else [sensor] R_m2). What a learner assumes of its sensor stays in its model.
+    sensor_R_m2: tuple[float, ...] = field(
+        default=(), metadata=_range(0.0, 100.0, length=2, unset_ok=True)
+    )
+    sensor_drop: float = field(default=0.0, metadata=_range(0.0, 0.99))
 
 
 @dataclass(frozen=True)
@@ -218,6 +230,11 @@ class Config:
     @property
     def run_dir(self) -> Path:
         return Path(self.run.results_dir) / self.run.name
+
+    @property
+    def models_dir(self) -> Path:
+        """The run folder the trained models are in: this run's, or that of `models_of`."""
+        return _models_dir(self.run.models_of) if self.run.models_of else self.run_dir
 
     def to_toml(self) -> str:
         """Every table of the config as TOML, defaults included (`load_config` reads it back
@@ -260,7 +277,31 @@ def load_config(path: str | Path) -> Config:
         if not isinstance(table, dict):
             raise InputError(f"{path}: [{name}] must be a table")
         built[name] = _build(path, name, sections[name], table)
+    models_of = built["run"].models_of if "run" in built else ""
+    if models_of:  # the trained run's tables stand for its models: none may be set here
+        for name in TRAINED_TABLES:
+            if name in built:
+                raise InputError(f"{path}: [{name}] is set, but [run] models_of = {models_of!r} "
+                                 f"plays that run's models: [{name}] is its config's")  # fmt: skip
+        trained = load_config(models_of)
+        if trained.run.models_of:
+            raise InputError(f"{path}: [run] models_of = {models_of!r}, which plays the models "
+                             f"of {trained.run.models_of!r} itself: name that one")  # fmt: skip
+        runs = built["run"].training_seeds
+        if runs > trained.run.training_seeds:
+            raise InputError(f"{path}: [run] training_seeds = {runs}, but {models_of} trains "
+                             f"{trained.run.training_seeds} run(s)")  # fmt: skip
+        built.update({name: getattr(trained, name) for name in TRAINED_TABLES})
     return Config(**built, path=str(path))
+
+
+# what a run's trained models were made with, which a run playing them (models_of) takes over
+TRAINED_TABLES = ("sensor", "demos", "offline", "online", "baselines")
+
+
+@functools.cache
+def _models_dir(models_of: str) -> Path:
+    return load_config(models_of).run_dir
 
 
 def _build(path: Path, section: str, cls: type, table: dict, own: bool = False):
@@ -295,6 +336,8 @@ def _check(where: str, value, hint, rules):
         (item,) = {a for a in typing.get_args(hint) if a is not Ellipsis}
         if not isinstance(value, list):
             raise InputError(f"{where} = {value!r}: expected a list of {item.__name__}")
+        if not value and rules["unset_ok"]:
+            return ()
         if rules["length"] is not None and len(value) != rules["length"]:
             raise InputError(f"{where} = {value!r}: expected {rules['length']} values")
         if not value:

@@ -32,6 +32,7 @@ from aif_sumo.agents import compass
 from aif_sumo.config import Config, load_config
 from aif_sumo.rollout import TERMINAL_REWARD, Rollout
 from aif_sumo.scenario import find_scenario
+from aif_sumo.sensing import Sensing
 from aif_sumo.sim import Simulation
 
 ENV_ID = "aif_sumo.gym:aif_sumo/Overtake-v0"  # module:id, so a fresh process imports us
@@ -55,6 +56,7 @@ class OvertakeEnv(gymnasium.Env):
         self.speed_step_mps = config.online.speed_step_mps
         self.lateral_mps = config.online.lateral_mps
         self.step_cost, self.backend = config.baselines.step_cost, backend
+        self._sensing = Sensing.of(config, self.scenario, testing=False)
         n = len(self.scenario.objects)
         self.action_space = spaces.Discrete(len(compass.COMPASS))
         # physical limits, not the scenario's: positions within 10 km, speeds within 100 m/s
@@ -66,12 +68,17 @@ class OvertakeEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new episode from a start drawn with the environment's generator, or from
-        `options["start"]` (a list of `VehicleStart`: a protocol's own)."""
+        `options["start"]` (a list of `VehicleStart`: a protocol's own); its sensor draws
+        from `options["sensor_rng"]` (a protocol's own), else from the same generator."""
         super().reset(seed=seed)
         if self._sim is None:
             self._sim = Simulation(self.scenario, backend=self.backend)
         start = (options or {}).get("start") or self.scenario.sample_start(self.np_random)
         self._rollout = Rollout(self._sim, start)
+        rng = (options or {}).get("sensor_rng")
+        if rng is None:
+            rng = np.random.default_rng(self.np_random.integers(2**63))
+        self._sensor = self._sensing.sensor(rng)
         return self._observation(), {}
 
     def step(self, action):
@@ -95,12 +102,16 @@ class OvertakeEnv(gymnasium.Env):
         return self._observation(), reward, terminated, truncated, info
 
     def _observation(self) -> np.ndarray:
-        states = self._rollout.states
+        """What the sensors deliver, as `observation.vector` (a lost step: the last again)."""
+        states = self._sensor(self._rollout.states)
+        if states is None:
+            return self._seen
         me = states.get(self.scenario.learner.id)
         if me is None:  # the learner is gone (its route ended, or SUMO lost it)
             return np.zeros(self.observation_space.shape)
         seen = observation.vector(me, [states.get(o.id) for o in self.scenario.objects])
-        return np.clip(seen, -self.observation_space.high, self.observation_space.high)
+        self._seen = np.clip(seen, -self.observation_space.high, self.observation_space.high)
+        return self._seen
 
     @property
     def rollout(self) -> Rollout | None:

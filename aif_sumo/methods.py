@@ -30,6 +30,7 @@ from aif_sumo.config import DEEP_RL, Config
 from aif_sumo.errors import InputError
 from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.seeds import derive_rng, episode_rng
+from aif_sumo.sensing import Sensing
 from aif_sumo.sim import Simulation
 
 DIFFICULTY = {1: "single", 2: "multi"}  # Table 1's difficulty I and II, by object count
@@ -47,7 +48,10 @@ def play_agent(method: Method, config: Config, sim: Simulation, agent, seed: int
     start = scenario.sample_start(episode_rng(config.run.seed, scenario.name, seed))
     agent_rng = derive_rng(config.run.seed, "eval", method.name, scenario.name, seed)
     agent.begin(scenario.learner.id, [o.id for o in scenario.objects], agent_rng)
-    return run_episode(sim, start, driver=agent.act)
+    # every method meets the same sensor readings too
+    sensor = Sensing.of(config, scenario, testing=True).sensor(
+        derive_rng(config.run.seed, "sensor", scenario.name, seed))  # fmt: skip
+    return run_episode(sim, start, driver=agent.act, sensor=sensor)
 
 
 def play_expert(method: Method, config: Config, sim: Simulation, agent, seed: int) -> Episode:
@@ -85,11 +89,12 @@ class Method:
 
     def model_path(self, config: Config, n_objects: int, training_seed: int | None = 0):
         """Its model file for `n_objects` objects from training run `training_seed`:
-        results/<run>/<trained_by>/seed-<k>/<model_file> (None: it has none)."""
+        results/<run>/<trained_by>/seed-<k>/<model_file>, of the run that trained it
+        (`Config.models_dir`; None: it has none)."""
         if self.model_file is None:
             return None
         name = self.model_file.format(difficulty=difficulty(n_objects))
-        return config.run_dir / self.trained_by / f"seed-{training_seed}" / name
+        return config.models_dir / self.trained_by / f"seed-{training_seed}" / name
 
     def frozen(self, config: Config, n_objects: int, training_seed: int | None = 0):
         """The method's frozen agent for `n_objects` objects, from training run

@@ -20,7 +20,7 @@ from aif_sumo.sim import VehicleState
 PER_OBJECT = 4
 OWN = 4
 REFERENCE_LANE_M = 3.2
-ROOM_LANES = 2.0
+ROOM_LANES = 1.5
 
 
 def size(n_objects: int) -> int:

@@ -19,8 +19,10 @@ OUTCOMES = ("overtake", "near_miss", "collision", "off_road", "timeout", "error"
 TERMINAL_REWARD = {"overtake": 1.0, "near_miss": -1.0, "collision": -1.0, "off_road": -1.0,
                    "timeout": 0.0}  # fmt: skip
 
-# A driver maps the road-frame states to the learner's target velocity (speed_s, speed_d).
-Driver = Callable[[dict[str, VehicleState]], tuple[float, float]]
+# A driver maps the road-frame states, as the learner car's sensors deliver them (None: this
+# step's were lost, `sensing`), to the learner's target velocity (speed_s, speed_d).
+Driver = Callable[[dict[str, VehicleState] | None], tuple[float, float]]
+Sensor = Callable[[dict[str, VehicleState]], dict[str, VehicleState] | None]
 
 
 @dataclass
@@ -44,7 +46,8 @@ def judge(
 ) -> str | None:
     """The episode's outcome after this step, or None while it goes on.
 
-    Overtake: the learner car's rear is `success_margin_m` ahead of every object's front,
+    Overtake: the learner car's rear is `success_margin_m` ahead of every object's front
+    (but traffic's, `Scenario.to_pass`),
     on the road, without a collision (touching is one) and without ever breaking SUMO's
     margins (`broken_margin`: the one broken this step, which makes it a near miss).
     Running out of road counts as a timeout.
@@ -55,13 +58,13 @@ def judge(
         return "off_road"
     if broken_margin is not None:
         return "near_miss"
-    if any(v.id not in states for v in scenario.vehicles):
+    if any(v.id not in states for v in (scenario.learner, *scenario.to_pass)):
         return "timeout"
     me = states[scenario.learner.id]
     rear = me.s - me.length / 2
     if all(
         rear - (states[o.id].s + states[o.id].length / 2) >= scenario.success_margin_m
-        for o in scenario.objects
+        for o in scenario.to_pass
     ):
         return "overtake"
     if time_s >= scenario.time_limit_s:
@@ -128,10 +131,17 @@ class Rollout:
 
 
 def run_episode(
-    sim: Simulation, starts: list[VehicleStart], driver: Driver | None = None
+    sim: Simulation,
+    starts: list[VehicleStart],
+    driver: Driver | None = None,
+    sensor: Sensor | None = None,
 ) -> Episode:
-    """Run one episode from `starts`; `driver=None` leaves the learner car to SUMO (the expert)."""
+    """Run one episode from `starts`; `driver=None` leaves the learner car to SUMO (the
+    expert). The driver sees what `sensor` delivers (None: the states as they are)."""
     rollout = Rollout(sim, starts)
     while rollout.outcome is None:
-        rollout.advance(None if driver is None else driver(rollout.states))
+        if driver is None:
+            rollout.advance(None)
+        else:
+            rollout.advance(driver(rollout.states if sensor is None else sensor(rollout.states)))
     return rollout.episode()

@@ -3,15 +3,21 @@
 Roles (`aif.role`) sit on a vehicle or on its vType:
 - `expert`: the vType the demonstrator drives (SUMO's own SL2015 driver);
 - `learner`: the ego vehicle, driven by the expert in demos and by an agent online;
-- `object`: a slower dynamic vehicle to overtake (one or more).
+- `object`: a dynamic vehicle the learner sees (one or more): a slower one to overtake, or
+  with `aif.pass` "no" traffic it need not pass (a faster car from behind).
 
 Everything per scenario is a `<param>` too, never Python: on the learner vehicle
-`aif.success_margin_m` and `aif.time_limit_s`; on each role vehicle its start ranges
-`aif.start.*` (see `sample_start`).
+`aif.success_margin_m` and `aif.time_limit_s`, and optionally the world's sensor
+(`aif.sensor.R_m2` "VAR_S VAR_D" [m^2], `aif.sensor.drop`: see `sensing`); on each role
+vehicle its start ranges `aif.start.*` (see `sample_start`), and an object's optional lane
+change during the episode (`aif.lane_change.time_s` "LO HI" after the start, into lane
+`aif.lane_change.lane`) and a speed that fluctuates about its drawn one
+(`aif.speed.fluctuation_mps`, the standard deviation: see `sim.adapter`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib.resources
 from dataclasses import dataclass, field
@@ -56,6 +62,8 @@ class VehicleStart:
     pos_m: float  # front bumper along the route's first edge, as SUMO's departPos
     speed_mps: float
     lat_alignment: str | None = None  # SUMO latAlignment the vehicle drifts towards
+    lane_change: tuple[float, int] | None = None  # (time after the start [s], lane) to move to
+    fluctuation: tuple[float, int] | None = None  # (its standard deviation [m/s], a seed)
 
 
 @dataclass(frozen=True)
@@ -70,30 +78,42 @@ class Scenario:
     success_margin_m: float
     time_limit_s: float
     step_length_s: float
+    sensor_R_m2: tuple[float, float] | None = None  # the world's sensor, if the scenario sets it
+    sensor_drop: float = 0.0
 
     @property
     def vehicles(self) -> tuple[VehicleSpec, ...]:
         return (self.learner, *self.objects)
 
+    @property
+    def to_pass(self) -> tuple[VehicleSpec, ...]:
+        """The objects an overtake passes: all but traffic (`aif.pass` "no")."""
+        return tuple(o for o in self.objects if o.params.get("aif.pass") != "no")
+
     def sample_start(self, rng: np.random.Generator, driver: str = "learner") -> list[VehicleStart]:
         """Draw an episode's start state from the ranges the scenario declares.
 
         The learner's `aif.start.pos_m` and `aif.start.speed_mps` are ranges "lo hi"; each
-        object's `aif.start.gap_m` is its distance ahead of the vehicle listed before it, and
-        an optional `aif.start.lat_alignment` lists SUMO alignments to pick one from.
+        object's `aif.start.gap_m` is its distance ahead of the vehicle listed before it (or
+        `aif.start.behind_m`, behind the learner, front to front), and an optional
+        `aif.start.lat_alignment` lists SUMO alignments to pick one from.
         `driver` is "expert" (the learner car gets the expert vType) or "learner".
         """
         ego_type = self.expert_type if driver == "expert" else self.learner.type
-        pos = _uniform(rng, self, self.learner, "aif.start.pos_m")
+        pos = ego = _uniform(rng, self, self.learner, "aif.start.pos_m")
         starts = [self._start(rng, self.learner, ego_type, pos)]
         for obj in self.objects:
+            if "aif.start.behind_m" in obj.params:
+                starts.append(self._start(rng, obj, obj.type,
+                                          ego - _uniform(rng, self, obj, "aif.start.behind_m")))
+                continue  # fmt: skip
             pos += _uniform(rng, self, obj, "aif.start.gap_m")
             starts.append(self._start(rng, obj, obj.type, pos))
         return starts
 
     def _start(self, rng, spec: VehicleSpec, vtype: str, pos_m: float) -> VehicleStart:
         align = spec.params.get("aif.start.lat_alignment")
-        return VehicleStart(
+        start = VehicleStart(
             id=spec.id,
             type=vtype,
             route=spec.route,
@@ -102,6 +122,13 @@ class Scenario:
             speed_mps=_uniform(rng, self, spec, "aif.start.speed_mps"),
             lat_alignment=str(rng.choice(align.split())) if align else None,
         )
+        if "aif.lane_change.time_s" in spec.params:
+            when = _uniform(rng, self, spec, "aif.lane_change.time_s")
+            start = dataclasses.replace(start, lane_change=(when, _lane_change_lane(self, spec)))
+        if "aif.speed.fluctuation_mps" in spec.params:
+            sd = _number(str(self.sumocfg), spec, "aif.speed.fluctuation_mps", positive=True)
+            start = dataclasses.replace(start, fluctuation=(sd, int(rng.integers(2**31))))
+        return start
 
 
 def bundled() -> Path:
@@ -186,6 +213,7 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
         success_margin_m=_number(files, learner, "aif.success_margin_m", positive=False),
         time_limit_s=_number(files, learner, "aif.time_limit_s", positive=True),
         step_length_s=_option(sumocfg, cfg, "time/step-length", default=1.0),
+        **_sensor(files, learner),
     )
     if _option(sumocfg, cfg, "processing/lateral-resolution", default=0.0) <= 0:
         raise InputError(
@@ -194,7 +222,14 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
         )
     for spec in scenario.vehicles:  # fail now, not in the middle of a run
         _range_param(scenario, spec, "aif.start.speed_mps")
-        _range_param(scenario, spec, "aif.start.pos_m" if spec is learner else "aif.start.gap_m")
+        _range_param(scenario, spec, "aif.start.pos_m" if spec is learner else _placed_by(spec))
+        if "aif.lane_change.time_s" in spec.params:
+            _range_param(scenario, spec, "aif.lane_change.time_s")
+            _lane_change_lane(scenario, spec)
+        if "aif.speed.fluctuation_mps" in spec.params:
+            _number(files, spec, "aif.speed.fluctuation_mps", positive=True)
+    if not scenario.to_pass:
+        raise InputError(f'{files}: every object has aif.pass "no": expected one to overtake')
     _check_network(scenario, files)
     return scenario
 
@@ -241,13 +276,36 @@ def _check_network(scenario: Scenario, files: str) -> None:
     learner = scenario.learner
     route_m = sum(net.getEdge(e).getLength() for e in scenario.route_edges[learner.route])
     furthest = _range_param(scenario, learner, "aif.start.pos_m")[1] + sum(
-        _range_param(scenario, o, "aif.start.gap_m")[1] for o in scenario.objects
+        _range_param(scenario, o, "aif.start.gap_m")[1]
+        for o in scenario.objects
+        if _placed_by(o) == "aif.start.gap_m"
     )  # each gap is ahead of the vehicle listed before
+    nearest = _range_param(scenario, learner, "aif.start.pos_m")[0] - max(
+        (_range_param(scenario, o, "aif.start.behind_m")[1] for o in scenario.objects
+         if _placed_by(o) == "aif.start.behind_m"), default=0.0)  # fmt: skip
+    if nearest < 0:
+        raise InputError(f"{files}: the start ranges place a vehicle {-nearest:g} m before the "
+                         f"start of the learner's route (aif.start.behind_m)")  # fmt: skip
     if furthest >= route_m:
         raise InputError(
             f"{files}: the start ranges place vehicles up to {furthest:g} m along the learner's "
             f"route, which is {route_m:g} m long in {net_file}"
         )
+
+
+def _placed_by(spec: VehicleSpec) -> str:
+    """The start key that places an object: behind the learner, or ahead of the one before."""
+    return "aif.start.behind_m" if "aif.start.behind_m" in spec.params else "aif.start.gap_m"
+
+
+def _lane_change_lane(scenario: Scenario, spec: VehicleSpec) -> int:
+    where, raw = spec.where("aif.lane_change.lane") or scenario.sumocfg, spec.params.get(
+        "aif.lane_change.lane")  # fmt: skip
+    if raw is None or not raw.strip().isdigit():
+        raise InputError(f'{where}: vehicle {spec.id!r} has aif.lane_change.time_s: expected '
+                         f'<param key="aif.lane_change.lane" value="LANE INDEX"> beside it, '
+                         f"not {raw!r}")  # fmt: skip
+    return int(raw)
 
 
 def _parse(path: Path) -> tuple[ElementTree.Element, dict[ElementTree.Element, int]]:
@@ -364,6 +422,32 @@ def _number(files: str, spec: VehicleSpec, key: str, positive: bool) -> float:
     if value is None or not (value > 0 if positive else value >= 0):
         raise InputError(f"{where}: vehicle {spec.id!r} {key} = {raw!r}: expected {expected}")
     return value
+
+
+def _sensor(files: str, learner: VehicleSpec) -> dict:
+    """The world's sensor the scenario sets on its learner vehicle, if any."""
+    raw = learner.params.get("aif.sensor.R_m2")
+    if raw is None:
+        if "aif.sensor.drop" in learner.params:
+            where = learner.where("aif.sensor.drop") or files
+            raise InputError(f"{where}: aif.sensor.drop needs aif.sensor.R_m2 beside it")
+        return {}
+    try:
+        R = tuple(float(x) for x in raw.split())
+    except ValueError:
+        R = ()
+    if len(R) != 2 or min(R) < 0:
+        where = learner.where("aif.sensor.R_m2") or files
+        raise InputError(f'{where}: vehicle {learner.id!r} aif.sensor.R_m2 = {raw!r}: expected '
+                         f'"VAR_S VAR_D", two numbers >= 0 [m^2]')  # fmt: skip
+    drop = 0.0
+    if "aif.sensor.drop" in learner.params:
+        drop = _number(files, learner, "aif.sensor.drop", positive=False)
+        if drop >= 1:
+            where = learner.where("aif.sensor.drop") or files
+            raise InputError(f"{where}: vehicle {learner.id!r} aif.sensor.drop = {drop:g}: "
+                             "expected a share of steps, 0 <= drop < 1")  # fmt: skip
+    return {"sensor_R_m2": R, "sensor_drop": drop}
 
 
 def _range_param(scenario: Scenario, spec: VehicleSpec, key: str) -> tuple[float, float]:

@@ -16,6 +16,7 @@ from aif_sumo.config import Config
 from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.scenario import Scenario, VehicleStart, find_scenario
 from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
+from aif_sumo.sensing import Sensing
 from aif_sumo.sim import Simulation
 
 
@@ -120,6 +121,7 @@ def train(
             if checkpoint and done and interrupts.requested():  # Ctrl-C while SUMO closed
                 checkpoint.save(agent, next_episode)
             interrupts.check()
+            sensing = Sensing.of(config, scenario, testing=False)
             with Simulation(scenario, seed=run_seed) as sim:
                 for attempt in range(c.attempts):
                     ep = TrainingEpisode(position * c.attempts + attempt, position, attempt,
@@ -131,7 +133,9 @@ def train(
                         prepare(ep)
                     rng = derive_rng(run_seed, stream, scenario.name, seed, attempt)
                     agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
-                    result = run_episode(sim, start, driver=agent.act)
+                    sensor = sensing.sensor(
+                        derive_rng(run_seed, stream, "sensor", scenario.name, seed, attempt))
+                    result = run_episode(sim, start, driver=agent.act, sensor=sensor)
                     agent.finish(result.outcome)
                     yield ep, result
                     bar.update()

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from aif_sumo import methods, replay
+from aif_sumo import methods
+from aif_sumo.config import load_config
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_seeds
 from aif_sumo.sim import Simulation
@@ -47,7 +48,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=30)
     parser.add_argument("--methods", default="afp,qlearning")
     args = parser.parse_args()
-    config = replay.run_config(Path(args.run))
+    config = load_config(Path(args.run) / "config.toml")  # what the run was made with
     config = dataclasses.replace(config, run=dataclasses.replace(
         config.run, scenarios_dir=str(HELD_OUT)))  # fmt: skip
     names = args.methods.split(",")

@@ -13,7 +13,7 @@ import pytest
 from aif_sumo import store
 from aif_sumo.cli import main
 
-from .conftest import SCENARIOS
+from .conftest import ROOT, SCENARIOS
 
 ROUTES = "single_left/single_left.rou.xml"
 # the line of single_left's <param key="aif.start.gap_m"> (the edits below keep it there)
@@ -41,6 +41,12 @@ def _config(tmp_path, extra="", scenarios=SCENARIOS):
         f"scenarios_dir = '{scenarios}'\n{extra}"
     )
     return path
+
+
+def _after_limit(params: str):
+    """An edit of single_left's routes: `params` on the learner, after its time limit."""
+    limit = '<param key="aif.time_limit_s" value="40"/>'
+    return lambda text: text.replace(limit, limit + params)
 
 
 def _no_role(role):
@@ -200,9 +206,34 @@ ROWS = {
         "offline", None, "", _foreign_demos,
         r"demos.parquet: missing columns .*rerun `aif-sumo demos`",
     ),
+    "a world's sensor of one value": (
+        "demos", _after_limit('<param key="aif.sensor.R_m2" value="0.09"/>'), "", None,
+        rf"{ROUTES}:\d+: vehicle 'ego' aif.sensor.R_m2 = '0.09': expected \"VAR_S VAR_D\"",
+    ),
+    "a share of lost steps of 1": (
+        "demos", _after_limit('<param key="aif.sensor.R_m2" value="0.09 0.09"/>'
+                              '<param key="aif.sensor.drop" value="1"/>'), "", None,
+        rf"{ROUTES}:\d+: vehicle 'ego' aif.sensor.drop = 1: expected a share of steps",
+    ),
+    "a lane change without its lane": (
+        "demos", lambda text: text.replace(
+            '<param key="aif.start.gap_m" value="20 40"/>',
+            '<param key="aif.start.gap_m" value="20 40"/><param key="aif.lane_change.time_s" '
+            'value="1 2"/>'), "", None,
+        r"vehicle 'obj0' has aif.lane_change.time_s: expected <param key=\"aif.lane_change.lane\"",
+    ),
+    "a training stage of a run that plays another's models": (
+        "online", None, f"models_of = '{ROOT / 'pipelines' / 'smoke.toml'}'\n", None,
+        r"c.toml: \[run\] models_of = .*smoke.toml': this run plays those models; run "
+        r"`aif-sumo online` with that config",
+    ),
+    "a trained table beside models_of": (
+        "eval", None, f"models_of = '{ROOT / 'pipelines' / 'smoke.toml'}'\n[online]\nrho = 0.5\n",
+        None, r"c.toml: \[online\] is set, but \[run\] models_of = .* plays that run's models",
+    ),
     "model of another schema version": (
         "online", None, "", _old_model,
-        r"model_single_left.json: situation_model schema version 0, expected 1; "
+        r"model_single_left.json: situation_model schema version 0, expected 2; "
         r"rerun `aif-sumo offline`",
     ),
 }  # fmt: skip

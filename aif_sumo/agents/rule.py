@@ -1,6 +1,7 @@
 """A hand-written overtaking rule: the floor every learned method is measured against.
 
-It needs no training and no randomness. Each step it takes the nearest object not yet passed,
+It needs no training and no randomness. It smooths the positions its sensors deliver
+(`reading_share`). Each step it takes the nearest object not yet passed,
 picks the side with more room beside it and moves across to pass it there, keeping its own
 margins, which are wider than SUMO's defaults (minGapLat 0.6 m, minGap 2.5 m): a lateral
 clearance target to every object beside it, and a gap target behind an object it is not yet
@@ -9,8 +10,11 @@ laterally clear of. Only once laterally clear does it speed up to pass.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
+from aif_sumo.sensing import last_delivered
 from aif_sumo.sim import VehicleState
 
 LEFT, RIGHT = 1, -1  # a side of an object: towards larger d (left) or smaller d (right)
@@ -19,6 +23,12 @@ COMMITTED_M = 0.5  # moved this far across the road: the learner has started mov
 # drifting across the road a step late, and d carries rounding noise)
 SLACK_M = 0.1
 TIE_M = 0.01  # rooms beside an object this close are a tie (rounding noise in d)
+FASTER_MPS = 1.0  # a car this much faster than the learner is traffic to let by, not to pass
+LOOKAHEAD_S = 2.0  # how far ahead the rule sees a car moving across into its way, or closing
+# the share of each position reading the rule's estimate takes in; the rest is its prediction
+# from the last estimate and the reported speeds (an α filter: sensor noise of 0.3 m becomes
+# about 0.1 m)
+READING_SHARE = 0.2
 
 
 def room_m(o: VehicleState, side: int) -> float:
@@ -41,10 +51,18 @@ def lead_m(me: VehicleState, o: VehicleState) -> float:
     return (me.s - me.length / 2) - (o.s + o.length / 2)
 
 
+def coming_clearance_m(me: VehicleState, o: VehicleState) -> float:
+    """The lateral clearance LOOKAHEAD_S from now, if o keeps moving across towards me."""
+    towards = o.speed_d if o.d < me.d else -o.speed_d
+    return lateral_clearance_m(me, o) - max(towards, 0.0) * LOOKAHEAD_S
+
+
 class OvertakingRule:
     """Overtake by a fixed rule: out to the roomier side, keep a gap until clear, then pass.
 
-    - Object: the nearest one not yet passed by `gap_target_m` (rear to front). None: speed up.
+    - Object: the nearest one not yet passed by `gap_target_m` (rear to front), but not
+      traffic: a car that came up from behind `FASTER_MPS` faster than the learner is let
+      by, not passed. None: speed up.
     - Side: the one with more room beside it, if it fits the learner's width plus
       `clearance_target_m`. Objects may drift within their lane (the `*_both` families), so
       the side is chosen again each step until the learner has moved `COMMITTED_M` across
@@ -54,9 +72,12 @@ class OvertakingRule:
       second as soon as it is past the first), the learner's footprint within [0, road
       width], at most `lateral_mps`; never closer
       than the clearance target to any object within `gap_target_m` along the road.
+    - Yield: it does not move out while a faster car behind, in the way of the move, would
+      come within `gap_target_m` of it within `LOOKAHEAD_S`.
     - Along: behind every object ahead it is not yet laterally clear of (lateral clearance
-      below the target), no faster than keeps a gap of `gap_target_m` (braking at most
-      `decel_mps2`); otherwise up to `top_speed_mps`, accelerating at most `accel_mps2`.
+      below the target, or soon to be: an object moving across into its way), no faster
+      than keeps a gap of `gap_target_m` (braking at most `decel_mps2`); otherwise up to
+      `top_speed_mps`, accelerating at most `accel_mps2`.
 
     The targets are the rule's own design margins, above SUMO's defaults: lateral clearance
     1.0 m (minGapLat 0.6 m) and gap 6 m (minGap 2.5 m). `lateral_mps` is the
@@ -75,8 +96,10 @@ class OvertakingRule:
         top_speed_mps: float = 15.0,
         accel_mps2: float = 2.0,
         decel_mps2: float = 4.0,
+        reading_share: float = READING_SHARE,
     ):
         self.dt_s = dt_s
+        self.reading_share = reading_share
         self.clearance_target_m = clearance_target_m
         self.gap_target_m = gap_target_m
         self.top_speed_mps = top_speed_mps
@@ -88,21 +111,53 @@ class OvertakingRule:
         self.learner, self.objects = learner, list(objects)
         self.side = 0  # LEFT, RIGHT, or 0: none chosen (or none fits)
         self.start_d_m: float | None = None
+        self.traffic: set[str] = set()  # cars that came up from behind faster: let by
+        self.estimate: dict[str, tuple[float, float]] = {}  # (s, d) per vehicle, smoothed
 
+    @last_delivered
     def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
+        states = self._smoothed(states)
         me = states[self.learner]
         objects = [states[o] for o in self.objects if o in states]
         if self.start_d_m is None:
             self.start_d_m = me.d
         target_d = me.d
-        ahead = [o for o in objects if lead_m(me, o) < self.gap_target_m]
+        self.traffic |= {o.id for o in objects
+                         if o.speed_s > me.speed_s + FASTER_MPS and gap_m(o, me) > -o.length}
+        ahead = [o for o in objects
+                 if lead_m(me, o) < self.gap_target_m and o.id not in self.traffic]  # fmt: skip
         if ahead:
             nearest = min(ahead, key=lambda o: o.s)
             self.side = self._choose_side(me, nearest)
             if self.side:  # beside every object not yet passed, on the nearest one's side
                 besides = [self._beside_d(me, o, self.side) for o in ahead]
                 target_d = max(besides) if self.side == LEFT else min(besides)
+        if any(self._in_the_way(me, o, target_d) for o in objects):
+            target_d = me.d
         return self._speed_s(me, objects), self._speed_d(me, objects, target_d)
+
+    def _smoothed(self, states: dict[str, VehicleState]) -> dict[str, VehicleState]:
+        out = {}
+        for vid, v in states.items():
+            s, d = v.s, v.d
+            if vid in self.estimate:
+                last_s, last_d = self.estimate[vid]
+                ahead_s = last_s + v.speed_s * self.dt_s  # predicted from the reported speeds
+                ahead_d = last_d + v.speed_d * self.dt_s
+                s = ahead_s + self.reading_share * (s - ahead_s)
+                d = ahead_d + self.reading_share * (d - ahead_d)
+            self.estimate[vid] = (s, d)
+            out[vid] = dataclasses.replace(v, s=s, d=d)
+        return out
+
+    def _in_the_way(self, me: VehicleState, o: VehicleState, target_d: float) -> bool:
+        """Whether `o` is a faster car behind that a move to `target_d` would cut in on."""
+        band_m = (me.width + o.width) / 2 + self.clearance_target_m
+        between = min(me.d, target_d) - band_m < o.d < max(me.d, target_d) + band_m
+        behind_m = gap_m(o, me)  # o's front to me's rear, positive while o is behind
+        closing_m = (o.speed_s - me.speed_s) * LOOKAHEAD_S
+        return (abs(target_d - me.d) > SLACK_M and between and o.speed_s > me.speed_s
+                and -band_m < behind_m < closing_m + self.gap_target_m)  # fmt: skip
 
     def finish(self, outcome: str) -> None:
         pass
@@ -137,7 +192,7 @@ class OvertakingRule:
         want = self.top_speed_mps
         for o in objects:
             gap = gap_m(me, o)
-            clear = lateral_clearance_m(me, o) >= self.clearance_target_m - SLACK_M
+            clear = coming_clearance_m(me, o) >= self.clearance_target_m - SLACK_M
             if gap >= 0 and not clear:
                 # close in no faster than braking at half the limit stops at the gap target;
                 # short of it, open up by 1 m/s per metre

@@ -16,6 +16,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from aif_sumo.errors import SimulationError
 from aif_sumo.scenario import Scenario, VehicleStart
 from aif_sumo.sim import collision
@@ -44,6 +46,8 @@ _SUMO_OPTIONS = [
     "never",  # the shipped XML is validated by the test suite, not per run
 ]
 
+
+FLUCTUATION_S = 2.0  # how long a fluctuating object's speed takes to forget its deviation [s]
 
 # What `_state` reads of each role vehicle (TraCI variable names): subscribed at reset, so
 # that SUMO hands all of it over once per step, one call instead of seven per vehicle
@@ -107,6 +111,9 @@ class Simulation:
         # learner vType, whoever drives it): what a safe pass keeps (`safety`)
         self.margins: dict[str, Margins] = {}
         self._arrived: set[str] = set()  # role vehicles that reached their route's end
+        self._lane_changes: dict[str, tuple[float, int]] = {}  # due per object: (time, lane)
+        self._start_s = 0.0
+        self._fluctuating: dict[str, list] = {}
         self._off_road = False
         self._tmp = Path(tempfile.mkdtemp(prefix="aif_sumo_"))
         cmd = [sumo_binary(gui), "-c", str(scenario.sumocfg), "--seed", str(seed), *_SUMO_OPTIONS]
@@ -201,6 +208,12 @@ class Simulation:
                 departSpeed="0",
             )
         api.simulationStep()
+        self._start_s = api.simulation.getTime()
+        self._lane_changes = {v.id: v.lane_change for v in starts if v.lane_change}
+        # per object: [drawn speed, standard deviation, its generator, the deviation now]
+        self._fluctuating = {v.id: [v.speed_mps, v.fluctuation[0],
+                                    np.random.default_rng(v.fluctuation[1]), 0.0]
+                             for v in starts if v.fluctuation}  # fmt: skip
         self._arrived = set()
         present = set(api.vehicle.getIDList())
         missing = [v.id for v in starts if v.id not in present]
@@ -252,12 +265,34 @@ class Simulation:
             self.api.gui.screenshot(GUI_VIEW, str(self._frames / f"{self._frame:05d}.png"))
             self._frame += 1
         try:
+            self._change_lanes()
+            self._fluctuate()
             self.api.simulationStep()
             self._arrived.update(self.api.simulation.getArrivedIDList())
         except Exception as e:  # libsumo.TraCIException | traci.TraCIException
             # SUMO steps, then fails to read a subscribed vehicle it has lost: say which
             self._check_present(set(self.api.vehicle.getIDList()))
             raise SimulationError(f"{self.scenario.name}: SUMO step failed ({e})") from None
+
+    def _change_lanes(self) -> None:
+        """Move each object whose lane change is due into its lane: a cut-in, which avoids
+        an immediate collision and nothing more (SUMO's laneChangeMode 0b01_0000_0000: it
+        does not wait for the gap a careful driver would leave)."""
+        elapsed = self.api.simulation.getTime() - self._start_s
+        for vid, (when, lane) in list(self._lane_changes.items()):
+            if elapsed >= when and vid in self._dims:
+                self.api.vehicle.setLaneChangeMode(vid, 0b01_0000_0000)
+                self.api.vehicle.changeLane(vid, lane, 1e6)  # held for the rest of the episode
+                del self._lane_changes[vid]
+
+    def _fluctuate(self) -> None:
+        """The objects with a fluctuating speed: an Ornstein-Uhlenbeck process about the
+        drawn speed (time constant FLUCTUATION_S), from the episode's own seed. (SUMO's
+        vType sigma would draw from a generator every episode in this SUMO shares.)"""
+        keep = np.exp(-self.step_length_s / FLUCTUATION_S)
+        for vid, f in self._fluctuating.items():
+            f[3] = keep * f[3] + f[1] * np.sqrt(1 - keep**2) * f[2].standard_normal()
+            self.api.vehicle.setMaxSpeed(vid, max(f[0] + f[3], 0.5))
 
     def states(self) -> dict[str, VehicleState]:
         """Road-frame state of every role vehicle still in the simulation; one that left it

@@ -45,7 +45,12 @@ class Stage:
         return importlib.import_module(f"aif_sumo.stages.{self.module}").run(config, executor)
 
     def folder(self, config: Config) -> Path:
-        return config.run_dir / self.name
+        """Where it writes: a training stage's outputs are where the models are."""
+        return (config.models_dir if self.trains else config.run_dir) / self.name
+
+    @property
+    def trains(self) -> bool:
+        return self.name in TRAINING
 
     def outputs(self, config: Config) -> list[Path]:
         """The files the stage has written."""
@@ -62,7 +67,7 @@ class Stage:
         h = hashlib.sha256(config.section_hash(*self.reads).encode())
         for up in self.after:
             for p in STAGES[up].outputs(config):
-                h.update(str(p.relative_to(config.run_dir)).encode())
+                h.update(str(p.relative_to(STAGES[up].folder(config).parent)).encode())
                 h.update(_digest(p).encode())
         for f in sources(config):
             h.update(f.read_bytes())
@@ -114,6 +119,7 @@ class Stage:
         return {str(p.relative_to(config.run_dir)): _digest(p) for p in self.outputs(config)}
 
 
+TRAINING = ("demos", "offline", "online", "baselines")  # what a run playing models_of skips
 STAGES = {s.name: s for s in (
     Stage("demos", "demos", "expert demonstrations in SUMO",
           reads=("run", "sensor", "demos"), after=()),

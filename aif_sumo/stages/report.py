@@ -43,6 +43,9 @@ class ReportSummary:
         return [*table1_lines(self.table), f"report: written to {self.path} and report.html"]
 
 
+GENERALIZATION = ("Generalization — safe overtake % on held-out scenarios, the mean over "
+                  "training runs (95% bootstrap interval over the runs; over test episodes, "
+                  "Wilson, for a method not trained)")
 TABLE1 = ("Table 1 — safe overtake %, the mean over training runs (95% bootstrap interval "
           "over the runs; over test episodes, Wilson, for a method not trained) "
           "[the paper's figure]")
@@ -277,13 +280,21 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
     out = config.run_dir
     df = summary(config)
     table = table1(df)
+    trained_here = not config.run.models_of
+    heading = (f"# aif_sumo report — run `{config.run.name}`" if trained_here else
+               f"# aif_sumo report — run `{config.run.name}`: generalization")  # fmt: skip
+    played = ("" if trained_here else
+              f"The models trained by `{config.run.models_of}` ({config.models_dir}), as they "
+              f"are, on scenarios none of them trained, was tuned or was demonstrated on "
+              f"(`{config.run.scenarios_dir}`). ")  # fmt: skip
     md = "\n".join([
-        f"# aif_sumo report — run `{config.run.name}`", "",
-        "Learned agents tested with learning frozen, on test seeds that neither training nor "
-        "the choice of any setting draws from. An overtake counts only when it is safe: the "
-        "learner kept SUMO's own margins of its vType all the way (minGapLat to a car "
-        "alongside, minGap in line); breaking one is a near miss, touching a collision. "
-        f"{TABLE1}; {config.run.training_seeds} training run(s) per learned method.", "",
+        heading, "",
+        played + "Learned agents tested with learning frozen, on test seeds that neither "
+        "training nor the choice of any setting draws from. An overtake counts only when it "
+        "is safe: the learner kept SUMO's own margins of its vType all the way (minGapLat to "
+        "a car alongside, minGap in line); breaking one is a near miss, touching a collision. "
+        f"{TABLE1 if trained_here else GENERALIZATION}; {config.run.training_seeds} training "
+        "run(s) per learned method.", "",
         table, "", *verdicts(df), "",
         "## How hard the scenarios are", "", *difficulty(df), "",
         "## All outcomes", "", outcomes_table(df), "",
@@ -292,19 +303,17 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
         "The difference of the mean safe-overtake % over the training runs; significant when "
         "its 95% bootstrap interval excludes 0.", "", differences_table(config), "",
         "## Safety and comfort", "", *safety(config),
-        "## Learning over training", "", *learning(config),
-        "## AFP's learning dynamics", "", *afp_dynamics(config),
-        "## Figures", "",
-        *[f"### {title}\n\n![{title}]({path})\n" for title, path in FIGURES
-          if (out / path).is_file()],
+        *(training_sections(config) if trained_here else []),
         "## Replays", "",
         "One test episode each method passed and one it did not (the first by scenario and "
         "seed), played again headless; footprints every second, darker as time goes on. "
         "Watch one in sumo-gui, or make a GIF of it, with the command under it.", "",
         *replays(config),
         "## How these numbers were made", "",
-        f"- command: `aif-sumo report --config {config.path}` after "
-        "`demos`, `offline`, `online`, `baselines` and `eval` with the same config",
+        f"- command: `aif-sumo report --config {config.path}` after " + (
+            "`demos`, `offline`, `online`, `baselines` and `eval` with the same config"
+            if trained_here else f"`eval` with the same config, and the training stages "
+            f"with `{config.run.models_of}`"),
         f"- run seed: {config.run.seed}",
         "- package versions: " + ", ".join(f"{k} {v}" for k, v in store.versions().items()),
         "", "Config:", "", "```toml", _config_text(config), "```", "",
@@ -312,6 +321,17 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
     store.write_text(out / "report.md", md)
     store.write_text(out / "report.html", to_html(md, out))
     return ReportSummary(table, str(out / "report.md"))
+
+
+def training_sections(config: Config) -> list[str]:
+    """What only a run that trained its learners has: how they learned, and the figures."""
+    return [
+        "## Learning over training", "", *learning(config),
+        "## AFP's learning dynamics", "", *afp_dynamics(config),
+        "## Figures", "",
+        *[f"### {title}\n\n![{title}]({path})\n" for title, path in FIGURES
+          if (config.run_dir / path).is_file()],
+    ]  # fmt: skip
 
 
 def replays(config: Config) -> list[str]:

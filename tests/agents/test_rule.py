@@ -41,7 +41,7 @@ def _car(vid: str, s: float, d: float, speed_s: float) -> VehicleState:
 
 
 def test_the_rule_passes_opposite_a_drift_until_committed_and_holds_back_until_clear():
-    rule = OvertakingRule(lateral_mps=1.5)
+    rule = OvertakingRule(lateral_mps=1.5, reading_share=1.0)  # readings as they are
     rule.begin("ego", ["obj0"], np.random.default_rng(0))
     ego = _car("ego", 0.0, 4.8, 12.0)
     speed_s, speed_d = rule.act({"ego": ego, "obj0": _car("obj0", 12.0, 4.8, 6.0)})

@@ -1,9 +1,11 @@
 """The Active First-Person agent (paper §2.2) driving the learner car.
 
 Each decision step:
-1. observe the objects relative to itself through sensor noise, through one NFF per object
-   (the generalized observation Z̃: relative positions and velocities) and its distances to
-   both road edges;
+1. observe the objects relative to itself as its sensors deliver them (`sensing`: the
+   noise is the world's, R the agent's belief of it), through one NFF per object (the
+   generalized observation Z̃: relative positions and velocities) and its room to both road
+   edges (`observation.room`); a step the sensors deliver nothing, the filters predict
+   (`act_on_prediction`);
 2. run the particle filter over configurations (`particle_filter`) and measure the
    abnormality (Eq. 5, `abnormality`): α_k, ε_k = 1 − α_k and the active configuration D̊_k;
 3. measure the free energy F_k of the last action (Eq. 7, `free_energy`) and update the
@@ -335,19 +337,16 @@ def _nearest_ahead(z_tilde: np.ndarray, n_objects: int) -> int | None:
 
 
 @njit(cache=True)
-def _relative(seen: np.ndarray, noise: np.ndarray, std: np.ndarray, road: np.ndarray):
-    """(z, rel): the (s, d) of the learner (row 0) and the objects seen through sensor noise
-    (`noise`: standard normal draws, `std`: per axis) as z — the objects' (Δs, Δd), then the
-    learner's room to both road edges (`road`: the road's and the lane's width [m]) — and the
-    objects' rows of it, (n, 2)."""
+def _relative(seen: np.ndarray, road: np.ndarray):
+    """(z, rel): the sensed (s, d) of the learner (row 0) and the objects as z — the objects'
+    (Δs, Δd), then the learner's room to both road edges (`road`: the road's and the lane's
+    width [m]) — and the objects' rows of it, (n, 2)."""
     n = len(seen) - 1
     z = np.empty(2 * n + EDGE_DIMS)
-    own_s = seen[0, 0] + std[0] * noise[0, 0]
-    own_d = seen[0, 1] + std[1] * noise[0, 1]
     for i in range(n):
-        z[2 * i] = seen[i + 1, 0] + std[0] * noise[i + 1, 0] - own_s
-        z[2 * i + 1] = seen[i + 1, 1] + std[1] * noise[i + 1, 1] - own_d
-    right, left = observation.room(own_d, road[0], road[1])
+        z[2 * i] = seen[i + 1, 0] - seen[0, 0]
+        z[2 * i + 1] = seen[i + 1, 1] - seen[0, 1]
+    right, left = observation.room(seen[0, 1], road[0], road[1])
     z[2 * n] = right
     z[2 * n + 1] = left
     return z, z[: 2 * n].copy().reshape(n, 2)
@@ -366,10 +365,11 @@ def _generalized(z: np.ndarray, position: np.ndarray, innovation: np.ndarray, dt
 
 
 @njit(cache=True)
-def _sense(seen, noise, std, road, nff_x, K, dt_s):
+def _sense(seen, road, nff_x, K, dt_s):
     """(z, z̃, the NFFs' next state): `_relative`, the NFFs' correction with the step's gain
-    K and `_generalized`, in one compiled call (each call from Python costs microseconds)."""
-    z, rel = _relative(seen, noise, std, road)
+    K and `_generalized` (dt_s: the time since the last observation), in one compiled call
+    (each call from Python costs microseconds)."""
+    z, rel = _relative(seen, road)
     x, innovation = nff.correct(nff_x, rel, K)
     return z, _generalized(z, x[:, : rel.shape[1]], innovation, dt_s), x
 
@@ -392,8 +392,7 @@ class AFPAgent:
         self.frozen = frozen
         self.configs = model.configurations(params)
         self.q = QTable(model.q)
-        self.R_m2 = np.asarray(model.R_m2, dtype=float)
-        self._sensor_std = np.sqrt(self.R_m2)
+        self.R_m2 = np.asarray(model.R_m2, dtype=float)  # what the agent assumes of its sensor
         self._expert_actions = [tuple(map(float, a)) for a in model.expert_actions]
         # the expert's room to the road's edges in each of its configurations, and how fast
         # each object came towards it there (relative speed along the road)
@@ -463,7 +462,7 @@ class AFPAgent:
     # --- an episode --------------------------------------------------------------------------
 
     def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
-        """Start an episode; `rng` drives the sensor noise, the particles and exploration."""
+        """Start an episode; `rng` drives the particles and exploration."""
         self.learner, self.objects, self.rng = learner, list(objects), rng
         self.pf.rng = rng
         self.nff: NullForceFilter | None = None
@@ -472,13 +471,18 @@ class AFPAgent:
         self.records: list[StepRecord] = []
         self.novel_pairs: list[tuple[int, int, int]] = []  # (decision, D^+ row, a^+)
         self.terminal_free_energy: float | None = None
+        self._unseen = 0  # steps since the sensors last delivered
 
-    def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
+    def act(self, states: dict[str, VehicleState] | None) -> tuple[float, float]:
         """The learner's target velocity (speed_s, speed_d) for the next step: observe, infer
-        the situation, choose the Q-table row to act from, learn (Eq. 8), then act (Eq. 6)."""
-        me = states[self.learner]
+        the situation, choose the Q-table row to act from, learn (Eq. 8), then act (Eq. 6).
+        `states` None: the sensors delivered nothing (`act_on_prediction`)."""
+        if states is None:
+            return self.act_on_prediction()
+        self._me = me = states[self.learner]
         first = self.nff is None
         z, z_tilde = self.observe(states)
+        self._unseen = 0
         if first:  # no velocity estimate yet: hold the current speed and lane
             self.records.append(StepRecord(-1, "hold", "start", None, None, None, None))
             self.last_velocity = (me.speed_s, 0.0)
@@ -498,19 +502,38 @@ class AFPAgent:
         self.last_velocity = velocity
         return velocity
 
+    def act_on_prediction(self) -> tuple[float, float]:
+        """A step the sensors delivered nothing: the filters predict and the agent acts on
+        the prediction, from the configuration its particles are in. Nothing is learned
+        (Eq. 7 and 8 need an observation), and abnormality is the prediction's typicality
+        alone (there is no observation to differ from it)."""
+        self._unseen += 1
+        fs = self.pf.predict(self.last_velocity, self.configs)
+        z_tilde = self.pf.x.mean(axis=0)
+        active = int(fs.configuration[np.argmax(fs.log_weight)])
+        alpha = abnormality.alpha(1.0, self.configs.typicality(z_tilde)[active])
+        row, explore = self.infer_policy(Belief(active, alpha, 1.0 - alpha, 0.0), z_tilde)
+        a = self.sample_action(row, explore)
+        me = self._me  # its speed and room as last delivered
+        velocity = self.velocity(a, me.speed_s, observation.room_of(me), z_tilde)
+        self.records.append(StepRecord(row, self.action_name(a), "explore" if explore
+                                       else "exploit", alpha, 1.0 - alpha, None, None))  # fmt: skip
+        self.last = (row, a)
+        self.last_velocity = velocity
+        return velocity
+
     def observe(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
-        """(z, z̃): the objects' positions relative to the learner and its distances to the
-        road's edges, seen through sensor noise (Eq. 1), and the generalized observation."""
+        """(z, z̃): the objects' positions relative to the learner and its room to the road's
+        edges, as the sensors delivered them (Eq. 1), and the generalized observation."""
         me = states[self.learner]
         seen = np.array([(v.s, v.d) for v in (me, *(states[o] for o in self.objects))])
-        noise = self.rng.standard_normal(seen.shape)
         road = np.array([me.road_width_m, me.lane_width_m])
         if self.nff is None:  # one NFF per object, side by side
-            z, rel = _relative(seen, noise, self._sensor_std, road)
+            z, rel = _relative(seen, road)
             self.nff = NullForceFilter(rel, 2 * self.R_m2, self.params.nff_Q_m2, self._nff_gains)
             return z, _generalized(z, rel, np.zeros_like(rel), self.model.dt_s)
-        z, z_tilde, self.nff.x = _sense(seen, noise, self._sensor_std, road,
-                                        self.nff.x, self.nff.gain(), self.model.dt_s)  # fmt: skip
+        since_s = self.model.dt_s * (1 + self._unseen)
+        z, z_tilde, self.nff.x = _sense(seen, road, self.nff.x, self.nff.gain(), since_s)
         return z, z_tilde
 
     def infer_states(self, z: np.ndarray, z_tilde: np.ndarray) -> Belief:

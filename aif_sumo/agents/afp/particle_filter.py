@@ -203,3 +203,18 @@ class ParticleFilter:
         )  # fmt: skip
         self.P = P_post
         return FilterStep(predicted, m_predicted, log_w, pi_mean, pi_cov)
+
+    def predict(self, own_velocity: tuple[float, float], configs: ConfigurationSet) -> FilterStep:
+        """A step without an observation (the sensors delivered nothing): the particles move
+        by their configurations (the π message) and are weighed by them alone; nothing is
+        corrected or injected. The shared Kalman level keeps its schedule (an approximation:
+        its covariance would grow by one prediction)."""
+        D, n_obs = self.x.shape[1], len(self.obs)
+        self.m, self.x, m_predicted, predicted, log_w, pi_mean, pi_cov = _filter_step(
+            self.m, self.x, self.rng.random(3 * self.N + 1), configs.TM_cumulative,
+            configs.object_velocity, own_velocity, self.dt_s, self.obs, np.zeros(n_obs),
+            np.zeros(D), np.zeros((n_obs, n_obs)), np.zeros((n_obs, n_obs)),
+            np.zeros((D, n_obs)), configs.position_mean, configs.cov_inv, configs.logdet, 0.0,
+            np.ones(len(configs.logdet)),
+        )  # fmt: skip
+        return FilterStep(predicted, m_predicted, log_w, pi_mean, pi_cov)

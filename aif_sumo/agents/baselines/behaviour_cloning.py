@@ -28,6 +28,7 @@ from sklearn.preprocessing import StandardScaler
 from aif_sumo import observation, store
 from aif_sumo.agents import compass
 from aif_sumo.config import BaselinesConfig
+from aif_sumo.sensing import last_delivered
 from aif_sumo.sim import VehicleState
 
 SCHEMA_VERSION = 2  # 2: the observation ends with the room to the edges
@@ -82,6 +83,7 @@ class BehaviourCloning:
     def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
         self.learner, self.objects = learner, sorted(objects)
 
+    @last_delivered
     def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
         me = states[self.learner]
         a = int(self.choose(observation.vector(me, [states.get(o) for o in self.objects]))[0])

@@ -29,6 +29,8 @@ from aif_sumo.errors import InputError
 from aif_sumo.gym import OvertakeEnv
 from aif_sumo.rollout import Episode
 from aif_sumo.scenario import find_scenario
+from aif_sumo.seeds import derive_rng
+from aif_sumo.sensing import last_delivered
 from aif_sumo.sim import VehicleState
 
 
@@ -74,7 +76,10 @@ class ProtocolEnv(gymnasium.Env):
         if episode.scenario.name != self.env.scenario.name:  # one libsumo SUMO a process
             self.env.close()
             self.env = OvertakeEnv(episode.scenario.name, self.config)
-        return self.env.reset(options={"start": start})
+        run_seed = seeds.training_seed(self.config.run.seed, episode.training_seed)
+        sensor_rng = derive_rng(run_seed, "sensor", episode.scenario.name, episode.seed,
+                                episode.attempt)  # fmt: skip
+        return self.env.reset(options={"start": start, "sensor_rng": sensor_rng})
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
@@ -152,6 +157,7 @@ class DeepRLAgent:
     def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
         self.learner, self.objects = learner, objects
 
+    @last_delivered
     def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
         me = states[self.learner]
         seen = observation.vector(me, [states.get(o) for o in self.objects])

@@ -21,6 +21,7 @@ from aif_sumo.agents import compass
 from aif_sumo.agents.afp.qtable import greedy
 from aif_sumo.config import Config
 from aif_sumo.rollout import TERMINAL_REWARD
+from aif_sumo.sensing import last_delivered
 from aif_sumo.sim import VehicleState
 
 # bin edges: Δs object − learner [m], Δd [m] (a lane is 3.2 m), the learner's room to each
@@ -115,6 +116,7 @@ class TabularAgent:
         self.learner, self.objects, self.rng = learner, list(objects), rng
         self.log = EpisodeLog()
 
+    @last_delivered
     def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
         me = states[self.learner]
         state = discretise(me, [states[o] for o in self.objects])

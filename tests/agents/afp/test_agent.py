@@ -65,6 +65,32 @@ def test_expert_like_observation_is_exploited_and_a_right_side_pass_is_explored(
     assert all(r.mode == "explore" for r in records[2:])
 
 
+def test_a_lost_observation_is_a_prediction_step_that_learns_nothing(smoke):
+    config, situation = smoke
+    params = AFPParams.from_config(config, 1)
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
+    rows = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
+    demo = rows[(rows.scenario == "single_left") & (rows.demo == 0)]
+    ego, obj = demo[demo.vehicle == "ego"], demo[demo.vehicle == "obj0"]
+    steps = [{"ego": _vehicle("ego", "learner", e.s, e.d, e.speed_s, e.speed_d),
+              "obj0": _vehicle("obj0", "object", o.s, o.d, o.speed_s)}
+             for e, o in zip(ego.itertuples(), obj.itertuples(), strict=True)][:10]  # fmt: skip
+    agent.begin("ego", ["obj0"], np.random.default_rng(0))
+    for k, states in enumerate(steps):
+        if k in (4, 5):  # the sensors deliver nothing
+            q, particles = agent.q.P.copy(), agent.pf.x.copy()
+            explored = len(agent.experience.explored)
+            velocity = agent.act(None)
+            assert np.array_equal(agent.q.P, q) and len(agent.experience.explored) == explored
+            assert not np.array_equal(agent.pf.x, particles)  # the particles moved on
+            assert np.isfinite(velocity).all()
+        else:
+            agent.act(states)
+    lost = agent.records[4:6]
+    assert all(r.free_energy is None and r.mode in ("exploit", "explore") for r in lost)
+    assert all(r.free_energy is not None for r in agent.records[6:])
+
+
 def test_a_frozen_agent_makes_no_update(smoke):
     config, situation = smoke
     params = AFPParams.from_config(config, 1)

@@ -1,0 +1,76 @@
+"""The learner car's sensors: what reaches its driver each step.
+
+What the sensors deliver is a property of the world, set by the test condition: each
+vehicle's position along and across the road with Gaussian noise of variance `R_m2` (Eq. 1's
+v), and on a share `drop` of the steps nothing at all (the driver is called with None).
+What a learner assumes of its sensor (the AFP model's R) is its own, fixed when it learned;
+the two agree in training, where the world's sensor is `[sensor] R_m2` with no drops.
+
+Where the world's sensor comes from, first found first: `[eval] sensor_R_m2` (and
+`sensor_drop`) when testing, then the scenario's `aif.sensor.R_m2` (and `aif.sensor.drop`)
+on its learner vehicle, then `[sensor] R_m2` with no drops. Speeds are delivered as SUMO
+has them: Eq. 1 is a position sensor, and the AFP agent estimates velocities from
+positions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from aif_sumo.config import Config
+from aif_sumo.scenario import Scenario
+from aif_sumo.sim import VehicleState
+
+
+@dataclass(frozen=True)
+class Sensing:
+    R_m2: tuple[float, float]  # noise variance along s and across d [m^2]
+    drop: float = 0.0  # share of steps that deliver nothing
+
+    @classmethod
+    def of(cls, config: Config, scenario: Scenario, testing: bool) -> Sensing:
+        if testing and config.eval.sensor_R_m2:
+            return cls(tuple(config.eval.sensor_R_m2), config.eval.sensor_drop)
+        if scenario.sensor_R_m2 is not None:
+            return cls(scenario.sensor_R_m2, scenario.sensor_drop)
+        return cls(tuple(config.sensor.R_m2))
+
+    def sensor(self, rng: np.random.Generator) -> Sensor:
+        return Sensor(self, rng)
+
+
+class Sensor:
+    """One episode's sensor: `rng` draws its noise and its drops."""
+
+    def __init__(self, sensing: Sensing, rng: np.random.Generator):
+        self.std = np.sqrt(sensing.R_m2)
+        self.drop = sensing.drop
+        self.rng = rng
+        self._started = False  # the first step always delivers: a driver starts from a view
+
+    def __call__(self, states: dict[str, VehicleState]) -> dict[str, VehicleState] | None:
+        """The states as sensed: positions with noise, or None when this step's are lost."""
+        if self._started and self.drop and self.rng.random() < self.drop:
+            return None
+        self._started = True
+        noise = self.std * self.rng.standard_normal((len(states), 2))
+        return {vid: dataclasses.replace(v, s=v.s + ds, d=v.d + dd)
+                for (vid, v), (ds, dd) in zip(states.items(), noise, strict=True)}  # fmt: skip
+
+
+def last_delivered(act):
+    """An agent's `act` that meets a lost step with the states its sensors delivered last:
+    what a driver without a model to predict with can do."""
+
+    @functools.wraps(act)
+    def act_on_last(self, states):
+        if states is None:
+            states = self._delivered
+        self._delivered = states
+        return act(self, states)
+
+    return act_on_last
