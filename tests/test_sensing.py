@@ -12,7 +12,7 @@ from aif_sumo.config import Config, load_config
 from aif_sumo.scenario import find_scenario
 from aif_sumo.sensing import Sensing
 from aif_sumo.sim import Simulation
-from aif_sumo.stages import demos, evaluate, offline, online
+from aif_sumo.stages import demos, evaluate, offline, online, report
 
 from .conftest import HELD_OUT, SCENARIOS, smoke_config_file
 
@@ -89,3 +89,7 @@ def test_raising_the_worlds_noise_at_eval_changes_the_rows_not_the_model(trained
     a, b = (rows[n].select(["steps", "min_gap_m", "outcome"]).to_pylist()
             for n in ("as_trained", "noisy"))  # fmt: skip
     assert len(a) == len(b) == 12 and a != b
+    report.run(noisy)  # the report of a run that played another's models: no training parts
+    text = (noisy.run_dir / "report.md").read_text()
+    assert "generalization" in text.splitlines()[0] and "Generalization — safe overtake" in text
+    assert "## Learning over training" not in text and "| single_left |" in text
