@@ -277,12 +277,21 @@ def load_config(path: str | Path) -> Config:
         if not isinstance(table, dict):
             raise InputError(f"{path}: [{name}] must be a table")
         built[name] = _build(path, name, sections[name], table)
+    if raw.get("eval", {}).get("sensor_drop") and not raw["eval"].get("sensor_R_m2"):
+        raise InputError(f"{path}: [eval] sensor_drop needs [eval] sensor_R_m2 beside it "
+                         "(the world's sensor at test is set whole, or left to the scenarios)")
     models_of = built["run"].models_of if "run" in built else ""
     if models_of:  # the trained run's tables stand for its models: none may be set here
         for name in TRAINED_TABLES:
             if name in built:
                 raise InputError(f"{path}: [{name}] is set, but [run] models_of = {models_of!r} "
                                  f"plays that run's models: [{name}] is its config's")  # fmt: skip
+        if "afp_precision" in raw.get("eval", {}):
+            raise InputError(f"{path}: [eval] afp_precision is set, but [run] models_of = "
+                             f"{models_of!r} plays that run's models: it is its config's")
+        if not Path(models_of).is_file():
+            raise InputError(f"{path}: [run] models_of = {models_of!r}: no such config file "
+                             "(a path from the folder the command runs in)")
         trained = load_config(models_of)
         if trained.run.models_of:
             raise InputError(f"{path}: [run] models_of = {models_of!r}, which plays the models "
@@ -292,6 +301,9 @@ def load_config(path: str | Path) -> Config:
             raise InputError(f"{path}: [run] training_seeds = {runs}, but {models_of} trains "
                              f"{trained.run.training_seeds} run(s)")  # fmt: skip
         built.update({name: getattr(trained, name) for name in TRAINED_TABLES})
+        # the frozen AFP agent's precision was chosen with its models
+        built["eval"] = dataclasses.replace(built.get("eval", EvalConfig()),
+                                            afp_precision=trained.eval.afp_precision)
     return Config(**built, path=str(path))
 
 

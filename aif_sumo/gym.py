@@ -68,17 +68,16 @@ class OvertakeEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new episode from a start drawn with the environment's generator, or from
-        `options["start"]` (a list of `VehicleStart`: a protocol's own); its sensor draws
-        from `options["sensor_rng"]` (a protocol's own), else from the same generator."""
+        `options["start"]` (a list of `VehicleStart`: a protocol's own); its sensor is
+        `options["sensor"]` (a protocol's own, `sensing.episode_sensor`), else the training
+        world's drawing from the same generator."""
         super().reset(seed=seed)
         if self._sim is None:
             self._sim = Simulation(self.scenario, backend=self.backend)
         start = (options or {}).get("start") or self.scenario.sample_start(self.np_random)
         self._rollout = Rollout(self._sim, start)
-        rng = (options or {}).get("sensor_rng")
-        if rng is None:
-            rng = np.random.default_rng(self.np_random.integers(2**63))
-        self._sensor = self._sensing.sensor(rng)
+        self._sensor = (options or {}).get("sensor") or self._sensing.sensor(
+            np.random.default_rng(self.np_random.integers(2**63)))  # fmt: skip
         return self._observation(), {}
 
     def step(self, action):

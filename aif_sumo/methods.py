@@ -30,7 +30,7 @@ from aif_sumo.config import DEEP_RL, Config
 from aif_sumo.errors import InputError
 from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.seeds import derive_rng, episode_rng
-from aif_sumo.sensing import Sensing
+from aif_sumo.sensing import episode_sensor
 from aif_sumo.sim import Simulation
 
 DIFFICULTY = {1: "single", 2: "multi"}  # Table 1's difficulty I and II, by object count
@@ -48,9 +48,7 @@ def play_agent(method: Method, config: Config, sim: Simulation, agent, seed: int
     start = scenario.sample_start(episode_rng(config.run.seed, scenario.name, seed))
     agent_rng = derive_rng(config.run.seed, "eval", method.name, scenario.name, seed)
     agent.begin(scenario.learner.id, [o.id for o in scenario.objects], agent_rng)
-    # every method meets the same sensor readings too
-    sensor = Sensing.of(config, scenario, testing=True).sensor(
-        derive_rng(config.run.seed, "sensor", scenario.name, seed))  # fmt: skip
+    sensor = episode_sensor(config, scenario, True, config.run.seed, seed)
     return run_episode(sim, start, driver=agent.act, sensor=sensor)
 
 

@@ -21,6 +21,7 @@ PER_OBJECT = 4
 OWN = 4
 REFERENCE_LANE_M = 3.2
 ROOM_LANES = 1.5
+ROOM_CAP_M = ROOM_LANES * REFERENCE_LANE_M
 
 
 def size(n_objects: int) -> int:
@@ -30,11 +31,11 @@ def size(n_objects: int) -> int:
 @njit(cache=True)
 def room(d_m, road_width_m, lane_width_m):
     """(right, left): the room from the car's centre (d_m from the right edge) to each edge
-    of the road, in metres of a REFERENCE_LANE_M lane, capped at ROOM_LANES lanes. Scalars
-    or arrays alike."""
+    of the road, in metres of a REFERENCE_LANE_M lane, within [0, ROOM_CAP_M]. Scalars or
+    arrays alike."""
     scale = REFERENCE_LANE_M / lane_width_m
-    cap = ROOM_LANES * REFERENCE_LANE_M
-    return np.minimum(d_m * scale, cap), np.minimum((road_width_m - d_m) * scale, cap)
+    right = np.minimum(np.maximum(d_m * scale, 0.0), ROOM_CAP_M)
+    return right, np.minimum(np.maximum((road_width_m - d_m) * scale, 0.0), ROOM_CAP_M)
 
 
 def room_of(v: VehicleState) -> tuple[float, float]:

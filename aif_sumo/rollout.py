@@ -22,7 +22,8 @@ TERMINAL_REWARD = {"overtake": 1.0, "near_miss": -1.0, "collision": -1.0, "off_r
 # A driver maps the road-frame states, as the learner car's sensors deliver them (None: this
 # step's were lost, `sensing`), to the learner's target velocity (speed_s, speed_d).
 Driver = Callable[[dict[str, VehicleState] | None], tuple[float, float]]
-Sensor = Callable[[dict[str, VehicleState]], dict[str, VehicleState] | None]
+# what a sensor makes of the states (`sensing.Sensor`)
+Sensing = Callable[[dict[str, VehicleState]], dict[str, VehicleState] | None]
 
 
 @dataclass
@@ -134,7 +135,7 @@ def run_episode(
     sim: Simulation,
     starts: list[VehicleStart],
     driver: Driver | None = None,
-    sensor: Sensor | None = None,
+    sensor: Sensing | None = None,
 ) -> Episode:
     """Run one episode from `starts`; `driver=None` leaves the learner car to SUMO (the
     expert). The driver sees what `sensor` delivers (None: the states as they are)."""

@@ -94,8 +94,9 @@ class Scenario:
         """Draw an episode's start state from the ranges the scenario declares.
 
         The learner's `aif.start.pos_m` and `aif.start.speed_mps` are ranges "lo hi"; each
-        object's `aif.start.gap_m` is its distance ahead of the vehicle listed before it (or
-        `aif.start.behind_m`, behind the learner, front to front), and an optional
+        object's `aif.start.gap_m` is its distance ahead of the last vehicle listed before it
+        that was placed by a gap (or the learner), and `aif.start.behind_m` places one behind
+        the learner instead, front to front; an optional
         `aif.start.lat_alignment` lists SUMO alignments to pick one from.
         `driver` is "expert" (the learner car gets the expert vType) or "learner".
         """
@@ -228,6 +229,10 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
             _lane_change_lane(scenario, spec)
         if "aif.speed.fluctuation_mps" in spec.params:
             _number(files, spec, "aif.speed.fluctuation_mps", positive=True)
+        if spec.params.get("aif.pass", "yes") not in ("yes", "no"):
+            where = spec.where("aif.pass") or files
+            raise InputError(f"{where}: vehicle {spec.id!r} aif.pass = "
+                             f"{spec.params['aif.pass']!r}: expected \"yes\" or \"no\"")
     if not scenario.to_pass:
         raise InputError(f'{files}: every object has aif.pass "no": expected one to overtake')
     _check_network(scenario, files)

@@ -23,6 +23,7 @@ import numpy as np
 
 from aif_sumo.config import Config
 from aif_sumo.scenario import Scenario
+from aif_sumo.seeds import derive_rng
 from aif_sumo.sim import VehicleState
 
 
@@ -41,6 +42,14 @@ class Sensing:
 
     def sensor(self, rng: np.random.Generator) -> Sensor:
         return Sensor(self, rng)
+
+
+def episode_sensor(config: Config, scenario: Scenario, testing: bool, run_seed: int,
+                   *episode: str | int) -> Sensor:  # fmt: skip
+    """The world's sensor of one episode, its generator from `run_seed` and the keys naming
+    the episode (every learner of a run meets the same readings in the same episode)."""
+    sensing = Sensing.of(config, scenario, testing)
+    return sensing.sensor(derive_rng(run_seed, "sensor", scenario.name, *episode))
 
 
 class Sensor:

@@ -16,7 +16,7 @@ from aif_sumo.config import Config
 from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.scenario import Scenario, VehicleStart, find_scenario
 from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
-from aif_sumo.sensing import Sensing
+from aif_sumo.sensing import episode_sensor
 from aif_sumo.sim import Simulation
 
 
@@ -121,7 +121,6 @@ def train(
             if checkpoint and done and interrupts.requested():  # Ctrl-C while SUMO closed
                 checkpoint.save(agent, next_episode)
             interrupts.check()
-            sensing = Sensing.of(config, scenario, testing=False)
             with Simulation(scenario, seed=run_seed) as sim:
                 for attempt in range(c.attempts):
                     ep = TrainingEpisode(position * c.attempts + attempt, position, attempt,
@@ -133,8 +132,7 @@ def train(
                         prepare(ep)
                     rng = derive_rng(run_seed, stream, scenario.name, seed, attempt)
                     agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
-                    sensor = sensing.sensor(
-                        derive_rng(run_seed, stream, "sensor", scenario.name, seed, attempt))
+                    sensor = episode_sensor(config, scenario, False, run_seed, seed, attempt)
                     result = run_episode(sim, start, driver=agent.act, sensor=sensor)
                     agent.finish(result.outcome)
                     yield ep, result

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aif_sumo import methods
+from aif_sumo import methods, replay
 from aif_sumo.config import load_config
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_seeds
@@ -48,7 +48,9 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=30)
     parser.add_argument("--methods", default="afp,qlearning")
     args = parser.parse_args()
-    config = load_config(Path(args.run) / "config.toml")  # what the run was made with
+    run = Path(args.run)  # what the run was made with: a tuning run's own file, else eval's
+    config = load_config(run / "config.toml") if (run / "config.toml").is_file() else (
+        replay.run_config(run))  # fmt: skip
     config = dataclasses.replace(config, run=dataclasses.replace(
         config.run, scenarios_dir=str(HELD_OUT)))  # fmt: skip
     names = args.methods.split(",")

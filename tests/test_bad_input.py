@@ -231,6 +231,16 @@ ROWS = {
         "eval", None, f"models_of = '{ROOT / 'pipelines' / 'smoke.toml'}'\n[online]\nrho = 0.5\n",
         None, r"c.toml: \[online\] is set, but \[run\] models_of = .* plays that run's models",
     ),
+    "lost steps at eval without the noise beside them": (
+        "eval", None, "[eval]\nsensor_drop = 0.1\n", None,
+        r"c.toml: \[eval\] sensor_drop needs \[eval\] sensor_R_m2 beside it",
+    ),
+    "an aif.pass that is neither yes nor no": (
+        "demos", lambda text: text.replace(
+            '<param key="aif.start.gap_m" value="20 40"/>',
+            '<param key="aif.start.gap_m" value="20 40"/><param key="aif.pass" value="maybe"/>'),
+        "", None, r"vehicle 'obj0' aif.pass = 'maybe': expected \"yes\" or \"no\"",
+    ),
     "model of another schema version": (
         "online", None, "", _old_model,
         r"model_single_left.json: situation_model schema version 0, expected 2; "

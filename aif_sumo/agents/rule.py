@@ -14,7 +14,6 @@ import dataclasses
 
 import numpy as np
 
-from aif_sumo.sensing import last_delivered
 from aif_sumo.sim import VehicleState
 
 LEFT, RIGHT = 1, -1  # a side of an object: towards larger d (left) or smaller d (right)
@@ -61,8 +60,8 @@ class OvertakingRule:
     """Overtake by a fixed rule: out to the roomier side, keep a gap until clear, then pass.
 
     - Object: the nearest one not yet passed by `gap_target_m` (rear to front), but not
-      traffic: a car that came up from behind `FASTER_MPS` faster than the learner is let
-      by, not passed. None: speed up.
+      traffic: a car behind it at the start and `FASTER_MPS` faster is let by, not passed.
+      None: speed up.
     - Side: the one with more room beside it, if it fits the learner's width plus
       `clearance_target_m`. Objects may drift within their lane (the `*_both` families), so
       the side is chosen again each step until the learner has moved `COMMITTED_M` across
@@ -111,19 +110,21 @@ class OvertakingRule:
         self.learner, self.objects = learner, list(objects)
         self.side = 0  # LEFT, RIGHT, or 0: none chosen (or none fits)
         self.start_d_m: float | None = None
-        self.traffic: set[str] = set()  # cars that came up from behind faster: let by
+        self.traffic: set[str] | None = None  # cars behind and faster at the start: let by
         self.estimate: dict[str, tuple[float, float]] = {}  # (s, d) per vehicle, smoothed
+        self.last: dict[str, VehicleState] = {}  # the readings last delivered
 
-    @last_delivered
-    def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
+    def act(self, states: dict[str, VehicleState] | None) -> tuple[float, float]:
+        """`states` None: the sensors delivered nothing; the estimates are predicted alone."""
         states = self._smoothed(states)
         me = states[self.learner]
         objects = [states[o] for o in self.objects if o in states]
         if self.start_d_m is None:
             self.start_d_m = me.d
         target_d = me.d
-        self.traffic |= {o.id for o in objects
-                         if o.speed_s > me.speed_s + FASTER_MPS and gap_m(o, me) > -o.length}
+        if self.traffic is None:  # decided once, at the start
+            self.traffic = {o.id for o in objects
+                            if o.speed_s > me.speed_s + FASTER_MPS and gap_m(o, me) > 0}
         ahead = [o for o in objects
                  if lead_m(me, o) < self.gap_target_m and o.id not in self.traffic]  # fmt: skip
         if ahead:
@@ -136,18 +137,23 @@ class OvertakingRule:
             target_d = me.d
         return self._speed_s(me, objects), self._speed_d(me, objects, target_d)
 
-    def _smoothed(self, states: dict[str, VehicleState]) -> dict[str, VehicleState]:
+    def _smoothed(self, states: dict[str, VehicleState] | None) -> dict[str, VehicleState]:
+        """Each vehicle's position predicted from its last estimate and reported speeds,
+        then moved `reading_share` of the way to its reading (None: no readings, the
+        prediction alone, from the speeds last reported)."""
+        readings = self.last if states is None else states
         out = {}
-        for vid, v in states.items():
+        for vid, v in readings.items():
             s, d = v.s, v.d
             if vid in self.estimate:
                 last_s, last_d = self.estimate[vid]
-                ahead_s = last_s + v.speed_s * self.dt_s  # predicted from the reported speeds
-                ahead_d = last_d + v.speed_d * self.dt_s
-                s = ahead_s + self.reading_share * (s - ahead_s)
-                d = ahead_d + self.reading_share * (d - ahead_d)
+                s, d = last_s + v.speed_s * self.dt_s, last_d + v.speed_d * self.dt_s
+                if states is not None:
+                    s += self.reading_share * (v.s - s)
+                    d += self.reading_share * (v.d - d)
             self.estimate[vid] = (s, d)
             out[vid] = dataclasses.replace(v, s=s, d=d)
+        self.last = readings
         return out
 
     def _in_the_way(self, me: VehicleState, o: VehicleState, target_d: float) -> bool:

@@ -85,6 +85,16 @@ class VehicleState:
     lane_width_m: float  # the width of the lane it is on
 
 
+@dataclass
+class _Fluctuation:
+    """An object's fluctuating speed: drawn speed [m/s], standard deviation, its generator."""
+
+    speed: float
+    sd: float
+    rng: np.random.Generator
+    deviation: float = 0.0  # from the drawn speed, now
+
+
 class Simulation:
     """A scenario running in SUMO, reset per episode to a sampled start state.
 
@@ -113,7 +123,7 @@ class Simulation:
         self._arrived: set[str] = set()  # role vehicles that reached their route's end
         self._lane_changes: dict[str, tuple[float, int]] = {}  # due per object: (time, lane)
         self._start_s = 0.0
-        self._fluctuating: dict[str, list] = {}
+        self._fluctuating: dict[str, _Fluctuation] = {}
         self._off_road = False
         self._tmp = Path(tempfile.mkdtemp(prefix="aif_sumo_"))
         cmd = [sumo_binary(gui), "-c", str(scenario.sumocfg), "--seed", str(seed), *_SUMO_OPTIONS]
@@ -210,9 +220,8 @@ class Simulation:
         api.simulationStep()
         self._start_s = api.simulation.getTime()
         self._lane_changes = {v.id: v.lane_change for v in starts if v.lane_change}
-        # per object: [drawn speed, standard deviation, its generator, the deviation now]
-        self._fluctuating = {v.id: [v.speed_mps, v.fluctuation[0],
-                                    np.random.default_rng(v.fluctuation[1]), 0.0]
+        self._fluctuating = {v.id: _Fluctuation(v.speed_mps, v.fluctuation[0],
+                                                np.random.default_rng(v.fluctuation[1]))
                              for v in starts if v.fluctuation}  # fmt: skip
         self._arrived = set()
         present = set(api.vehicle.getIDList())
@@ -280,7 +289,7 @@ class Simulation:
         does not wait for the gap a careful driver would leave)."""
         elapsed = self.api.simulation.getTime() - self._start_s
         for vid, (when, lane) in list(self._lane_changes.items()):
-            if elapsed >= when and vid in self._dims:
+            if elapsed >= when and vid not in self._arrived:
                 self.api.vehicle.setLaneChangeMode(vid, 0b01_0000_0000)
                 self.api.vehicle.changeLane(vid, lane, 1e6)  # held for the rest of the episode
                 del self._lane_changes[vid]
@@ -291,8 +300,10 @@ class Simulation:
         vType sigma would draw from a generator every episode in this SUMO shares.)"""
         keep = np.exp(-self.step_length_s / FLUCTUATION_S)
         for vid, f in self._fluctuating.items():
-            f[3] = keep * f[3] + f[1] * np.sqrt(1 - keep**2) * f[2].standard_normal()
-            self.api.vehicle.setMaxSpeed(vid, max(f[0] + f[3], 0.5))
+            if vid in self._arrived:
+                continue
+            f.deviation = keep * f.deviation + f.sd * np.sqrt(1 - keep**2) * f.rng.standard_normal()
+            self.api.vehicle.setMaxSpeed(vid, max(f.speed + f.deviation, 0.5))
 
     def states(self) -> dict[str, VehicleState]:
         """Road-frame state of every role vehicle still in the simulation; one that left it

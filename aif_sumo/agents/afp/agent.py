@@ -315,15 +315,17 @@ def _nearest(leaders: np.ndarray, n: int, x: np.ndarray) -> tuple[int, float]:
     return best, best_d
 
 
-def _conditional_d(mean: np.ndarray, cov: np.ndarray, n_objects: int):
-    """Per configuration, where the expert was across the road given how far along the road
-    each object was: E[d | Δs] = μ_d + β · (Δs − μ_Δs) under its Gaussian, β = Σ_dΔs Σ_ΔsΔs⁻¹,
-    the gaps clipped to μ ± 2σ (a line fitted inside a configuration, not beyond it).
-    Returns (μ_Δs, β, lo, hi), each (M, n_objects)."""
+def _conditional_offset(mean: np.ndarray, cov: np.ndarray, n_objects: int):
+    """Per configuration, how far to the left the expert was given how far along the road
+    each object was, by the room on both sides as `AFPAgent.velocity` tells it, x = (right −
+    left) / 2: E[x | Δs] = μ_x + β · (Δs − μ_Δs) under its Gaussian, β = Σ_xΔs Σ_ΔsΔs⁻¹, the
+    gaps clipped to μ ± 2σ (a line fitted inside a configuration, not beyond it). Returns
+    (μ_Δs, β, lo, hi), each (M, n_objects)."""
     gaps = [OBJECT_DIMS * i for i in range(n_objects)]
-    d = OBJECT_DIMS * n_objects
+    right, left = OBJECT_DIMS * n_objects, OBJECT_DIMS * n_objects + 1
     S = cov[:, gaps][:, :, gaps] + 1e-6 * np.eye(n_objects)
-    beta = np.linalg.solve(S, cov[:, gaps, d][:, :, None])[:, :, 0]
+    with_x = 0.5 * (cov[:, gaps, right] - cov[:, gaps, left])
+    beta = np.linalg.solve(S, with_x[:, :, None])[:, :, 0]
     mu = mean[:, gaps]
     sd = np.sqrt(np.diagonal(S, axis1=1, axis2=2))
     return mu, beta, mu - 2 * sd, mu + 2 * sd
@@ -399,7 +401,7 @@ class AFPAgent:
         M, n = model.n_offline, model.n_objects
         self._expert_room = model.mean[:M, OBJECT_DIMS * n :].tolist()
         self._expert_closing = model.mean[:M, [OBJECT_DIMS * i + 2 for i in range(n)]]
-        self._expert_d_given_gap = _conditional_d(model.mean[:M], model.cov[:M], n)
+        self._expert_offset_given_gap = _conditional_offset(model.mean[:M], model.cov[:M], n)
         # relative positions carry the noise of two sensors, the edges that of one
         self.R_obs = np.concatenate([np.tile(2 * self.R_m2, n), [self.R_m2[1]] * EDGE_DIMS])
         self.novel = NovelSituations(
@@ -429,10 +431,12 @@ class AFPAgent:
         return f"E{a}" if a < self.model.n_offline else COMPASS[a - self.model.n_offline]
 
     def velocity(self, a: int, speed_mps: float, room: tuple[float, float],
-                 z_tilde: np.ndarray | None = None) -> tuple[float, float]:  # fmt: skip
+                 z_tilde: np.ndarray | None = None,
+                 lane_width_m: float = observation.REFERENCE_LANE_M):  # fmt: skip
         """The target road-frame velocity (along s, across d) [m/s] of action a at the current
-        speed and room to the road's edges (`observation.room`); imitating, also closing on
-        the object nearest ahead (in z̃) at the expert's relative speed to it there."""
+        speed and room to the road's edges (`observation.room`, on lanes `lane_width_m`
+        wide); imitating, also closing on the object nearest ahead (in z̃) at the expert's
+        relative speed to it there. Returns (speed_s, speed_d)."""
         p = self.params
         if a < self.model.n_offline:
             accel_s, speed_d = self._expert_actions[a]
@@ -441,11 +445,12 @@ class AFPAgent:
             # beyond the cap on one side (a wide road) leaves the other side to tell
             offset = 0.5 * ((right - to_right) - (left - to_left))
             if z_tilde is not None and p.gap_conditioning:
-                mu, beta, lo, hi = self._expert_d_given_gap
+                mu, beta, lo, hi = self._expert_offset_given_gap
                 gaps = np.clip(z_tilde[0 : OBJECT_DIMS * self.model.n_objects : OBJECT_DIMS],
                                lo[a], hi[a])  # fmt: skip
                 offset += p.gap_conditioning * float(beta[a] @ (gaps - mu[a]))
-            speed_d += p.position_gain_per_s * offset
+            # the room is told in reference-lane metres: the road's own metres for the move
+            speed_d += p.position_gain_per_s * offset * lane_width_m / observation.REFERENCE_LANE_M
             speed = speed_mps + accel_s * self.model.dt_s
             ahead = None if z_tilde is None else _nearest_ahead(z_tilde, self.model.n_objects)
             if ahead is not None and p.closing_gain_per_s:
@@ -472,6 +477,8 @@ class AFPAgent:
         self.novel_pairs: list[tuple[int, int, int]] = []  # (decision, D^+ row, a^+)
         self.terminal_free_energy: float | None = None
         self._unseen = 0  # steps since the sensors last delivered
+        self._filtering = False  # the particle filter has its first estimate of the episode
+        self._me: VehicleState | None = None  # the learner as the sensors last delivered it
 
     def act(self, states: dict[str, VehicleState] | None) -> tuple[float, float]:
         """The learner's target velocity (speed_s, speed_d) for the next step: observe, infer
@@ -493,7 +500,7 @@ class AFPAgent:
             self.learn(belief.free_energy, row)
             self._remember(z_tilde, me, row, explore)
         a = self.sample_action(row, explore)
-        velocity = self.velocity(a, me.speed_s, observation.room_of(me), z_tilde)
+        velocity = self._velocity(a, me, z_tilde)
         mode = "explore" if explore else "exploit"
         F = belief.free_energy
         self.records.append(StepRecord(row, self.action_name(a), mode, belief.alpha,
@@ -502,11 +509,19 @@ class AFPAgent:
         self.last_velocity = velocity
         return velocity
 
+    def _velocity(self, a: int, me: VehicleState, z_tilde: np.ndarray) -> tuple[float, float]:
+        room = tuple(z_tilde[OBJECT_DIMS * self.model.n_objects :])
+        return self.velocity(a, me.speed_s, room, z_tilde, me.lane_width_m)
+
     def act_on_prediction(self) -> tuple[float, float]:
         """A step the sensors delivered nothing: the filters predict and the agent acts on
         the prediction, from the configuration its particles are in. Nothing is learned
         (Eq. 7 and 8 need an observation), and abnormality is the prediction's typicality
         alone (there is no observation to differ from it)."""
+        me = self._me  # its speed and lane as last delivered
+        if not self._filtering:  # lost before the filter's first estimate: hold as at the start
+            self.records.append(StepRecord(-1, "hold", "start", None, None, None, None))
+            return self.last_velocity
         self._unseen += 1
         fs = self.pf.predict(self.last_velocity, self.configs)
         z_tilde = self.pf.x.mean(axis=0)
@@ -514,8 +529,7 @@ class AFPAgent:
         alpha = abnormality.alpha(1.0, self.configs.typicality(z_tilde)[active])
         row, explore = self.infer_policy(Belief(active, alpha, 1.0 - alpha, 0.0), z_tilde)
         a = self.sample_action(row, explore)
-        me = self._me  # its speed and room as last delivered
-        velocity = self.velocity(a, me.speed_s, observation.room_of(me), z_tilde)
+        velocity = self._velocity(a, me, z_tilde)  # the room as the particles predict it
         self.records.append(StepRecord(row, self.action_name(a), "explore" if explore
                                        else "exploit", alpha, 1.0 - alpha, None, None))  # fmt: skip
         self.last = (row, a)
@@ -540,7 +554,8 @@ class AFPAgent:
         """The particle filter over every configuration, the free energy of the last
         action (Eq. 7) and the abnormality of the observation (Eq. 5)."""
         typical = self.configs.typicality(z_tilde)
-        if len(self.records) == 1:  # the first estimate: the filter starts here
+        if not self._filtering:  # the first estimate: the filter starts here
+            self._filtering = True
             self.pf.reset(z_tilde, self.configs, typical)
             active, F = int(typical.argmax()), 0.0
             cos = abnormality.cosine_similarity(z_tilde, z_tilde[None], self.model.scale)[0]

@@ -29,9 +29,12 @@ from aif_sumo.errors import InputError
 from aif_sumo.gym import OvertakeEnv
 from aif_sumo.rollout import Episode
 from aif_sumo.scenario import find_scenario
-from aif_sumo.seeds import derive_rng
-from aif_sumo.sensing import last_delivered
+from aif_sumo.sensing import episode_sensor, last_delivered
 from aif_sumo.sim import VehicleState
+
+# what the network's input means (`observation.vector`), kept in the model file: 2, the
+# room to each edge in place of the distances to them
+OBSERVATION_VERSION = 2
 
 
 def _algorithm(method: str):
@@ -77,9 +80,9 @@ class ProtocolEnv(gymnasium.Env):
             self.env.close()
             self.env = OvertakeEnv(episode.scenario.name, self.config)
         run_seed = seeds.training_seed(self.config.run.seed, episode.training_seed)
-        sensor_rng = derive_rng(run_seed, "sensor", episode.scenario.name, episode.seed,
+        sensor = episode_sensor(self.config, episode.scenario, False, run_seed, episode.seed,
                                 episode.attempt)  # fmt: skip
-        return self.env.reset(options={"start": start, "sensor_rng": sensor_rng})
+        return self.env.reset(options={"start": start, "sensor": sensor})
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
@@ -140,7 +143,8 @@ def train(config: Config, method: str, n_objects: int, k: int, parts, schema, na
         env.close()
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_name(f".{path.stem}.partial.zip")  # written whole, then renamed
-    model.save(partial)
+    model.aif_observation = OBSERVATION_VERSION
+    model.save(partial, include=["aif_observation"])
     partial.replace(path)
 
 
@@ -151,6 +155,10 @@ class DeepRLAgent:
         if not Path(path).is_file():
             raise InputError(f"{path}: model file not found; run `aif-sumo baselines` first")
         self.model = _algorithm(method).load(path, device="cpu")
+        seen = getattr(self.model, "aif_observation", None)
+        if seen != OBSERVATION_VERSION:
+            raise InputError(f"{path}: a {method} model of observation version {seen!r}, "
+                             f"expected {OBSERVATION_VERSION}; rerun `aif-sumo baselines`")
         self.speed_step_mps = config.online.speed_step_mps
         self.lateral_mps = config.online.lateral_mps
 

@@ -38,7 +38,8 @@ SCHEMA_VERSION = 4
 
 def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]:
     """The state key: (Δs bin, Δd bin) per object, then the learner's room to the right and
-    left edges in sublanes (on any one road, the two tell its sublane) and its speed bin."""
+    left edges in sublanes (on a road of up to three lanes the two tell its sublane; beyond,
+    the middle lanes look alike) and its speed bin."""
     key = []
     for o in objects:
         key += [

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- cut_out_right (held out): 2-4 s in, the object moves out of the learner's lane into the passing lane (aif.lane_change.*), at 1 m/s across; then it is passed on the right, or followed. single_left: one slow object in the right lane of a two-lane road; the learner starts behind it in the same lane, so the only way past is on the left. -->
+<!-- cut_out_right (held out): 1-2 s in, the object moves out of the learner's lane into the passing lane (aif.lane_change.*), at 2 m/s across; then it is passed on the right, or followed. single_left: one slow object in the right lane of a two-lane road; the learner starts behind it in the same lane, so the only way past is on the left. -->
 <routes xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/routes_file.xsd">
     <!-- The demonstrator: SUMO's SL2015 sublane driver, which overtakes slower leaders
          on the left only (lcOvertakeRight="0"). -->
@@ -16,7 +16,7 @@
     </vType>
     <!-- The slower dynamic objects: keep their lane, at the speed drawn per episode. -->
     <vType id="object" vClass="passenger" length="4.5" width="1.8" maxSpeed="10.0" sigma="0.0"
-           laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="1.0"
+           laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="2.0"
            lcStrategic="-1" lcSpeedGain="0" lcKeepRight="0" lcCooperative="-1" lcSublane="0">
         <param key="aif.role" value="object"/>
     </vType>
@@ -33,7 +33,7 @@
     <vehicle id="obj0" type="object" route="ahead" depart="0" departLane="0" departPos="50" departSpeed="7">
         <param key="aif.start.gap_m" value="25 40"/>
         <param key="aif.start.speed_mps" value="5 8"/>
-        <param key="aif.lane_change.time_s" value="2 4"/>
+        <param key="aif.lane_change.time_s" value="1 2"/>
         <param key="aif.lane_change.lane" value="1"/>
     </vehicle>
 </routes>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- fluctuating_multi_right (held out): its objects dawdle (SUMO's Krauss sigma 0.5, not 0): their speed fluctuates below the drawn one. multi_right: two slow objects one behind the other in the left lane of a two-lane road; the learner starts behind them, so the only way past is on the right. -->
+<!-- fluctuating_multi_right (held out): each object's speed fluctuates about the one drawn for it (standard deviation 1 m/s, time constant 2 s: aif.speed.fluctuation_mps). multi_right: two slow objects one behind the other in the left lane of a two-lane road; the learner starts behind them, so the only way past is on the right. -->
 <routes xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/routes_file.xsd">
     <!-- The demonstrator: SUMO's SL2015 sublane driver, which overtakes slower leaders
          on the left only (lcOvertakeRight="0"). -->
@@ -15,7 +15,7 @@
         <param key="aif.role" value="learner"/>
     </vType>
     <!-- The slower dynamic objects: keep their lane, at the speed drawn per episode. -->
-    <vType id="object" vClass="passenger" length="4.5" width="1.8" maxSpeed="10.0" sigma="0.5"
+    <vType id="object" vClass="passenger" length="4.5" width="1.8" maxSpeed="10.0" sigma="0.0"
            laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="0.3"
            lcStrategic="-1" lcSpeedGain="0" lcKeepRight="0" lcCooperative="-1" lcSublane="0">
         <param key="aif.role" value="object"/>
@@ -33,10 +33,12 @@
     <vehicle id="obj0" type="object" route="ahead" depart="0" departLane="1" departPos="50" departSpeed="7">
         <param key="aif.start.gap_m" value="20 40"/>
         <param key="aif.start.speed_mps" value="5 8"/>
+        <param key="aif.speed.fluctuation_mps" value="1.0"/>
     </vehicle>
     <!-- gap_m: distance ahead of obj0, front bumper to front bumper [m] -->
     <vehicle id="obj1" type="object" route="ahead" depart="0" departLane="1" departPos="75" departSpeed="7">
         <param key="aif.start.gap_m" value="15 30"/>
         <param key="aif.start.speed_mps" value="5 8"/>
+        <param key="aif.speed.fluctuation_mps" value="1.0"/>
     </vehicle>
 </routes>
