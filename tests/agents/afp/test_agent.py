@@ -89,6 +89,13 @@ def test_a_lost_observation_is_a_prediction_step_that_learns_nothing(smoke):
     lost = agent.records[4:6]
     assert all(r.free_energy is None and r.mode in ("exploit", "explore") for r in lost)
     assert all(r.free_energy is not None for r in agent.records[6:])
+    # lost before the filter's first estimate: held as at the start, and the filter starts
+    # at the next observation, not from the last episode's particles
+    agent.begin("ego", ["obj0"], np.random.default_rng(0))
+    agent.act(steps[0])
+    assert agent.act(None) == agent.last_velocity and agent.records[1].mode == "start"
+    agent.act(steps[2])
+    assert agent.records[2].free_energy == 0.0  # the filter's first estimate
 
 
 def test_a_frozen_agent_makes_no_update(smoke):
