@@ -32,9 +32,10 @@ def play(config, family: str, method: str, episodes: int) -> tuple[float, float,
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in episode_seeds("test", episodes):
             safe += played.test_episode(config, sim, agent, seed).outcome == "overtake"
-            for r in getattr(agent, "records", [])[1:]:
-                eps.append(r.epsilon)
-                explore.append(r.mode == "explore")
+            for r in getattr(agent, "records", []):
+                if r.epsilon is not None:  # the start, or a step lost before the first estimate
+                    eps.append(r.epsilon)
+                    explore.append(r.mode == "explore")
     return 100 * safe / episodes, _mean(eps), _mean(explore)
 
 
