@@ -9,7 +9,7 @@ RL     := $(VENV)/.installed-rl
 GENERALIZE := pipelines/generalize.toml
 
 .PHONY: run test test-all bench lint networks demos offline online baselines eval report \
-	generalize clean
+	generalize status clean
 
 # The virtual environment is rebuilt whenever pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -37,6 +37,11 @@ run: $(RL)
 generalize: $(RL)
 	$(BIN)/aif-sumo eval --config $(GENERALIZE)
 	$(BIN)/aif-sumo report --config $(GENERALIZE)
+
+# What `make run` would run, task by task, and why (it runs nothing).
+status: $(STAMP)
+	$(BIN)/aif-sumo status --config $(CONFIG)
+	$(BIN)/aif-sumo status --config $(GENERALIZE)
 
 test: $(STAMP)
 	$(BIN)/ruff check aif_sumo tests bench

@@ -35,18 +35,61 @@ def _stage(args) -> int:
                          f"plays those models; run `aif-sumo {stage.name}` with that config")
     store.check_writable(config.run_dir)
     executor = Executor(args.executor, args.workers, args.address)
-    if stage.up_to_date(config):
+    stale = stage.status(config)
+    if not stale:
         print(f"{stage.name}: up to date ({stage.manifest_path(config)}); nothing to do")
         if stage.name == "report":  # `make run` ends with Table 1 all the same
             from aif_sumo.stages import report
 
             print("\n".join(report.table1_lines(report.table1(report.summary(config)))))
         return 0
+    for name, upstream, where in _upstream(stage, config):
+        if upstream.manifest(where) and not upstream.up_to_date(where):
+            raise InputError(f"{args.stage} reads what {name} writes, which is not up to date: "
+                             f"run `aif-sumo {name} --config {where.path}` first")  # fmt: skip
+    tasks = [t for t in stale if t]
+    if tasks:
+        print(f"{stage.name}: {len(tasks)} of {len(stage.tasks(config))} tasks to run")
     start = time.perf_counter()
-    summary = stage.run(config, executor)
+    summary = stage.run(config, executor, set(tasks))
     print("\n".join(summary.lines()))
     stage.record(config)
     _record_time(config, stage.name, time.perf_counter() - start, executor)
+    return 0
+
+
+def _upstream(stage, config):
+    """(name, stage, the config it runs with) for each stage whose outputs `stage` reads: a
+    training stage of a run playing `models_of` runs with that config. One with a manifest
+    must be up to date; one without may be files made by the library (a missing file is an
+    error of its own)."""
+    for name in stage.after:
+        up = STAGES[name]
+        where = load_config(config.run.models_of) if up.trains and config.run.models_of else config
+        yield name, up, where
+
+
+def _status(args) -> int:
+    """What `make run` would run with this config, stage by stage, and why."""
+    config = load_config(args.config)
+    for name, stage in STAGES.items():
+        where = config
+        if stage.trains and config.run.models_of:
+            where = load_config(config.run.models_of)
+        stale = stage.status(where)
+        tasks = stage.tasks(where)
+        label = f"{name} ({where.path})" if where is not config else name
+        if not stale:
+            print(f"{label}: up to date ({len(tasks)} tasks)")
+            continue
+        print(f"{label}: {len([t for t in stale if t])} of {len(tasks)} tasks to run")
+        by_reason: dict[tuple, list[str]] = {}
+        for task, why in stale.items():
+            by_reason.setdefault(tuple(why), []).append(task or "(the stage's files)")
+        for why, names in by_reason.items():
+            shown = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+            reasons = "; ".join(why[:3]) + (f"; and {len(why) - 3} more" if len(why) > 3 else "")
+            print(f"  {shown}: {reasons}")
     return 0
 
 
@@ -97,6 +140,8 @@ def _parser() -> argparse.ArgumentParser:
         )  # fmt: skip
         p.add_argument("--executor", default="local", help="local (a process pool) or ray")
         p.add_argument("--address", help="with --executor ray: a running Ray cluster to join")
+    status = sub.add_parser("status", help="what each stage would run, and why")
+    status.add_argument("--config", required=True, help="pipelines/<name>.toml")
     scenario = sub.add_parser("scenario", help="write a scenario on an existing SUMO network")
     new = scenario.add_subparsers(dest="action", required=True).add_parser(
         "new", help="one of the bundled families on your network and route"
@@ -118,7 +163,7 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-COMMANDS = {"scenario": _scenario, "replay": _replay}
+COMMANDS = {"status": _status, "scenario": _scenario, "replay": _replay}
 
 
 def main(argv: list[str] | None = None) -> int:

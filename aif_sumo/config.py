@@ -87,12 +87,22 @@ class OfflineConfig:
 
 
 @dataclass(frozen=True)
-class OnlineConfig:
-    # training scenarios (training seeds only); each start position is tried `attempts` times
+class ProtocolConfig:
+    # every learner's training: the scenarios (training seeds only), the start positions
+    # cycling over them, each tried `attempts` times (an episode's time limit is its
+    # scenario's aif.time_limit_s)
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
     start_positions: int = field(default=500, metadata=_range(1, 10_000_000))
     attempts: int = field(default=10, metadata=_range(1, 10_000))
-    # the Active First-Person agent (AFPParams)
+    # A^+, every learner's compass actions: forward / back change the speed by speed_step_mps,
+    # left / right move across the road at lateral_mps
+    speed_step_mps: float = field(default=1.0, metadata=_range(0.0, 100.0))
+    lateral_mps: float = field(default=1.5, metadata=_range(0.0, 100.0))
+
+
+@dataclass(frozen=True)
+class OnlineConfig:
+    # the Active First-Person agent (AFPParams); the protocol it trains on is [protocol]'s
     particles: int = field(default=256, metadata=_range(1, 1_000_000))
     rho: float = field(default=0.7, metadata=_range(0.0, 1.0))  # Eq. 6 threshold on ε
     eta: float = field(default=0.1, metadata=_range(0.0, 1.0))  # Eq. 8 learning rate
@@ -107,10 +117,6 @@ class OnlineConfig:
     # and aims at where the expert was across the road given the objects' distances along it
     # (E[d | Δs] under D_m's Gaussian), blended with its mean d by this share
     gap_conditioning: float = field(default=0.0, metadata=_range(0.0, 1.0))
-    # A^+, every learner's compass actions: forward / back change the speed by speed_step_mps,
-    # left / right move across the road at lateral_mps
-    speed_step_mps: float = field(default=1.0, metadata=_range(0.0, 100.0))
-    lateral_mps: float = field(default=1.5, metadata=_range(0.0, 100.0))
     # spread of the objects' velocity within a configuration
     velocity_sigma_mps: float = field(default=1.0, metadata=_range(1e-6, 100.0))
     # share of particles re-drawn from the observation each step
@@ -146,7 +152,7 @@ class OnlineConfig:
 
 @dataclass(frozen=True)
 class BaselinesConfig:
-    # trained on [online] scenarios with its budget (start_positions x attempts) and actions;
+    # trained on the [protocol] (its scenarios, budget and actions) like the AFP agent;
     # methods: any registered method the baselines stage trains (aif_sumo.methods)
     methods: tuple[str, ...] = field(default=(*LEARNERS, *DEEP_RL), metadata=_range())
     alpha: float = field(default=0.1, metadata=_range(0.0, 1.0))  # the tabular learning rate
@@ -216,6 +222,7 @@ class Config:
     run: RunConfig = RunConfig()
     sensor: SensorConfig = SensorConfig()
     demos: DemosConfig = DemosConfig()
+    protocol: ProtocolConfig = ProtocolConfig()
     offline: OfflineConfig = OfflineConfig()
     online: OnlineConfig = OnlineConfig()
     baselines: BaselinesConfig = BaselinesConfig()
@@ -308,7 +315,12 @@ def load_config(path: str | Path) -> Config:
 
 
 # what a run's trained models were made with, which a run playing them (models_of) takes over
-TRAINED_TABLES = ("sensor", "demos", "offline", "online", "baselines")
+TRAINED_TABLES = ("sensor", "demos", "protocol", "offline", "online", "baselines")
+
+
+# keys that an earlier config set in another table: where each one is now
+MOVED = {"online": {k: "protocol" for k in ("scenarios", "start_positions", "attempts",
+                                            "speed_step_mps", "lateral_mps")}}
 
 
 @functools.cache
@@ -332,6 +344,9 @@ def _build(path: Path, section: str, cls: type, table: dict, own: bool = False):
             mine = _build(path, f"{section}.{key}", cls, value, own=True)
             per_method.append((key, tuple((k, getattr(mine, k)) for k in value)))
             continue
+        if key in MOVED.get(section, ()):
+            raise InputError(f"{path}: [{section}] {key} has moved to [{MOVED[section][key]}] "
+                             f"(the protocol every learner trains on): set it there")
         if key not in fields:
             raise InputError(
                 f"{path}: unknown key [{section}] {key} (expected one of: {', '.join(fields)})"

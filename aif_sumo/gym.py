@@ -11,7 +11,7 @@ truncates it. SUMO failing inside the
 episode terminates it with `info["error"]`.
 
 The settings are a pipeline config's (`config`: a `Config` or a TOML file; the defaults
-without one): the compass actions as [online] sets them, the step cost as [baselines] does,
+without one): the compass actions as [protocol] sets them, the step cost as [baselines] does,
 the scenario from [run] scenarios_dir (the bundled scenarios unless it names a folder).
 
 Starts come from the scenario's `aif.start.*` ranges, drawn with the environment's
@@ -53,8 +53,8 @@ class OvertakeEnv(gymnasium.Env):
         config = Config() if config is None else config
         config = load_config(config) if isinstance(config, str) else config
         self.scenario = find_scenario(config.run.scenarios_dir, scenario)
-        self.speed_step_mps = config.online.speed_step_mps
-        self.lateral_mps = config.online.lateral_mps
+        self.speed_step_mps = config.protocol.speed_step_mps
+        self.lateral_mps = config.protocol.lateral_mps
         self.step_cost, self.backend = config.baselines.step_cost, backend
         self._sensing = Sensing.of(config, self.scenario, testing=False)
         n = len(self.scenario.objects)

@@ -76,6 +76,11 @@ class Method:
     # journal's schema, the agent's name, the model's path), for a learner that is not
     # driven episode by episode (deep RL); None: the stage's
     trainer: Callable | None = None
+    # the modules that are the method (what `load`, `new`, `play` and `trainer` run, beyond
+    # the stage's own code), and the [baselines] keys its training reads: what its tasks'
+    # keys hold (`aif_sumo.plan`)
+    code: tuple[str, ...] = ()
+    settings: tuple[str, ...] = ()
 
     @property
     def trained(self) -> bool:
@@ -138,18 +143,25 @@ def _afp(config: Config, path: Path, n_objects: int) -> AFPAgent:
     return AFPAgent(AFPModel.load(path), params, frozen=True)
 
 
-def _tabular(cls: type[TabularAgent]) -> dict:
+# the [baselines] keys the tabular learners' training reads (ε's schedule among them)
+TABULAR = ("alpha", "gamma", "step_cost", "explore_share", "epsilon_min")
+
+
+def _tabular(cls: type[TabularAgent], settings: tuple[str, ...] = ()) -> dict:
     return {
         "load": lambda config, path, n_objects: cls.load(path, stage="baselines"),
         "new": lambda config, n_objects: cls(n_objects, TabularParams.from_config(config)),
         "trained_by": "baselines",
         "model_file": f"{cls.method}_{{difficulty}}.json",
+        "code": (cls.__module__,),
+        "settings": TABULAR + settings,
     }
 
 
 # The paper's Table 1: overtake % per row (its collision % is 100 minus it).
 register(Method(
     "afp", "AFP (ours)", _afp, trained_by="online", model_file="afp_{difficulty}.json",
+    code=("aif_sumo.agents.afp.agent",),
     paper={"single_left": 97.42, "single_right": 96.81, "single_both": 94.86,
            "multi_left": 95.26, "multi_right": 93.13, "multi_both": 92.05},
 ))
@@ -159,12 +171,14 @@ register(Method(
            "multi_left": 83.78, "multi_right": 80.28, "multi_both": 79.15},
 ))
 register(Method(
-    "irl", "IRL", **_tabular(MaxEntIRL),
+    "irl", "IRL", **_tabular(MaxEntIRL, (
+        "irl_demos", "irl_refit_every", "irl_gradient_steps", "irl_learning_rate",
+        "irl_tolerance", "irl_gamma", "irl_horizon_steps")),
     paper={"single_left": 90.28, "single_right": 89.04, "single_both": 86.99,
            "multi_left": 89.11, "multi_right": 85.33, "multi_both": 80.06},
 ))
 register(Method(
-    "self_learning", "SL", **_tabular(SelfLearning),
+    "self_learning", "SL", **_tabular(SelfLearning, ("sl_replays",)),
     paper={"single_left": 79.67, "single_right": 71.52, "single_both": 69.43,
            "multi_left": 73.51, "multi_right": 66.17, "multi_both": 64.09},
 ))
@@ -172,9 +186,11 @@ register(Method(
     "bc", "BC",
     load=lambda config, path, n_objects: BehaviourCloning.load(path, stage="baselines"),
     new=lambda config, n_objects, demos, seed: BehaviourCloning.from_demos(
-        demos, n_objects, config.online.speed_step_mps, config.online.lateral_mps, seed,
+        demos, n_objects, config.protocol.speed_step_mps, config.protocol.lateral_mps, seed,
         **behaviour_cloning.mlp_settings(config.baselines)),
     trained_by="baselines", model_file="bc_{difficulty}.json", in_sumo=False,
+    code=(BehaviourCloning.__module__,),
+    settings=("bc_hidden", "bc_l2", "bc_learning_rate", "bc_epochs"),
 ))  # fmt: skip
 if DEEP_RL:  # the optional extra aif_sumo[rl] is installed
     from aif_sumo.agents.baselines import deep_rl
@@ -184,11 +200,16 @@ if DEEP_RL:  # the optional extra aif_sumo[rl] is installed
             _name, _name.upper(),
             load=lambda config, path, n_objects, m=_name: deep_rl.DeepRLAgent(m, path, config),
             trained_by="baselines", model_file=f"{_name}_{{difficulty}}.zip",
-            trainer=deep_rl.train,
+            trainer=deep_rl.train, code=(deep_rl.__name__,),
+            # DQN's ε follows the tabular learners' schedule
+            settings=("gamma", "step_cost", "rl_hidden", "rl_learning_rate",
+                      *(("explore_share", "epsilon_min") if _name == "dqn" else ())),
         ))  # fmt: skip
 # what a SUMO user would pick instead of a learned agent
-register(Method("sumo", "SUMO's driver", lambda config, path, n_objects: None, play=play_expert))
+register(Method("sumo", "SUMO's driver", lambda config, path, n_objects: None, play=play_expert,
+                code=(expert.__name__,)))
 # the floor: a hand-written rule (its step dt_s is the bundled scenarios' 0.2 s), moving
 # across the road as fast as the learners' compass actions
 register(Method("rule", "Rule",
-                lambda config, path, n_objects: OvertakingRule(config.online.lateral_mps)))
+                lambda config, path, n_objects: OvertakingRule(config.protocol.lateral_mps),
+                code=(OvertakingRule.__module__,)))

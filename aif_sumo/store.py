@@ -220,19 +220,21 @@ def journaled(folder: Path | str, key: list[str], task: str = "*") -> set[tuple]
 
 def gather(folder: Path | str, task: str, path: Path, schema: pa.Schema,
            meta: dict[str, object], key: list[str], order: list[tuple] | None = None,
-           ) -> None:  # fmt: skip
+           kept: pa.Table | None = None) -> None:  # fmt: skip
     """Write the episodes journaled by the tasks matching `task` to one Parquet file at
     `path`, each once: an episode is named by its `key` columns, and of one written twice
-    (by a learner run again from its checkpoint: the same rows) the last is kept. The
-    episodes come in the order of `order`, their keys, or else sorted by key (an episode
-    without rows has no key and no place: SUMO may fail before its first step).
+    (by a learner run again from its checkpoint: the same rows) the last is kept. `kept`:
+    rows of up-to-date tasks carried over from the file the stage wrote before (a journaled
+    episode stands in for a kept one of the same key). The episodes come in the order of
+    `order`, their keys, or else sorted by key (an episode without rows has no key and no
+    place: SUMO may fail before its first step).
 
     Two passes over the journals: the first finds each episode's last batch, the second
     copies them out a row group of at most about `GATHER_ROWS` rows or `GATHER_EPISODES`
-    episodes at a time, so memory stays that of one row group however many episodes there
-    are."""
+    episodes at a time, so memory stays that of one row group (and `kept`) however many
+    episodes there are."""
     segments = _segments(Path(folder), task)
-    last = {}  # episode key → (segment, batch)
+    last: dict[tuple, tuple] = _episodes(kept, key)  # episode key → (segment, batch)
     for s, segment in enumerate(segments):
         for i, batch in enumerate(_batches(segment)):
             if batch.num_rows:
@@ -246,13 +248,17 @@ def gather(folder: Path | str, task: str, path: Path, schema: pa.Schema,
             group: list[pa.RecordBatch] = []
             rows = 0
             for s, i in wanted:
-                if s not in readers:
-                    readers[s] = _Reader(segments[s])
-                group.append(readers[s].batch(i))
-                rows += group[-1].num_rows
-                left[s] -= 1
-                if not left[s]:
-                    readers.pop(s).close()
+                if s is None:  # a kept episode: its rows are `i`, a slice of `kept`
+                    group.append(i.cast(schema).combine_chunks().to_batches()[0])
+                    rows += i.num_rows
+                else:
+                    if s not in readers:
+                        readers[s] = _Reader(segments[s])
+                    group.append(readers[s].batch(i))
+                    rows += group[-1].num_rows
+                    left[s] -= 1
+                    if not left[s]:
+                        readers.pop(s).close()
                 if rows >= GATHER_ROWS or len(group) >= GATHER_EPISODES:
                     writer.write_table(pa.Table.from_batches(group, schema).combine_chunks())
                     group, rows = [], 0
@@ -263,6 +269,29 @@ def gather(folder: Path | str, task: str, path: Path, schema: pa.Schema,
         for reader in readers.values():
             reader.close()
         tmp.unlink(missing_ok=True)
+
+
+def _episodes(table: pa.Table | None, key: list[str]) -> dict[tuple, tuple]:
+    """Each episode of `table` (its rows together, as a stage writes them) as (None, its
+    rows), by its key."""
+    if table is None or not table.num_rows:
+        return {}
+    keys = list(zip(*(table.column(c).to_pylist() for c in key), strict=True))
+    found, start = {}, 0
+    for i in range(1, len(keys) + 1):
+        if i == len(keys) or keys[i] != keys[start]:
+            found[keys[start]] = (None, table.slice(start, i - start))
+            start = i
+    return found
+
+
+def read_kept(path: Path, keep) -> pa.Table | None:
+    """The rows of the Parquet file at `path` that `keep(table)`, a mask over its rows,
+    keeps; None when there is no such file."""
+    if not path.is_file():
+        return None
+    table = pq.read_table(path).replace_schema_metadata(None)
+    return table.filter(pa.array(keep(table), pa.bool_()))
 
 
 class _Reader:

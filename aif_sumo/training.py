@@ -25,7 +25,7 @@ def start_positions(
 ) -> Iterator[tuple[int, Scenario, int, list[VehicleStart]]]:
     """(position, scenario, seed, start) for each start position, in training order, drawn
     with `run_seed` (a training run's, `seeds.training_seed`)."""
-    n = config.online.start_positions
+    n = config.protocol.start_positions
     train = episode_seeds("train", -(-n // len(scenarios)))
     for position in range(n):
         scenario = scenarios[position % len(scenarios)]
@@ -105,8 +105,8 @@ def train(
     Resuming: episodes numbered below `first` are skipped (the checkpoint's agent has them).
     Once the caller has written each episode, `checkpoint` is saved every `CHECKPOINT_EVERY`
     episodes, and at once after Ctrl-C, which then stops the training (KeyboardInterrupt)."""
-    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
-    c = config.online
+    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.protocol.scenarios]
+    c = config.protocol
     share = sum(len(s.objects) == n_objects for s in scenarios) / len(scenarios)
     run_seed = seeds.training_seed(config.run.seed, training_seed)
     done, next_episode = 0, first  # episodes this run has trained; where a rerun goes on

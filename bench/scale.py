@@ -103,7 +103,7 @@ def training_workers(episodes_per_task: int = 300, pairs: int = 3) -> dict:
     training runs: 4 tasks (2 runs x 2 object counts) of `episodes_per_task` episodes each,
     whole processes with 1 and with N workers in turn."""
     n = os.cpu_count() or 1
-    toml = (f"training_seeds = 2\n[demos]\nper_scenario = 10\n[online]\n"
+    toml = (f"training_seeds = 2\n[demos]\nper_scenario = 10\n[protocol]\n"
             f"start_positions = {episodes_per_task // 5}\nattempts = 10\n")  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         results = Path(tmp) / "results"

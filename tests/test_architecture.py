@@ -17,7 +17,7 @@ STAGE_MODULES = {p.stem for p in (ROOT / "aif_sumo" / "stages").glob("*.py")} - 
 LAYERS = {
     "aif_sumo.cli": 4,
     "aif_sumo.stages": 3,
-    "aif_sumo.methods": 2, "aif_sumo.replay": 2, "bench": 2,
+    "aif_sumo.methods": 2, "aif_sumo.plan": 2, "aif_sumo.replay": 2, "bench": 2,
     "aif_sumo.agents": 1, "aif_sumo.rollout": 1, "aif_sumo.expert": 1, "aif_sumo.training": 1,
     "aif_sumo.gym": 1, "aif_sumo.figures": 1, "aif_sumo.authoring": 1, "aif_sumo.executor": 1,
     "aif_sumo.metrics": 1, "aif_sumo.curves": 1, "aif_sumo.dynamics": 1,

@@ -64,7 +64,8 @@ def test_the_agents_settings_are_built_from_the_config(tmp_path):
     path = tmp_path / "c.toml"
     path.write_text(
         "[offline]\nnff_Q_m2 = [2, 3]\n"
-        "[online]\nrho = 0.5\nnovel_radius = [0.2, 0.7]\nlateral_mps = 2\n"
+        "[protocol]\nlateral_mps = 2\n"
+        "[online]\nrho = 0.5\nnovel_radius = [0.2, 0.7]\n"
         "[baselines]\nirl_refit_every = 7\nsl_replays = 1\nstep_cost = 0.5\n"
     )
     config = load_config(path)
@@ -98,3 +99,10 @@ def test_a_baselines_own_table_sets_its_settings_alone(tmp_path):
     again.write_text(config.to_toml())
     assert "[baselines.self_learning]\nalpha = 0.1\n" in again.read_text()
     assert dataclasses.replace(load_config(again), path=config.path) == config
+
+
+def test_a_key_that_moved_to_the_protocol_says_where(tmp_path):
+    path = tmp_path / "c.toml"
+    path.write_text("[online]\nstart_positions = 10\n")
+    with pytest.raises(InputError, match=r"\[online\] start_positions has moved to \[protocol\]"):
+        load_config(path)

@@ -21,9 +21,9 @@ def test_the_three_splits_are_disjoint_and_each_seed_knows_its_split():
 
 
 def test_training_draws_only_training_seeds_for_every_training_run():
-    config = dataclasses.replace(Config(), online=dataclasses.replace(
-        Config().online, start_positions=300))  # fmt: skip
-    scenarios = [find_scenario("", s) for s in config.online.scenarios]
+    config = dataclasses.replace(Config(), protocol=dataclasses.replace(
+        Config().protocol, start_positions=300))  # fmt: skip
+    scenarios = [find_scenario("", s) for s in config.protocol.scenarios]
     for k in range(3):
         run_seed = seeds.training_seed(config.run.seed, k)
         positions = list(training.start_positions(config, scenarios, run_seed))
@@ -31,9 +31,10 @@ def test_training_draws_only_training_seeds_for_every_training_run():
     assert len({seeds.training_seed(0, k) for k in range(5)}) == 5  # independent runs
 
 
-# the modules that may draw test seeds: eval, the benchmark that replays eval's paths, and
-# the held-out suite's report of the frozen models (it chooses nothing)
-MAY_TEST = {"aif_sumo.stages.evaluate", "bench.afp", "bench.held_out"}
+# the modules that may draw test seeds: eval, the plan that lists eval's tasks, the
+# benchmark that replays eval's paths, and the held-out suite's report of the frozen models
+# (they choose nothing)
+MAY_TEST = {"aif_sumo.stages.evaluate", "aif_sumo.plan", "bench.afp", "bench.held_out"}
 
 
 def _splits_drawn(path) -> set[str]:

@@ -18,7 +18,7 @@ seed = 3
 [demos]
 per_scenario = 3
 
-[online]
+[protocol]
 scenarios = ["single_left", "single_right"]
 start_positions = 4
 attempts = 1

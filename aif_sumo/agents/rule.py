@@ -80,7 +80,7 @@ class OvertakingRule:
 
     The targets are the rule's own design margins, above SUMO's defaults: lateral clearance
     1.0 m (minGapLat 0.6 m) and gap 6 m (minGap 2.5 m). `lateral_mps` is the
-    learners' compass actions' lateral speed ([online] lateral_mps). `dt_s` is the step
+    learners' compass actions' lateral speed ([protocol] lateral_mps). `dt_s` is the step
     the velocity is held for (0.2 s in the bundled scenarios; the frozen agent is built
     without the scenario): the acceleration limits are speed changes of `accel_mps2 * dt_s`
     per step, and the lateral move is sized not to overshoot its target within a step.

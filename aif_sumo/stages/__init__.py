@@ -1,17 +1,18 @@
-"""The pipeline's stages, one record each: what it reads, what it writes, and whether it is
+"""The pipeline's stages, one record each: what it reads, what it writes, and what of it is
 up to date.
 
 Each stage is a module of its own (a thin command over the library) that imports no other
 stage: it reads what the stages before it wrote, from disk. The record below is the whole
 pipeline in one table; `aif-sumo <stage>` looks a stage up here.
 
-Make-style: a finished stage leaves `results/<run>/manifests/<stage>.json`, the hash of what
-it read and the hashes of what it wrote. What it read is its config tables, the outputs of
-the stages it reads from, the scenarios and this package's code. A stage is up to date when
-that hash is the one in its manifest and its outputs are still the files it wrote; then
-`aif-sumo <stage>` does nothing. The same hash names its work folder of finished episodes
-(a stage stopped and run again with the same inputs goes on there) and stands in the
-metadata of every Parquet file it writes.
+Make-style, at the grain of the work: a stage is a list of tasks (`aif_sumo.plan`), each
+keyed by what it reads. A finished stage leaves `results/<run>/manifests/<stage>.json`: the
+key of every task, the digest of every input they read and the digest of every file the
+stage wrote. A task is up to date when its key is the one in the manifest and its files are
+still those written; `aif-sumo <stage>` runs only the tasks that are not, and keeps the rows
+of the others. The stage's key (of all its tasks') names its work folder of finished
+episodes (a stage stopped and run again with the same inputs goes on there) and stands in
+the metadata of every Parquet file it writes.
 """
 
 from __future__ import annotations
@@ -22,17 +23,15 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from aif_sumo import scenario, store
+from aif_sumo import plan, store
 from aif_sumo.config import Config
 from aif_sumo.executor import IN_PROCESS, Executor
-
-_PACKAGE = Path(__file__).resolve().parent.parent
 
 
 @dataclass(frozen=True)
 class Stage:
     name: str
-    module: str  # aif_sumo.stages.<module>: its `run(config, executor)`
+    module: str  # aif_sumo.stages.<module>: its `run(config, executor, stale)`
     summary: str  # one line: what it makes
     reads: tuple[str, ...]  # the config tables it reads
     after: tuple[str, ...]  # the stages whose outputs it reads
@@ -40,9 +39,12 @@ class Stage:
     # work files aside)
     writes: tuple[str, ...] = ()
 
-    def run(self, config: Config, executor: Executor = IN_PROCESS):
-        """Run the stage; its summary comes back (`lines()`: what to tell the user)."""
-        return importlib.import_module(f"aif_sumo.stages.{self.module}").run(config, executor)
+    def run(self, config: Config, executor: Executor = IN_PROCESS,
+            stale: set[str] | None = None):  # fmt: skip
+        """Run the stage's tasks named in `stale` (None: all of them; the others' outputs and
+        rows are kept); its summary comes back (`lines()`: what to tell the user)."""
+        module = importlib.import_module(f"aif_sumo.stages.{self.module}")
+        return module.run(config, executor, stale)
 
     def folder(self, config: Config) -> Path:
         """Where it writes: a training stage's outputs are where the models are."""
@@ -62,16 +64,12 @@ class Stage:
             if p.is_file() and not any(part.startswith(".") for part in p.relative_to(folder).parts)
         )  # fmt: skip
 
+    def tasks(self, config: Config) -> list[plan.Task]:
+        return plan.tasks(config, self.name)
+
     def fingerprint(self, config: Config) -> str:
-        """The hash of everything the stage reads."""
-        h = hashlib.sha256(config.section_hash(*self.reads).encode())
-        for up in self.after:
-            for p in STAGES[up].outputs(config):
-                h.update(str(p.relative_to(STAGES[up].folder(config).parent)).encode())
-                h.update(_digest(p).encode())
-        for f in sources(config):
-            h.update(f.read_bytes())
-        return h.hexdigest()[:16]
+        """The key of the stage: the hash of its tasks' keys."""
+        return plan.stage_key(config, self.name)
 
     def meta(self, config: Config, fingerprint: str, **extra) -> dict:
         """The provenance every Parquet file of the stage carries."""
@@ -94,23 +92,80 @@ class Stage:
     def manifest_path(self, config: Config) -> Path:
         return config.run_dir / "manifests" / f"{self.name}.json"
 
-    def up_to_date(self, config: Config) -> bool:
+    def manifest(self, config: Config) -> dict:
         try:
             manifest = json.loads(self.manifest_path(config).read_text())
         except (OSError, ValueError):
-            return False
-        return manifest.get("inputs") == self.fingerprint(config) and manifest.get(
-            "outputs"
-        ) == self._written(config)
+            return {}
+        return manifest if isinstance(manifest.get("tasks"), dict) else {}  # an older format
+
+    def status(self, config: Config) -> dict[str, list[str]]:
+        """What is not up to date: each stale task's name with why; the name "" when the
+        stage must gather its files again although no task is stale (a task gone, fewer
+        episodes, a file of the stage's changed). Empty: up to date."""
+        manifest = self.manifest(config)
+        if not manifest:
+            return {t.name: ["never run"] for t in self.tasks(config)} or {"": ["never run"]}
+        done, inputs = manifest["tasks"], manifest.get("inputs", {})
+        recorded = manifest.get("outputs", {})
+        written = self._written(config)
+        changed = sorted(p for p, d in recorded.items() if written.get(p) != d)
+        stale: dict[str, list[str]] = {}
+        own = set()
+        for task in self.tasks(config):
+            own.update(task.outputs)
+            entry = done.get(task.name)
+            if entry is None:
+                stale[task.name] = ["new"]
+                continue
+            why = []
+            if entry.get("key") != task.key:
+                why = [f"{name} changed" for name, d in task.inputs.items()
+                       if inputs.get(name) != d] or ["inputs changed"]  # fmt: skip
+            seeds = task.params.get("seeds")
+            if seeds is not None and entry.get("seeds", 0) < len(seeds):
+                why.append(f"{len(seeds) - entry.get('seeds', 0)} more episodes")
+            why += [f"{p} {'changed' if p in written else 'missing'}" for p in task.outputs
+                    if p in changed or p not in recorded]  # fmt: skip
+            if why:
+                stale[task.name] = why
+        shared = [p for p in changed if p not in own]
+        if shared:  # a file of several tasks' rows: they all run again
+            why = [f"{p} {'changed' if p in written else 'missing'}" for p in shared]
+            return {t.name: stale.get(t.name, []) + why for t in self.tasks(config)} or {"": why}
+        if not stale and manifest.get("key") != self.fingerprint(config):
+            stale[""] = ["tasks gone or fewer episodes: the stage's files are gathered again"]
+        return stale
+
+    def unchanged(self, config: Config) -> set[str]:
+        """The tasks whose rows in the stage's files are still good: their key is the one
+        recorded, and those files are as written (a task may still be stale: it may have
+        more episodes to play)."""
+        manifest = self.manifest(config)
+        recorded, written = manifest.get("outputs", {}), self._written(config)
+        tasks = self.tasks(config)
+        own = {p for t in tasks for p in t.outputs}
+        if any(written.get(p) != d for p, d in recorded.items() if p not in own):
+            return set()
+        done = manifest.get("tasks", {})
+        return {t.name for t in tasks if done.get(t.name, {}).get("key") == t.key}
+
+    def up_to_date(self, config: Config) -> bool:
+        return not self.status(config)
 
     def record(self, config: Config) -> None:
         """Write the manifest of the stage, which has just finished."""
+        tasks = self.tasks(config)
         manifest = {
             "stage": self.name,
-            "inputs": self.fingerprint(config),
+            "key": self.fingerprint(config),
             "config": config.path,
             "seed": config.run.seed,
             "versions": store.versions(),
+            "tasks": {t.name: {"key": t.key, **({"seeds": len(t.params["seeds"])}
+                                                if "seeds" in t.params else {})}
+                      for t in tasks},  # fmt: skip
+            "inputs": dict(sorted({k: v for t in tasks for k, v in t.inputs.items()}.items())),
             "outputs": self._written(config),
         }
         store.write_text(self.manifest_path(config), json.dumps(manifest, indent=2) + "\n")
@@ -126,26 +181,16 @@ STAGES = {s.name: s for s in (
     Stage("offline", "offline", "the situation and First-Person models from the demonstrations",
           reads=("run", "sensor", "demos", "offline"), after=("demos",)),
     Stage("online", "online", "the Active First-Person agent learns in SUMO",
-          reads=("run", "sensor", "demos", "offline", "online"), after=("offline",)),
-    # the baselines' protocol (scenarios, budget, actions) is [online]'s
+          reads=("run", "sensor", "protocol", "offline", "online"), after=("offline",)),
     Stage("baselines", "baselines", "the baselines learn in SUMO with the same budget",
-          reads=("run", "sensor", "demos", "online", "baselines"), after=("demos",)),
-    # [offline] and [online]: the frozen AFP agent's settings
+          reads=("run", "sensor", "protocol", "baselines"), after=("demos",)),
     Stage("eval", "evaluate", "every method on every scenario's test seeds, learning frozen",
-          reads=("run", "sensor", "offline", "online", "eval"), after=("online", "baselines")),
+          reads=("run", "sensor", "protocol", "eval"), after=("online", "baselines")),
     Stage("report", "report", "Table 1, the figures and replays as Markdown and HTML",
-          reads=("run", "sensor", "demos", "offline", "online", "baselines", "eval"),
+          reads=("run", "sensor", "demos", "protocol", "offline", "online", "baselines", "eval"),
           after=("demos", "offline", "online", "baselines", "eval"),
           writes=("report.md", "report.html", "replays/*.png", "figures/*.png")),
 )}  # fmt: skip
-
-
-def sources(config: Config) -> list[Path]:
-    """What every stage reads besides its config and data: this package's code and the
-    scenario files."""
-    scenarios = scenario.scenarios_dir(config.run.scenarios_dir)
-    files = sorted(_PACKAGE.rglob("*.py")) + sorted(scenarios.rglob("*.xml"))
-    return files + sorted(scenarios.rglob("*.sumocfg"))
 
 
 def _digest(p: Path) -> str:

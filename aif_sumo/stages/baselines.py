@@ -28,6 +28,7 @@ from aif_sumo.agents.baselines.tabular import EpisodeLog, TabularAgent, discreti
 from aif_sumo.config import Config
 from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor
+from aif_sumo.plan import combined_key, training_run
 from aif_sumo.rollout import Episode
 from aif_sumo.scenario import Scenario, find_scenario
 from aif_sumo.seeds import derive_rng, episode_rng, episode_seeds
@@ -59,34 +60,42 @@ class BaselinesSummary:
         ]  # fmt: skip
 
 
-def run(config: Config, executor: Executor = IN_PROCESS) -> BaselinesSummary:
-    """Train every method's agent per object count, each a task of its own (they share
-    nothing), then gather each method's training log."""
+def run(config: Config, executor: Executor = IN_PROCESS,
+        stale: set[str] | None = None) -> BaselinesSummary:  # fmt: skip
+    """Train every method's agent per object count and training run named in `stale`
+    (None: all), each a task of its own (they share nothing), then gather each method's
+    training log with the rows of its runs that were up to date."""
     out = config.run_dir / "baselines"
     mine = methods.trained_by("baselines")
     for method in config.baselines.methods:
         if method not in mine:
             raise InputError(f"{config.path}: [baselines] methods = {method!r}: expected one "
                              f"of {', '.join(mine)}")  # fmt: skip
-    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
-    counts = sorted({len(s.objects) for s in scenarios})
     fingerprint = STAGE.fingerprint(config)
     in_sumo = [m for m in config.baselines.methods if methods.get(m).in_sumo]
-    parts = {m: STAGE.work_folder(config, fingerprint, m) for m in in_sumo}
-    # the longer two-object runs in SUMO first (as online orders them), the quick fits on
-    # the demonstrations last
-    runs = [(m, k, n) for n in reversed(counts) for m in in_sumo
-            for k in range(config.run.training_seeds)]  # fmt: skip
-    runs += [(m, k, n) for m in config.baselines.methods if m not in in_sumo
-             for n in counts for k in range(config.run.training_seeds)]  # fmt: skip
-    tasks = [(config, m, n, k, str(parts.get(m, "")), i) for i, (m, k, n) in enumerate(runs)]
+    planned = STAGE.tasks(config)
+    todo = [t for t in planned if stale is None or t.name in stale]
+    runs = {m: {training_run(t): t for t in planned if t.params["method"] == m} for m in in_sumo}
+    ran = {m: {training_run(t) for t in todo if t.params["method"] == m} for m in in_sumo}
+    parts = {m: STAGE.work_folder(config, fingerprint, m) for m in in_sumo if ran[m]}
+    tasks = [(config, t.params["method"], t.params["n_objects"], t.params["k"],
+              str(parts.get(t.params["method"], "")), i) for i, t in enumerate(todo)]  # fmt: skip
     executor.map(_task, tasks)
     shares = {}
-    for method, folder in parts.items():
+    for method in in_sumo:
         path = out / method / "episodes.parquet"
-        meta = STAGE.meta(config, fingerprint, method=method)
-        store.gather(folder, "*", path, EPISODE_SCHEMA, meta, KEY)
-        shutil.rmtree(folder)
+        keep = set(runs[method]) - ran[method]
+        kept = None if stale is None else store.read_kept(path, lambda t, keep=keep: [
+            r in keep for r in zip(t["training_seed"].to_pylist(), t["agent"].to_pylist(),
+                                   strict=True)])  # fmt: skip
+        if method in parts or kept is not None and kept.num_rows < pq.read_metadata(path).num_rows:
+            # its own runs' key in its file: another method's runs leave it as it is
+            meta = STAGE.meta(config, combined_key(runs[method].values()), method=method)
+            # nothing journaled when only runs went: the kept rows alone
+            folder = parts.get(method, out / method)
+            store.gather(folder, "*", path, EPISODE_SCHEMA, meta, KEY, kept=kept)
+            if method in parts:
+                shutil.rmtree(parts[method])
         outcomes = pq.read_table(path, columns=["outcome"]).column(0).to_pylist()
         shares[method] = outcomes.count("overtake") / len(outcomes)
     return BaselinesSummary(shares, str(out))
@@ -119,10 +128,10 @@ def _train(config: Config, method: str, n_objects: int, k: int, parts: str,
     """Training run `k` of `method`'s agent for `n_objects` objects, on its share of the
     protocol (episode numbers and ε stay those of the whole protocol), each episode's row
     journaled as it ends; saves the agent."""
-    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
+    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.protocol.scenarios]
     mine = [s for s in scenarios if len(s.objects) == n_objects]
     parts = Path(parts)
-    c, b = config.online, config.baselines
+    c, b = config.protocol, config.baselines
     total = c.start_positions * c.attempts
     name = methods.difficulty(n_objects)
     checkpoint = training.Checkpoint(parts / f"agent-{k}-{name}.pickle")

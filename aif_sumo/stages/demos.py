@@ -51,7 +51,7 @@ class DemosSummary:
                 f"demonstrations; written to {self.path}"]  # fmt: skip
 
 
-def run(config: Config, executor: Executor = IN_PROCESS) -> DemosSummary:
+def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> DemosSummary:
     """Demonstrate every scenario (a task each), then gather the demonstrations; an expert
     that overtook in fewer than `[demos] min_overtake_share` of them is refused, and nothing
     is written (its finished demonstrations stay in the work folder)."""
@@ -90,6 +90,7 @@ def _demonstrate(config: Config, name: str, parts: str) -> None:
     R_std = np.sqrt(np.asarray(config.sensor.R_m2))
     done = store.journaled(parts, KEY, f"outcomes-{name}")
     with (
+        interrupts.deferred(),  # Ctrl-C ends the demonstration under way first
         Simulation(scenario, seed=config.run.seed) as sim,
         store.Journal(parts, f"steps-{name}", DEMO_SCHEMA) as steps,
         store.Journal(parts, f"outcomes-{name}", OUTCOME_SCHEMA) as outcomes,

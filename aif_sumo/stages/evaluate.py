@@ -32,7 +32,7 @@ from aif_sumo.errors import WorkerError
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import OUTCOMES, Episode
 from aif_sumo.scenario import Scenario, find_scenario, read_net
-from aif_sumo.seeds import derive_rng, episode_seeds
+from aif_sumo.seeds import derive_rng
 from aif_sumo.sim import Simulation, collision
 from aif_sumo.stages import STAGES
 from aif_sumo.stats import bootstrap_difference, bootstrap_mean, wilson
@@ -68,25 +68,26 @@ class EvalSummary:
         ] + [f"eval: {self.episodes} episodes written to {self.path}"]
 
 
-def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
+def run(config: Config, executor: Executor = IN_PROCESS,
+        stale: set[str] | None = None) -> EvalSummary:  # fmt: skip
     """Play every method's frozen agent, of each of its training runs, on every scenario's
-    test seeds; then summarise over the runs."""
+    test seeds (a task per method, run and scenario), then summarise over the runs. With
+    `stale` (the tasks out of date), the episodes written before by a task whose key is
+    unchanged are kept and only the missing ones run; None: every episode runs."""
     out = config.run_dir / "eval"
-    e = config.eval
-    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in e.scenarios]
     fingerprint = STAGE.fingerprint(config)
-    runs = []  # (method, training seed or None)
-    for name in e.methods:  # a missing or foreign model fails here, before any folder is made
-        method = methods.get(name, f"{config.path}: [eval] methods")
-        for k in method.training_seeds(config):
-            for n in sorted({len(s.objects) for s in scenarios}):
-                _frozen(config, name, k, n, fingerprint)  # loaded once: forked workers have it
-            runs.append((name, k))
+    planned = STAGE.tasks(config)
+    for t in planned:  # a missing or foreign model fails here, before any folder is made
+        m, k, n = t.params["method"], t.params["k"], t.params["n_objects"]
+        _frozen(config, m, k, n, fingerprint)  # loaded once: forked workers have it
     meta = STAGE.meta(config, fingerprint)
     parts = STAGE.work_folder(config, fingerprint)  # finished episodes of these inputs
-    seeds = episode_seeds("test", e.episodes)
-    wanted = [(m, k, s.name, seed) for m, k in runs for s in scenarios for seed in seeds]
-    done = store.journaled(parts, KEY)
+    wanted = [(*_chunk(t), seed) for t in planned for seed in t.params["seeds"]]
+    good = set() if stale is None else STAGE.unchanged(config)
+    fresh = {_chunk(t) for t in planned if t.name in good}
+    kept = None if stale is None else store.read_kept(out / "episodes.parquet", lambda t: [
+        w[:3] in fresh for w in zip(*(t[c].to_pylist() for c in KEY), strict=True)])
+    done = store.journaled(parts, KEY) | _keys(kept)
     todo = [w for w in wanted if w not in done]
     chunks = []  # one task per CHUNK episodes of a method's run in a scenario
     for (method, k, name), group in itertools.groupby(todo, key=lambda w: w[:3]):
@@ -95,10 +96,11 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
             chunks.append((config, str(parts), method, k, name, left[i : i + CHUNK], meta))
     with tqdm(total=len(wanted), initial=len(wanted) - len(todo), desc="eval", unit="ep") as bar:
         executor.map(_run_chunk, chunks, done=bar.update)
-    missing = len(set(wanted) - store.journaled(parts, KEY))
+    missing = len(set(wanted) - store.journaled(parts, KEY) - _keys(kept))
     if missing:  # every episode ends in a row, an error one too: a task lost some
         raise WorkerError(f"eval: {missing} of {len(wanted)} test episodes were not written")
-    store.gather(parts, "*", out / "episodes.parquet", EPISODE_SCHEMA, meta, KEY, wanted)
+    store.gather(parts, "*", out / "episodes.parquet", EPISODE_SCHEMA, meta, KEY, wanted,
+                 kept=kept)  # fmt: skip
     shutil.rmtree(parts)  # everything is in episodes.parquet now
     episodes = pq.read_table(out / "episodes.parquet", columns=SUMMARY_KEYS)
     per_seed = by_training_seed(episodes)
@@ -108,6 +110,17 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> EvalSummary:
     store.write_table(out / "summary.parquet", summary, meta)
     store.write_table(out / "differences.parquet", differences(per_seed, "afp", rng), meta)
     return EvalSummary(len(wanted), summary, str(out))
+
+
+def _chunk(task) -> tuple:
+    """(method, training run, scenario): what names a task's episodes, but for their seed."""
+    return task.params["method"], task.params["k"], task.params["scenario"]
+
+
+def _keys(table: pa.Table | None) -> set[tuple]:
+    if table is None:
+        return set()
+    return set(zip(*(table[c].to_pylist() for c in KEY), strict=True))
 
 
 CHUNK = 25  # episodes per task: one SUMO start per chunk, enough chunks to keep workers busy
@@ -127,6 +140,7 @@ def _run_chunk(config: Config, parts: str, method: str, k: int | None, scenario_
         return 0
     agent = _frozen(config, method, k, len(scenario.objects), meta["inputs"])
     with (
+        interrupts.deferred(),  # Ctrl-C ends the episode under way first
         Simulation(scenario, seed=config.run.seed) as sim,
         store.Journal(parts, task, EPISODE_SCHEMA) as journal,
     ):

@@ -59,7 +59,7 @@ def gng_params(config: Config) -> GNGUParams:
     )
 
 
-def run(config: Config, executor: Executor = IN_PROCESS) -> OfflineSummary:
+def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> OfflineSummary:
     """Learn every demonstrated scenario's models, in this process (`executor` unused: the
     scenarios are few and quick)."""
     from aif_sumo import figures  # matplotlib: slow to import, so only where it draws

@@ -27,6 +27,7 @@ from aif_sumo.config import Config
 from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.models.situation import SituationModel
+from aif_sumo.plan import training_run
 from aif_sumo.scenario import find_scenario
 from aif_sumo.stages import STAGES
 
@@ -85,12 +86,14 @@ def offline_models(config: Config) -> dict[int, SituationModel]:
     return models
 
 
-def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
+def run(config: Config, executor: Executor = IN_PROCESS,
+        stale: set[str] | None = None) -> OnlineSummary:  # fmt: skip
     """Train the agents (one per object count and training seed, each in a task of its own:
-    they share nothing), gather their rows and draw the figures (of training run 0)."""
+    they share nothing) named in `stale` (None: all), gather their rows with those of the
+    others and draw the figures (of training run 0)."""
     out = config.run_dir / "online"
     models = offline_models(config)
-    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
+    scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.protocol.scenarios]
     for s in scenarios:
         if len(s.objects) not in models:
             raise InputError(
@@ -99,14 +102,19 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
             )
     fingerprint = STAGE.fingerprint(config)
     parts, meta = STAGE.work_folder(config, fingerprint), STAGE.meta(config, fingerprint)
-    counts = sorted({len(s.objects) for s in scenarios})
-    # the longer two-object runs first, so that the last tasks, which may leave a worker
-    # idle, are short ones
-    runs = [(k, n) for n in reversed(counts) for k in range(config.run.training_seeds)]
-    tasks = [(config, n, k, str(parts), i) for i, (k, n) in enumerate(runs)]
-    learned = executor.map(_train, tasks)
+    plan = STAGE.tasks(config)
+    todo = [t for t in plan if stale is None or t.name in stale]
+    tasks = [(config, t.params["n_objects"], t.params["k"], str(parts), i)
+             for i, t in enumerate(todo)]  # fmt: skip
+    executor.map(_train, tasks)
+    # the rows of the runs up to date are kept
+    keep = {training_run(t) for t in plan} - {training_run(t) for t in todo}
     for kind, schema in (("steps", STEPS_SCHEMA), ("episodes", EPISODE_SCHEMA)):
-        store.gather(parts, f"{kind}-*", out / f"{kind}.parquet", schema, meta, KEY)
+        path = out / f"{kind}.parquet"
+        kept = None if stale is None else store.read_kept(path, lambda t: [
+            r in keep for r in zip(t["training_seed"].to_pylist(), t["agent"].to_pylist(),
+                                   strict=True)])  # fmt: skip
+        store.gather(parts, f"{kind}-*", path, schema, meta, KEY, kept=kept)
     shutil.rmtree(parts)
     episodes = pq.read_table(out / "episodes.parquet")
     from aif_sumo import figures  # matplotlib: slow to import, so only where it draws
@@ -115,7 +123,8 @@ def run(config: Config, executor: Executor = IN_PROCESS) -> OnlineSummary:
     first = df[df.training_seed == 0]  # the paper's figures show one training run
     figures.fig3_training(first, out / "fig3.png")
     figures.fig5_learning(first, out / "fig5.png")
-    models = {methods.difficulty(n): m for (k, n), m in zip(runs, learned, strict=True) if k == 0}
+    models = {methods.difficulty(t.params["n_objects"]): AFPModel.load(out.parent / t.outputs[0])
+              for t in plan if t.params["k"] == 0}  # fmt: skip
     return OnlineSummary(len(df), float((df.outcome == "overtake").mean()), models, str(out))
 
 

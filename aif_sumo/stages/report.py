@@ -275,7 +275,7 @@ def afp_dynamics(config: Config) -> list[str]:
     ]  # fmt: skip
 
 
-def run(config: Config, executor: Executor = IN_PROCESS) -> ReportSummary:
+def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSummary:
     """Write the report (in this process: `executor` unused)."""
     out = config.run_dir
     df = summary(config)

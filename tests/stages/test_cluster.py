@@ -26,7 +26,7 @@ def _cluster_config(results):
     return dataclasses.replace(
         config,
         run=dataclasses.replace(config.run, training_seeds=3),
-        online=dataclasses.replace(config.online, start_positions=60),
+        protocol=dataclasses.replace(config.protocol, start_positions=60),
     )
 
 

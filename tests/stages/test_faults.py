@@ -88,13 +88,15 @@ def _interrupt_after(monkeypatch, module, name, n):
 
 
 # (stage, its outputs, where its episodes run, how many are left after Ctrl-C in the 5th:
-# the learners finish it and resume after it; a demonstration stops in it). The smoke run
-# trains each learner twice (training_seeds = 2) on 24 episodes.
+# each finishes it and resumes after it). The smoke run trains each learner twice
+# (training_seeds = 2) on 24 episodes. Ctrl-C only raises a flag, read between episodes: a
+# KeyboardInterrupt raised wherever the main thread happened to be (a finalizer, say) could
+# be swallowed, and the stage would run to its end.
 INTERRUPTED = [
     ("online", ["episodes.parquet", "steps.parquet"], (training, "run_episode"), 2 * 24 - 5),
     ("baselines", ["qlearning/episodes.parquet", "irl/episodes.parquet",
                    "self_learning/episodes.parquet"], (training, "run_episode"), 2 * 72 - 5),
-    ("demos", ["demos.parquet", "outcomes.parquet"], (expert, "run_episode"), 10 - 4),
+    ("demos", ["demos.parquet", "outcomes.parquet"], (expert, "run_episode"), 10 - 5),
 ]  # fmt: skip
 
 

@@ -11,10 +11,10 @@ from aif_sumo.stages import demos, offline, online
 from .test_offline import _config
 
 
-def _smoke(results, **online_overrides):
+def _smoke(results, **protocol_overrides):
     config = _config(results)
     config = dataclasses.replace(
-        config, online=dataclasses.replace(config.online, **online_overrides)
+        config, protocol=dataclasses.replace(config.protocol, **protocol_overrides)
     )
     demos.run(config)
     offline.run(config)
@@ -31,7 +31,7 @@ def test_outputs_figures_and_learned_models(smoke):
     out = config.run_dir / "online"
     episodes = pq.read_table(out / "episodes.parquet").to_pandas()
     steps = pq.read_table(out / "steps.parquet").to_pandas()
-    c = config.online
+    c = config.protocol
     runs = config.run.training_seeds
     assert len(episodes) == summary.episodes == c.start_positions * c.attempts * runs
     assert sorted(episodes.training_seed.unique()) == list(range(runs))

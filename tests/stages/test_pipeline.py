@@ -28,7 +28,7 @@ def test_the_report_draws_afp_dynamics_and_the_auc_of_epsilon(pipeline):
     md = (pipeline.run_dir / "report.md").read_text()
     section = md.split("## AFP's learning dynamics")[1].split("\n## ")[0]
     assert (pipeline.run_dir / "figures" / "afp_dynamics.png").is_file()
-    for family in pipeline.online.scenarios:
+    for family in pipeline.protocol.scenarios:
         assert f"| {family} | " in section
     assert "| single | " in section and "ROC AUC" in section
 

@@ -65,8 +65,8 @@ SCHEMA_VERSION = 3
 
 @dataclass(frozen=True)
 class AFPParams:
-    """The agent's settings, as [online] (and [offline] nff_Q_m2) set them: what each one
-    means and its default are in `config.OnlineConfig`."""
+    """The agent's settings, as [online] (with [offline] nff_Q_m2 and the compass actions of
+    [protocol]) set them: what each one means and its default are in `config.OnlineConfig`."""
 
     particles: int
     rho: float  # Eq. 6 threshold on ε
@@ -102,11 +102,12 @@ class AFPParams:
     @classmethod
     def from_config(cls, config: Config, n_objects: int) -> AFPParams:
         """The training agent's settings for `n_objects` objects."""
-        c = config.online
-        names = {f.name for f in dataclasses.fields(cls)} - {"novel_radius", "nff_Q_m2"}
+        c, p = config.online, config.protocol
+        names = {f.name for f in dataclasses.fields(cls)} - {"novel_radius"}
         values = {k: v for k, v in dataclasses.asdict(c).items() if k in names}
         return cls(**values, novel_radius=c.novel_radius[n_objects - 1],
-                   nff_Q_m2=config.offline.nff_Q_m2)  # fmt: skip
+                   nff_Q_m2=config.offline.nff_Q_m2, speed_step_mps=p.speed_step_mps,
+                   lateral_mps=p.lateral_mps)  # fmt: skip
 
     def floor(self, n_objects: int) -> np.ndarray:
         """The floor per observed dimension (see `observation_indices`)."""

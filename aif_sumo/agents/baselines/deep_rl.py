@@ -50,9 +50,9 @@ class ProtocolEnv(gymnasium.Env):
     start, which the training's callback never lets run)."""
 
     def __init__(self, config: Config, n_objects: int, k: int, on_episode):
-        scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.online.scenarios]
+        scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.protocol.scenarios]
         run_seed = seeds.training_seed(config.run.seed, k)
-        attempts = config.online.attempts
+        attempts = config.protocol.attempts
         self.plan = [
             (training.TrainingEpisode(position * attempts + a, position, a, scenario, seed, k),
              start)
@@ -124,7 +124,7 @@ def train(config: Config, method: str, n_objects: int, k: int, parts, schema, na
             def _on_step(self) -> bool:
                 return not env.spent
 
-        protocol = config.online.start_positions * config.online.attempts
+        protocol = config.protocol.start_positions * config.protocol.attempts
 
         def schedule(_progress):  # DQN's ε by the protocol's episode, as the tabular learners'
             epsilon[0] = qlearning.epsilon(env.current.episode, protocol, b.explore_share,
@@ -159,8 +159,8 @@ class DeepRLAgent:
         if seen != OBSERVATION_VERSION:
             raise InputError(f"{path}: a {method} model of observation version {seen!r}, "
                              f"expected {OBSERVATION_VERSION}; rerun `aif-sumo baselines`")
-        self.speed_step_mps = config.online.speed_step_mps
-        self.lateral_mps = config.online.lateral_mps
+        self.speed_step_mps = config.protocol.speed_step_mps
+        self.lateral_mps = config.protocol.lateral_mps
 
     def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
         self.learner, self.objects = learner, objects

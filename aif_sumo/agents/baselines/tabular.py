@@ -53,7 +53,7 @@ def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]
 
 @dataclass(frozen=True)
 class TabularParams:
-    """The baselines' settings, as [baselines] sets them (the compass actions as [online]
+    """The baselines' settings, as [baselines] sets them (the compass actions as [protocol]
     sets them for every learner): what each one means and its default are in
     `config.BaselinesConfig`."""
 
@@ -72,7 +72,7 @@ class TabularParams:
 
     @classmethod
     def from_config(cls, config: Config) -> TabularParams:
-        b, o = config.baselines, config.online
+        b, o = config.baselines, config.protocol
         names = {f.name for f in dataclasses.fields(cls)}
         values = {k: v for k, v in dataclasses.asdict(b).items() if k in names}
         return cls(**values, speed_step_mps=o.speed_step_mps, lateral_mps=o.lateral_mps)

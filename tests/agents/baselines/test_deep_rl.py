@@ -25,7 +25,7 @@ def _short(results, method):
     return dataclasses.replace(
         config,
         run=dataclasses.replace(config.run, training_seeds=1),
-        online=dataclasses.replace(config.online, scenarios=("single_left", "single_right"),
+        protocol=dataclasses.replace(config.protocol, scenarios=("single_left", "single_right"),
                                    start_positions=4, attempts=2),
         baselines=dataclasses.replace(config.baselines, methods=(method,)),
     )  # fmt: skip

@@ -67,8 +67,8 @@ def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
     config = _config(tmp_path)
     config = dataclasses.replace(
         config,
-        online=dataclasses.replace(
-            config.online, scenarios=("single_left",), start_positions=60, attempts=5
+        protocol=dataclasses.replace(
+            config.protocol, scenarios=("single_left",), start_positions=60, attempts=5
         ),
         baselines=dataclasses.replace(config.baselines, methods=(method,), irl_demos=5,
                                       irl_refit_every=50),  # a fit within 300 episodes
@@ -91,7 +91,7 @@ def test_irl_trained_twice_with_one_seed_gives_the_same_rows_and_model(tmp_path)
         config = _config(tmp_path / name)
         config = dataclasses.replace(
             config,
-            online=dataclasses.replace(config.online, scenarios=("single_left",),
+            protocol=dataclasses.replace(config.protocol, scenarios=("single_left",),
                                        start_positions=6, attempts=5),
             baselines=dataclasses.replace(config.baselines, methods=("irl",), irl_demos=3,
                                           irl_refit_every=10),
@@ -109,7 +109,7 @@ def test_a_baseline_trains_with_its_own_settings(tmp_path):
     config = _config(tmp_path)
     config = dataclasses.replace(
         config,
-        online=dataclasses.replace(config.online, scenarios=("single_left",),
+        protocol=dataclasses.replace(config.protocol, scenarios=("single_left",),
                                    start_positions=2, attempts=1),
         baselines=dataclasses.replace(
             config.baselines, methods=("qlearning", "self_learning"), alpha=0.3,

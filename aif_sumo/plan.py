@@ -1,0 +1,310 @@
+"""The pipeline's work, task by task, and what each task reads: its key.
+
+A task (a learner's training run, a method's test episodes in one scenario, ...) is up to
+date on its own. What it reads is named and hashed input by input: the config keys it uses,
+the scenario files it plays, the code it runs (the package modules it imports, followed
+through the imports) and the keys of the tasks whose outputs it reads. Its key is the hash
+of those. Keys chain, as a build system keys its actions: a key never depends on the bytes
+another task wrote, so results made on another machine, whose floating-point last bits may
+differ, are up to date here all the same.
+
+The methods registry (`aif_sumo.methods`) imports every agent; its own bytes count, its
+imports do not: each method declares the modules it runs (`Method.code`) and the
+[baselines] keys it reads (`Method.settings`).
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import functools
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from aif_sumo import methods, scenario
+from aif_sumo.config import Config, load_config
+from aif_sumo.seeds import episode_seeds
+
+_ROOT = Path(__file__).resolve().parent.parent  # the folder holding the package
+REGISTRY = "aif_sumo.methods"
+
+
+@dataclass(frozen=True)
+class Task:
+    stage: str
+    name: str
+    inputs: dict[str, str]  # what it reads → its digest
+    # what it alone writes, under results/<run>/ (a learner's model file; the rows it
+    # journals go to the stage's shared files)
+    outputs: tuple[str, ...] = ()
+    # task-specific parameters, for the stage that runs it
+    params: dict = dataclasses.field(default_factory=dict, compare=False, hash=False)
+
+    @property
+    def key(self) -> str:
+        return _hash(json.dumps(sorted(self.inputs.items())))
+
+
+def tasks(config: Config, stage: str) -> list[Task]:
+    """The tasks of `stage` for `config`, in the order the stage runs them."""
+    return Plan(config).tasks(stage)
+
+
+def stage_key(config: Config, stage: str) -> str:
+    """The hash of all the stage's task keys: it names the stage's work folder and stands in
+    its files' metadata."""
+    return Plan(config).stage_key(stage)
+
+
+# --- what a task reads ---------------------------------------------------------------------
+
+
+def config_input(config: Config, table: str, keys: tuple[str, ...] | None = None,
+                 label: str | None = None) -> dict[str, str]:  # fmt: skip
+    """A config table, or some of its keys, as one named input."""
+    values = dataclasses.asdict(getattr(config, table))
+    values.pop("per_method", None)
+    if keys is not None:
+        values = {k: values[k] for k in keys}
+    name = f"config [{label}]" if label else f"config [{table}]" + (
+        f" {', '.join(keys)}" if keys else "")
+    return {name: _hash(json.dumps(values, sort_keys=True))}
+
+
+def code_input(*modules: str) -> dict[str, str]:
+    """The code of `modules` and everything of this package they import, file by file."""
+    return {f"code {rel}": _file_digest(_ROOT / rel) for rel in closure(*modules)}
+
+
+def scenario_input(s: scenario.Scenario) -> dict[str, str]:
+    """A scenario's files: those in its folder and its network."""
+    files = {p for p in s.sumocfg.parent.rglob("*") if p.is_file()} | {Path(s.net_file)}
+    h = hashlib.sha256()
+    for p in sorted(files):
+        h.update(p.name.encode() + _file_digest(p).encode())
+    return {f"scenario {s.name}": h.hexdigest()[:16]}
+
+
+def training_run(task: Task) -> tuple[int, str]:
+    """A training task's rows in its stage's files: (training run, agent)."""
+    return task.params["k"], methods.difficulty(task.params["n_objects"])
+
+
+def combined_key(tasks) -> str:
+    """The hash of several tasks' keys (and of how many episodes each plays)."""
+    return _hash(json.dumps([(t.name, t.key, len(t.params.get("seeds", ()))) for t in tasks]))
+
+
+def task_input(task: Task) -> dict[str, str]:
+    return {f"task {task.stage}/{task.name}": task.key}
+
+
+def closure(*modules: str) -> tuple[str, ...]:
+    """The package's files that importing `modules` runs (their packages' `__init__` files
+    too), as paths from the package's folder; `aif_sumo.methods` is not followed."""
+    seen: set[str] = set()
+    todo = list(modules)
+    while todo:
+        module = todo.pop()
+        if module in seen or _path(module) is None:
+            continue
+        seen.add(module)
+        parts = module.split(".")
+        todo += [".".join(parts[:i]) for i in range(1, len(parts))]
+        if module != REGISTRY:
+            todo += _imports(module)
+    return tuple(sorted(str(_path(m).relative_to(_ROOT)) for m in seen))
+
+
+@functools.cache
+def _path(module: str) -> Path | None:
+    """The file of one of this package's modules; None for anything else."""
+    if module.split(".")[0] != "aif_sumo":
+        return None
+    base = _ROOT.joinpath(*module.split("."))
+    for p in (base / "__init__.py", base.with_suffix(".py")):
+        if p.is_file():
+            return p
+    return None
+
+
+def _imports(module: str) -> tuple[str, ...]:
+    """What a module imports (`from a import b` as a.b too: b may be a module), functions'
+    own imports included."""
+    st = _path(module).stat()
+    return _imports_of(module, st.st_mtime_ns, st.st_size)
+
+
+@functools.cache
+def _imports_of(module: str, mtime_ns: int, size: int) -> tuple[str, ...]:
+    path = _path(module)
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    found = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:  # relative: from the package up `level - 1` steps
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(up + ([base] if base else []))
+            found += [base, *(f"{base}.{a.name}" for a in node.names)]
+    return tuple(found)
+
+
+@functools.cache
+def _file_digest_cached(path: Path, mtime_ns: int, size: int) -> str:
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()[:16]
+
+
+def _file_digest(path: Path) -> str:
+    st = path.stat()
+    return _file_digest_cached(path, st.st_mtime_ns, st.st_size)
+
+
+def _hash(text: str) -> str:
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+# --- the tasks of each stage ---------------------------------------------------------------
+
+
+class Plan:
+    """The tasks of one config's stages, each stage's worked out once (eval's keys hold those
+    of the training tasks, which hold demos' and offline's)."""
+
+    def __init__(self, config: Config):
+        self.config = config
+        self._tasks: dict[str, list[Task]] = {}
+        self._scenarios: dict[str, tuple[int, dict[str, str]]] = {}
+        self._trained: Plan | None = None
+
+    def tasks(self, stage: str) -> list[Task]:
+        if stage not in self._tasks:
+            self._tasks[stage] = getattr(self, f"_{stage}")()
+        return self._tasks[stage]
+
+    def stage_key(self, stage: str) -> str:
+        return combined_key(self.tasks(stage))
+
+    def training_task(self, method: str, n_objects: int, k: int) -> Task:
+        """The task that trains `method`'s model for `n_objects` objects in training run
+        `k`, in the run that trains the models this one plays (its own, or `models_of`'s)."""
+        if self._trained is None:
+            models_of = self.config.run.models_of
+            self._trained = Plan(load_config(models_of)) if models_of else self
+        name = f"{method}-{k:03d}-{methods.difficulty(n_objects)}"
+        stage = methods.get(method).trained_by
+        return next(t for t in self._trained.tasks(stage) if t.name == name)
+
+    # -- inputs
+
+    def _scenario(self, name: str) -> tuple[int, dict[str, str]]:
+        """A scenario's object count and its files as an input."""
+        if name not in self._scenarios:
+            s = scenario.find_scenario(self.config.run.scenarios_dir, name)
+            self._scenarios[name] = len(s.objects), scenario_input(s)
+        return self._scenarios[name]
+
+    def _played(self, names) -> dict[str, str]:
+        return {k: v for n in names for k, v in self._scenario(n)[1].items()}
+
+    def _seed(self) -> dict[str, str]:
+        return config_input(self.config, "run", ("seed",))
+
+    def _protocol(self) -> dict[str, str]:
+        """What every learner's training reads alike: the run seed, the protocol, the world's
+        sensor and the training scenarios."""
+        c = self.config
+        return {**self._seed(), **config_input(c, "protocol"), **config_input(c, "sensor"),
+                **self._played(c.protocol.scenarios)}  # fmt: skip
+
+    def _counts(self) -> list[int]:
+        """The object counts of the training scenarios, the larger first (its runs are
+        longer: the last tasks, which may leave a worker idle, are short ones)."""
+        counts = {self._scenario(n)[0] for n in self.config.protocol.scenarios}
+        return sorted(counts, reverse=True)
+
+    def _training(self, method: str, n_objects: int, k: int, inputs: dict) -> Task:
+        m = methods.get(method)
+        path = m.model_path(self.config, n_objects, k)
+        return Task(m.trained_by, f"{method}-{k:03d}-{methods.difficulty(n_objects)}", inputs,
+                    (str(path.relative_to(self.config.models_dir)),),
+                    {"method": method, "n_objects": n_objects, "k": k})  # fmt: skip
+
+    # -- the stages
+
+    def _demos(self) -> list[Task]:
+        c = self.config
+        inputs = {**self._seed(), **config_input(c, "sensor"), **config_input(c, "demos"),
+                  **self._played(c.demos.scenarios), **code_input("aif_sumo.stages.demos")}
+        return [Task("demos", "demos", inputs)]
+
+    def _offline(self) -> list[Task]:
+        c = self.config
+        inputs = {**self._seed(), **config_input(c, "sensor"), **config_input(c, "offline"),
+                  **self._played(c.demos.scenarios), **task_input(self.tasks("demos")[0]),
+                  **code_input("aif_sumo.stages.offline")}  # fmt: skip
+        return [Task("offline", "offline", inputs)]
+
+    def _online(self) -> list[Task]:
+        c = self.config
+        inputs = {**self._protocol(), **config_input(c, "online"),
+                  **task_input(self.tasks("offline")[0]),
+                  **code_input("aif_sumo.stages.online", *methods.get("afp").code)}
+        return [self._training("afp", n, k, inputs)
+                for n in self._counts() for k in range(c.run.training_seeds)]  # fmt: skip
+
+    def _baselines(self) -> list[Task]:
+        c = self.config
+        chosen = [methods.get(m, f"{c.path}: [baselines] methods") for m in c.baselines.methods]
+        out = []
+        for in_sumo in (True, False):  # the runs in SUMO first, the quick fits last
+            for n in self._counts() if in_sumo else sorted(self._counts()):
+                for m in (m for m in chosen if m.in_sumo == in_sumo):
+                    own = c.for_method(m.name)
+                    inputs = {
+                        **self._protocol(),
+                        **config_input(own, "baselines", m.settings, f"baselines.{m.name}"),
+                        **code_input("aif_sumo.stages.baselines", *m.code),
+                        **({} if m.in_sumo else task_input(self.tasks("demos")[0])),
+                    }  # fmt: skip
+                    out += [self._training(m.name, n, k, inputs)
+                            for k in range(c.run.training_seeds)]
+        return out
+
+    def _eval(self) -> list[Task]:
+        c = self.config
+        shared = {**self._seed(), **config_input(c, "sensor"), **config_input(c, "protocol"),
+                  **config_input(c, "eval", ("sensor_R_m2", "sensor_drop"))}  # fmt: skip
+        seeds = tuple(episode_seeds("test", c.eval.episodes))
+        out = []
+        for name in c.eval.methods:
+            m = methods.get(name, f"{c.path}: [eval] methods")
+            own = config_input(c, "eval", ("afp_precision",)) if name == "afp" else {}
+            code = code_input("aif_sumo.stages.evaluate", *m.code)
+            for k in m.training_seeds(c):
+                for s in c.eval.scenarios:
+                    n_objects, played = self._scenario(s)
+                    model = (task_input(self.training_task(name, n_objects, k))
+                             if m.trained else {})  # fmt: skip
+                    run = "-" if k is None else f"{k:03d}"
+                    out.append(Task(
+                        "eval", f"{name}-{run}-{s}", {**shared, **own, **code, **model, **played},
+                        params={"method": name, "k": k, "scenario": s, "seeds": seeds,
+                                "n_objects": n_objects},
+                    ))  # fmt: skip
+        return out
+
+    def _report(self) -> list[Task]:
+        c = self.config
+        reads = ["eval"] if c.run.models_of else ["demos", "offline", "online", "baselines",
+                                                  "eval"]  # fmt: skip
+        # the report prints the whole config
+        inputs = {"config": _hash(c.to_toml()), **code_input("aif_sumo.stages.report")}
+        for stage in reads:
+            inputs[f"stage {stage}"] = self.stage_key(stage)
+        return [Task("report", "report", inputs)]
