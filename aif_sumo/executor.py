@@ -118,6 +118,10 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
+# the Ray releases the cluster tests have passed with (the `ray` extra asks for them)
+RAY_TESTED = ((2, 61), (2, 62))  # from, up to (not included)
+
+
 def _ray_map(fn: Callable, tasks: Sequence[tuple], done: Callable, address: str | None) -> list:
     try:
         import ray
@@ -125,6 +129,13 @@ def _ray_map(fn: Callable, tasks: Sequence[tuple], done: Callable, address: str 
         raise InputError(
             "--executor ray: Ray is not installed; pip install 'aif_sumo[ray]'"
         ) from None
+    version = tuple(int(p) for p in ray.__version__.split(".")[:2] if p.isdigit())
+    lo, hi = RAY_TESTED
+    if not lo <= version < hi:
+        raise InputError(
+            f"--executor ray: Ray {ray.__version__} is not one this project is tested with "
+            f"(>={lo[0]}.{lo[1]}, <{hi[0]}.{hi[1]}); pip install 'aif_sumo[ray]'"
+        )
     if not ray.is_initialized():
         ray.init(address=address, include_dashboard=False, log_to_driver=False)
     remote = ray.remote(fn)

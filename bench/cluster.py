@@ -2,6 +2,10 @@
 a second node joining it with `ray start --address` and its own resources. The second node
 runs in a session of its own, so that it can be killed whole, as a lost machine is.
 
+The cluster is secured as a rented one must be: every node and every driver shares one
+token, generated for the cluster (`RAY_AUTH_MODE=token`, `RAY_AUTH_TOKEN`, set in this
+process's environment while the cluster runs, so that the stages it starts join with it).
+
 The cluster's episodes/s for `make bench` and the slow cluster test both use it.
 """
 
@@ -9,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -21,6 +26,7 @@ from pathlib import Path
 from bench import procs
 
 RAY = str(Path(sys.executable).parent / "ray")
+AUTH = ("RAY_AUTH_MODE", "RAY_AUTH_TOKEN")
 
 
 class LocalCluster:
@@ -37,6 +43,8 @@ class LocalCluster:
             s.bind(("127.0.0.1", 0))
             port = s.getsockname()[1]
         self.address = f"127.0.0.1:{port}"
+        self._env = {k: os.environ.get(k) for k in AUTH}
+        os.environ.update({"RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN": secrets.token_hex(32)})
         quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
         subprocess.run([RAY, "start", "--head", f"--port={port}", f"--num-cpus={self.cpus}",
                         "--include-dashboard=false", "--disable-usage-stats",
@@ -81,3 +89,8 @@ class LocalCluster:
         subprocess.run([RAY, "stop", "--force"], stdout=subprocess.DEVNULL,
                        stderr=subprocess.DEVNULL)  # fmt: skip
         shutil.rmtree(self.tmp, ignore_errors=True)
+        for k, v in self._env.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
