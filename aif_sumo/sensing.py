@@ -15,7 +15,6 @@ positions.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -67,8 +66,8 @@ class Sensor:
             return None
         self._started = True
         noise = self.std * self.rng.standard_normal((len(states), 2))
-        return {vid: dataclasses.replace(v, s=v.s + ds, d=v.d + dd)
-                for (vid, v), (ds, dd) in zip(states.items(), noise, strict=True)}  # fmt: skip
+        return {vid: v.moved(ds, dd)
+                for (vid, v), (ds, dd) in zip(states.items(), noise, strict=True)}
 
 
 def last_delivered(act):

@@ -84,6 +84,14 @@ class VehicleState:
     road_width_m: float  # the road's width where the vehicle is: d_left = road_width_m - d
     lane_width_m: float  # the width of the lane it is on
 
+    def moved(self, ds: float, dd: float) -> VehicleState:
+        """This state with its position moved by ds along and dd across the road (what a
+        sensor reads), copied field by field: dataclasses.replace, which builds it anew
+        through __init__, cost a fifth of SUMO's step for each car."""
+        new = object.__new__(VehicleState)
+        new.__dict__.update(self.__dict__, s=self.s + ds, d=self.d + dd)
+        return new
+
 
 @dataclass
 class _Fluctuation:

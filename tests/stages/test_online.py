@@ -1,6 +1,7 @@
 import dataclasses
 
 import numpy as np
+import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
@@ -8,6 +9,7 @@ from aif_sumo.agents.afp.agent import AFPModel
 from aif_sumo.errors import InputError
 from aif_sumo.stages import demos, offline, online
 
+from ..conftest import ROOT
 from .test_offline import _config
 
 
@@ -83,3 +85,31 @@ def test_success_rate_rises_over_the_smoke_run(tmp_path):
         first.append((run.outcome.iloc[:quarter] == "overtake").mean())
         last.append((run.outcome.iloc[-quarter:] == "overtake").mean())
     assert np.mean(last) > np.mean(first)
+
+
+@pytest.mark.slow
+def test_a_committed_training_run_trained_again_repeats_its_outcomes_steps_and_actions(
+    tmp_path,
+):
+    """What must match across machines: the committed paper run's training run 0 of the
+    one-object agent, trained again here from its offline models, plays the same episodes
+    (outcome, steps and actions; free energy may differ in its last bits on another CPU)."""
+    import shutil
+
+    from aif_sumo import store
+    from aif_sumo.config import load_config
+
+    paper = ROOT / "results" / "paper"
+    config = load_config(ROOT / "pipelines" / "paper.toml")
+    config = dataclasses.replace(config, run=dataclasses.replace(
+        config.run, results_dir=str(tmp_path)))  # fmt: skip
+    shutil.copytree(paper / "offline", config.run_dir / "offline")
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    online._train(config, 1, 0, str(parts))
+    columns = ["episode", "scenario", "seed", "outcome", "steps", "actions"]
+    again = store.read_journal(parts, online.EPISODE_SCHEMA, "episodes-*").to_pandas()[columns]
+    committed = pq.read_table(paper / "online" / "episodes.parquet").to_pandas()
+    committed = committed[(committed.training_seed == 0) & (committed.agent == "single")]
+    pd.testing.assert_frame_equal(again.reset_index(drop=True),
+                                  committed[columns].reset_index(drop=True))  # fmt: skip

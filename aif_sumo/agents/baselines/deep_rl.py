@@ -161,6 +161,9 @@ class DeepRLAgent:
                              f"expected {OBSERVATION_VERSION}; rerun `aif-sumo baselines`")
         self.speed_step_mps = config.protocol.speed_step_mps
         self.lateral_mps = config.protocol.lateral_mps
+        self.model.policy.set_training_mode(False)
+        space = self.model.observation_space
+        self.low, self.high = space.low, space.high
 
     def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
         self.learner, self.objects = learner, objects
@@ -169,9 +172,18 @@ class DeepRLAgent:
     def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
         me = states[self.learner]
         seen = observation.vector(me, [states.get(o) for o in self.objects])
-        space = self.model.observation_space
-        a, _ = self.model.predict(np.clip(seen, space.low, space.high), deterministic=True)
-        return compass.velocity(int(a), me.speed_s, self.speed_step_mps, self.lateral_mps)
+        return compass.velocity(self.choice(np.clip(seen, self.low, self.high)), me.speed_s,
+                                self.speed_step_mps, self.lateral_mps)  # fmt: skip
+
+    def choice(self, seen: np.ndarray) -> int:
+        """The greedy action: `predict(seen, deterministic=True)`'s own computation (its
+        tensor, the policy's `_predict`), without what predict does around it each call (the
+        training mode set again, checks, copies), which cost more than SUMO's step."""
+        import torch
+
+        with torch.no_grad():
+            obs = torch.as_tensor(seen.reshape(1, -1)).float()  # as obs_to_tensor + preprocess
+            return int(self.model.policy._predict(obs, deterministic=True)[0])
 
     def finish(self, outcome: str) -> None:
         pass
