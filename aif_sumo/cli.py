@@ -41,7 +41,7 @@ def _stage(args) -> int:
         if stage.name == "report":  # `make run` ends with Table 1 all the same
             from aif_sumo.stages import report
 
-            print("\n".join(report.table1_lines(report.table1(report.summary(config)))))
+            print("\n".join(report.table1_lines(config)))
         return 0
     for name, upstream, where in _upstream(stage, config):
         if upstream.manifest(where) and not upstream.up_to_date(where):
@@ -50,9 +50,13 @@ def _stage(args) -> int:
     tasks = [t for t in stale if t]
     if tasks:
         print(f"{stage.name}: {len(tasks)} of {len(stage.tasks(config))} tasks to run")
+    keys = {t.name: t.key for t in stage.tasks(config)}
     start = time.perf_counter()
     summary = stage.run(config, executor, set(tasks))
     print("\n".join(summary.lines()))
+    if {t.name: t.key for t in stage.tasks(config)} != keys:  # its code, say, edited meanwhile
+        raise InputError(f"{stage.name}: what it reads changed while it ran; its files are "
+                         f"written but not recorded: run `aif-sumo {stage.name}` again")
     stage.record(config)
     _record_time(config, stage.name, time.perf_counter() - start, executor)
     return 0

@@ -13,7 +13,7 @@ import platform
 from pathlib import Path
 
 from aif_sumo import store
-from bench import afp, reset, scale
+from bench import afp, floor, reset, scale
 
 RUN = Path("results") / "paper"
 LEARNED = RUN / "online" / "seed-0" / "afp_single.json"  # training run 0
@@ -98,6 +98,17 @@ def main() -> None:
         total = sum(v["seconds"] for v in stages.values())
         parts = ", ".join(f"{k} {v['seconds']:.0f} s" for k, v in stages.items())
         print(f"the paper protocol, last make run: {total / 60:.1f} min ({parts})")
+    if "afp_step_cost" in results:  # the bare loop's step time, measured above
+        bare = results["afp_step_cost"]["bare_steps_per_s"]["median"]
+        f = results["sumo_floor"] = floor.floor(bare, r["load_state_ms"])
+        print(
+            f"the protocol's SUMO floor: {f['steps'] / 1e6:.2f} M steps at {bare:.0f} steps/s "
+            f"and {f['episodes']:,} resets at {r['load_state_ms']:.2f} ms, over the workers: "
+            f"{f['floor_s'] / 60:.1f} min; make run and make generalize took "
+            f"{f['wall_s'] / 60:.1f} min, {f['wall_over_floor']:.2f}x the floor"
+        )
+        for name, st in f["stages"].items():
+            print(f"  {name}: {st['wall_s'] or 0:.0f} s against a floor of {st['floor_s']:.0f} s")
     out = Path("results") / "bench.json"
     store.write_text(out, json.dumps(results, indent=2) + "\n")
     print(f"written to {out}")

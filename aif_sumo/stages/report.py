@@ -36,11 +36,12 @@ FIGURES = [
 
 @dataclass(frozen=True)
 class ReportSummary:
-    table: str  # Table 1 as markdown
+    table: str  # Table 1 (or, for a run playing another's models, the generalization table)
     path: str
+    heading: str
 
     def lines(self) -> list[str]:
-        return [*table1_lines(self.table), f"report: written to {self.path} and report.html"]
+        return [self.heading, self.table, f"report: written to {self.path} and report.html"]
 
 
 GENERALIZATION = ("Generalization — safe overtake % on held-out scenarios, the mean over "
@@ -51,9 +52,10 @@ TABLE1 = ("Table 1 — safe overtake %, the mean over training runs (95% bootstr
           "[the paper's figure]")
 
 
-def table1_lines(table: str) -> list[str]:
-    """Table 1 as `aif-sumo report` prints it."""
-    return [TABLE1, table]
+def table1_lines(config: Config) -> list[str]:
+    """Table 1 (the generalization table, for a run playing another's models) as `aif-sumo
+    report` prints it, from eval's summary."""
+    return [TABLE1 if not config.run.models_of else GENERALIZATION, table1(summary(config))]
 
 
 def summary(config: Config):
@@ -320,7 +322,7 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
     ])  # fmt: skip
     store.write_text(out / "report.md", md)
     store.write_text(out / "report.html", to_html(md, out))
-    return ReportSummary(table, str(out / "report.md"))
+    return ReportSummary(table, str(out / "report.md"), TABLE1 if trained_here else GENERALIZATION)
 
 
 def training_sections(config: Config) -> list[str]:

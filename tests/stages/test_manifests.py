@@ -150,3 +150,22 @@ def test_more_test_episodes_run_only_the_missing_ones(pipeline, tmp_path, capsys
     assert journaled and all(seeds == [9] for seeds in journaled)  # the fifth test seed alone
     after = _eval_rows(config, config.eval.methods)
     pd.testing.assert_frame_equal(after[after.seed != 9].reset_index(drop=True), before)
+
+
+def test_code_edited_while_a_stage_runs_is_not_recorded_as_what_made_its_files(
+    pipeline, tmp_path, capsys, monkeypatch
+):
+    config_file, config = _recorded(pipeline, tmp_path)
+    (config.run_dir / "offline" / "model_single_left.json").unlink()
+    manifest = RECORDS["offline"].manifest_path(config).read_bytes()
+    real, digest = RECORDS["offline"].run, plan._file_digest
+
+    def edited_meanwhile(*args, **kwargs):
+        summary = real(*args, **kwargs)
+        monkeypatch.setattr(plan, "_file_digest", lambda p: digest(p) + "-edited")
+        return summary
+
+    monkeypatch.setattr(type(RECORDS["offline"]), "run", lambda self, *a: edited_meanwhile(*a))
+    assert main(["offline", "--config", str(config_file), "--workers", "1"]) == 2
+    assert "changed while it ran" in capsys.readouterr().err
+    assert RECORDS["offline"].manifest_path(config).read_bytes() == manifest
