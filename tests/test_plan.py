@@ -7,7 +7,7 @@ import types
 import pytest
 
 from aif_sumo import methods, plan
-from aif_sumo.config import BaselinesConfig, Config, load_config
+from aif_sumo.config import DEEP_RL, BaselinesConfig, Config, load_config
 from aif_sumo.errors import InputError
 from aif_sumo.executor import Executor
 
@@ -51,6 +51,8 @@ def test_every_method_declares_the_code_of_the_agent_it_plays():
 def test_every_baselines_key_is_read_by_some_method():
     read = {k for m in methods.METHODS.values() for k in m.settings}
     keys = {f.name for f in dataclasses.fields(BaselinesConfig)} - {"methods", "per_method"}
+    if not DEEP_RL:  # without the rl extra nobody reads DQN's and PPO's own keys
+        keys -= {"rl_hidden", "rl_learning_rate"}
     assert read == keys, sorted(keys - read)
 
 
