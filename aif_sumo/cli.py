@@ -68,18 +68,20 @@ def _upstream(stage, config):
     must be up to date; one without may be files made by the library (a missing file is an
     error of its own)."""
     for name in stage.after:
-        up = STAGES[name]
-        where = load_config(config.run.models_of) if up.trains and config.run.models_of else config
-        yield name, up, where
+        yield name, STAGES[name], _runs_with(STAGES[name], config)
+
+
+def _runs_with(stage, config):
+    """The config `stage` runs with: `models_of`'s for a training stage of a run that plays
+    another's models, else `config`."""
+    return load_config(config.run.models_of) if stage.trains and config.run.models_of else config
 
 
 def _status(args) -> int:
     """What `make run` would run with this config, stage by stage, and why."""
     config = load_config(args.config)
     for name, stage in STAGES.items():
-        where = config
-        if stage.trains and config.run.models_of:
-            where = load_config(config.run.models_of)
+        where = _runs_with(stage, config)
         stale = stage.status(where)
         tasks = stage.tasks(where)
         label = f"{name} ({where.path})" if where is not config else name
