@@ -7,24 +7,23 @@ object count, how its frozen agent is loaded from that file, how a test episode 
 played, and the paper's Table 1 figures for it. Adding a method is one `register` call and
 its agent module.
 
-An agent is anything with `begin(learner, objects, rng)`, `act(states) -> (speed_s,
-speed_d)` and `finish(outcome)` (`rollout.Driver` is its `act`). Frozen, it learns nothing.
+Every agent keeps one contract (`agents.base.Agent`): its class loads the frozen agent from
+the method's model file, and a learner's class makes a fresh one (`new`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import dataclass, field
 
 from aif_sumo import expert
-from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams
-from aif_sumo.agents.baselines import behaviour_cloning
+from aif_sumo.agents.afp.agent import AFPAgent
+from aif_sumo.agents.base import Agent
 from aif_sumo.agents.baselines.behaviour_cloning import BehaviourCloning
 from aif_sumo.agents.baselines.irl import MaxEntIRL
 from aif_sumo.agents.baselines.qlearning import QLearning
 from aif_sumo.agents.baselines.self_learning import SelfLearning
-from aif_sumo.agents.baselines.tabular import TabularAgent, TabularParams
+from aif_sumo.agents.baselines.tabular import TabularAgent
 from aif_sumo.agents.rule import OvertakingRule
 from aif_sumo.config import DEEP_RL, Config
 from aif_sumo.errors import InputError
@@ -61,13 +60,11 @@ def play_expert(method: Method, config: Config, sim: Simulation, agent, seed: in
 class Method:
     name: str
     label: str  # in the report
-    # the frozen agent for a number of objects, from the method's model file (None: there is
-    # none); returns None for a method that needs no agent
-    load: Callable[[Config, Path | None, int], object]
+    # its agent's class: `load` gives the frozen agent from the model file (None: the method
+    # has no agent, SUMO drives), `new` a fresh learner of a stage that trains several alike
+    agent: type[Agent] | None
     trained_by: str | None = None  # the stage that trains it; None: nothing to train
     model_file: str | None = None  # under results/<run>/<trained_by>/; {difficulty}: single|multi
-    # a fresh learner for a number of objects, for a stage that trains several methods alike
-    new: Callable[[Config, int], object] | None = None
     play: Callable[..., Episode] = play_agent
     paper: dict[str, float] = field(default_factory=dict)  # Table 1's overtake % per scenario
     # trained by episodes in SUMO (False: fitted on the demonstrations, `new` takes them)
@@ -102,9 +99,11 @@ class Method:
     def frozen(self, config: Config, n_objects: int, training_seed: int | None = 0):
         """The method's frozen agent for `n_objects` objects, from training run
         `training_seed` (a missing or foreign model file is an InputError naming it and the
-        stage to run)."""
-        path = self.model_path(config, n_objects, training_seed)
-        return self.load(config, path, n_objects)
+        stage to run); None for a method with no agent."""
+        if self.agent is None:
+            return None
+        return self.agent.load(self.model_path(config, n_objects, training_seed), config,
+                               n_objects)  # fmt: skip
 
     def test_episode(self, config: Config, sim: Simulation, agent, seed: int) -> Episode:
         """Test episode `seed` in the scenario `sim` runs, played by the frozen `agent`."""
@@ -137,20 +136,13 @@ def trained_by(stage: str) -> list[str]:
     return [m.name for m in METHODS.values() if m.trained_by == stage]
 
 
-def _afp(config: Config, path: Path, n_objects: int) -> AFPAgent:
-    params = replace(AFPParams.from_config(config, n_objects),
-                     action_precision=config.eval.afp_precision)  # fmt: skip
-    return AFPAgent(AFPModel.load(path), params, frozen=True)
-
-
 # the [baselines] keys the tabular learners' training reads (ε's schedule among them)
 TABULAR = ("alpha", "gamma", "step_cost", "explore_share", "epsilon_min")
 
 
 def _tabular(cls: type[TabularAgent], settings: tuple[str, ...] = ()) -> dict:
     return {
-        "load": lambda config, path, n_objects: cls.load(path, stage="baselines"),
-        "new": lambda config, n_objects: cls(n_objects, TabularParams.from_config(config)),
+        "agent": cls,
         "trained_by": "baselines",
         "model_file": f"{cls.method}_{{difficulty}}.json",
         "code": (cls.__module__,),
@@ -160,7 +152,7 @@ def _tabular(cls: type[TabularAgent], settings: tuple[str, ...] = ()) -> dict:
 
 # The paper's Table 1: overtake % per row (its collision % is 100 minus it).
 register(Method(
-    "afp", "AFP (ours)", _afp, trained_by="online", model_file="afp_{difficulty}.json",
+    "afp", "AFP (ours)", AFPAgent, trained_by="online", model_file="afp_{difficulty}.json",
     code=("aif_sumo.agents.afp.agent",),
     paper={"single_left": 97.42, "single_right": 96.81, "single_both": 94.86,
            "multi_left": 95.26, "multi_right": 93.13, "multi_both": 92.05},
@@ -183,13 +175,8 @@ register(Method(
            "multi_left": 73.51, "multi_right": 66.17, "multi_both": 64.09},
 ))
 register(Method(
-    "bc", "BC",
-    load=lambda config, path, n_objects: BehaviourCloning.load(path, stage="baselines"),
-    new=lambda config, n_objects, demos, seed: BehaviourCloning.from_demos(
-        demos, n_objects, config.protocol.speed_step_mps, config.protocol.lateral_mps, seed,
-        **behaviour_cloning.mlp_settings(config.baselines)),
-    trained_by="baselines", model_file="bc_{difficulty}.json", in_sumo=False,
-    code=(BehaviourCloning.__module__,),
+    "bc", "BC", BehaviourCloning, trained_by="baselines", model_file="bc_{difficulty}.json",
+    in_sumo=False, code=(BehaviourCloning.__module__,),
     settings=("bc_hidden", "bc_l2", "bc_learning_rate", "bc_epochs"),
 ))  # fmt: skip
 if DEEP_RL:  # the optional extra aif_sumo[rl] is installed
@@ -197,19 +184,15 @@ if DEEP_RL:  # the optional extra aif_sumo[rl] is installed
 
     for _name in DEEP_RL:
         register(Method(
-            _name, _name.upper(),
-            load=lambda config, path, n_objects, m=_name: deep_rl.DeepRLAgent(m, path, config),
-            trained_by="baselines", model_file=f"{_name}_{{difficulty}}.zip",
-            trainer=deep_rl.train, code=(deep_rl.__name__,),
+            _name, _name.upper(), deep_rl.AGENTS[_name], trained_by="baselines",
+            model_file=f"{_name}_{{difficulty}}.zip", trainer=deep_rl.train,
+            code=(deep_rl.__name__,),
             # DQN's ε follows the tabular learners' schedule
             settings=("gamma", "step_cost", "rl_hidden", "rl_learning_rate",
                       *(("explore_share", "epsilon_min") if _name == "dqn" else ())),
         ))  # fmt: skip
 # what a SUMO user would pick instead of a learned agent
-register(Method("sumo", "SUMO's driver", lambda config, path, n_objects: None, play=play_expert,
-                code=(expert.__name__,)))
+register(Method("sumo", "SUMO's driver", None, play=play_expert, code=(expert.__name__,)))
 # the floor: a hand-written rule (its step dt_s is the bundled scenarios' 0.2 s), moving
 # across the road as fast as the learners' compass actions
-register(Method("rule", "Rule",
-                lambda config, path, n_objects: OvertakingRule(config.protocol.lateral_mps),
-                code=(OvertakingRule.__module__,)))
+register(Method("rule", "Rule", OvertakingRule, code=(OvertakingRule.__module__,)))

@@ -15,7 +15,6 @@ positions.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,17 +67,3 @@ class Sensor:
         noise = self.std * self.rng.standard_normal((len(states), 2))
         return {vid: v.moved(ds, dd)
                 for (vid, v), (ds, dd) in zip(states.items(), noise, strict=True)}
-
-
-def last_delivered(act):
-    """An agent's `act` that meets a lost step with the states its sensors delivered last:
-    what a driver without a model to predict with can do."""
-
-    @functools.wraps(act)
-    def act_on_last(self, states):
-        if states is None:
-            states = self._delivered
-        self._delivered = states
-        return act(self, states)
-
-    return act_on_last

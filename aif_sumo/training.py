@@ -12,6 +12,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from aif_sumo import interrupts, seeds, store
+from aif_sumo.agents.base import Agent, learning
 from aif_sumo.config import Config
 from aif_sumo.rollout import Episode, run_episode
 from aif_sumo.scenario import Scenario, VehicleStart, find_scenario
@@ -87,7 +88,7 @@ def train(
     config: Config,
     n_objects: int,
     stream: str,
-    agent,
+    agent: Agent,
     prepare: Callable[[TrainingEpisode], None] | None = None,
     desc: str = "",
     bar_position: int = 0,
@@ -95,9 +96,10 @@ def train(
     first: int = 0,
     training_seed: int = 0,
 ) -> Iterator[tuple[TrainingEpisode, Episode]]:
-    """Run `agent` (begin, act, finish) on its share of the protocol, the episodes of the
+    """Train `agent` on its share of the protocol, the episodes of the
     training scenarios with `n_objects` objects, in protocol order; yields each episode once
-    the agent has finished it. `stream` names the episodes' generators; `prepare` is called
+    the agent has finished and learned from it (`agents.base`: the loop calls
+    its `learn`). `stream` names the episodes' generators; `prepare` is called
     before each episode begins; `desc` and `bar_position` place its progress bar;
     `training_seed`: which of the run's independent training runs this is (its draws derive
     from `seeds.training_seed`).
@@ -109,6 +111,7 @@ def train(
     c = config.protocol
     share = sum(len(s.objects) == n_objects for s in scenarios) / len(scenarios)
     run_seed = seeds.training_seed(config.run.seed, training_seed)
+    drive = learning(agent)
     done, next_episode = 0, first  # episodes this run has trained; where a rerun goes on
     with interrupts.deferred(), tqdm(total=round(c.start_positions * c.attempts * share),
               desc=desc or stream, unit="episode", position=bar_position) as bar:  # fmt: skip
@@ -133,8 +136,9 @@ def train(
                     rng = derive_rng(run_seed, stream, scenario.name, seed, attempt)
                     agent.begin(scenario.learner.id, [o.id for o in scenario.objects], rng)
                     sensor = episode_sensor(config, scenario, False, run_seed, seed, attempt)
-                    result = run_episode(sim, start, driver=agent.act, sensor=sensor)
+                    result = run_episode(sim, start, driver=drive, sensor=sensor)
                     agent.finish(result.outcome)
+                    agent.learn(result.outcome)
                     yield ep, result
                     bar.update()
                     done, next_episode = done + 1, ep.episode + 1

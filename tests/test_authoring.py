@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from aif_sumo import expert
-from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.afp.agent import AFPAgent
+from aif_sumo.agents.afp.model import AFPModel
+from aif_sumo.agents.afp.params import AFPParams
 from aif_sumo.cli import main
 from aif_sumo.config import Config
 from aif_sumo.rollout import OUTCOMES, run_episode

@@ -58,7 +58,7 @@ def test_integer_is_accepted_where_a_float_is_expected(tmp_path):
 
 def test_the_agents_settings_are_built_from_the_config(tmp_path):
     # one home for every default: the agents read theirs from the config, not a copy
-    from aif_sumo.agents.afp.agent import AFPParams
+    from aif_sumo.agents.afp.params import AFPParams
     from aif_sumo.agents.baselines.tabular import TabularParams
 
     path = tmp_path / "c.toml"

@@ -20,31 +20,12 @@ def _keys(config: Config, stage: str) -> dict[str, str]:
     return {t.name: t.key for t in plan.tasks(config, stage)}
 
 
-def _agents() -> dict[str, type]:
-    """The class each method's `load` makes (or, for SUMO's driver, the function it plays)."""
-    from aif_sumo import expert
-    from aif_sumo.agents.afp.agent import AFPAgent
-    from aif_sumo.agents.baselines.behaviour_cloning import BehaviourCloning
-    from aif_sumo.agents.baselines.irl import MaxEntIRL
-    from aif_sumo.agents.baselines.qlearning import QLearning
-    from aif_sumo.agents.baselines.self_learning import SelfLearning
-    from aif_sumo.agents.rule import OvertakingRule
-
-    agents = {"afp": AFPAgent, "qlearning": QLearning, "irl": MaxEntIRL,
-              "self_learning": SelfLearning, "bc": BehaviourCloning, "rule": OvertakingRule,
-              "sumo": expert.demonstrate}  # fmt: skip
-    if "dqn" in methods.METHODS:
-        from aif_sumo.agents.baselines.deep_rl import DeepRLAgent
-
-        agents |= {"dqn": DeepRLAgent, "ppo": DeepRLAgent}
-    return agents
-
-
 def test_every_method_declares_the_code_of_the_agent_it_plays():
-    agents = _agents()
-    assert set(agents) == set(methods.METHODS)
-    for name, agent in agents.items():
-        path = plan._path(agent.__module__).relative_to(plan._ROOT)
+    from aif_sumo import expert
+
+    for name, method in methods.METHODS.items():
+        played = method.agent or expert.demonstrate  # SUMO's driver: the function it plays
+        path = plan._path(played.__module__).relative_to(plan._ROOT)
         assert str(path) in plan.closure(*methods.get(name).code), name
 
 

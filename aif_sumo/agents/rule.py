@@ -14,6 +14,8 @@ import dataclasses
 
 import numpy as np
 
+from aif_sumo.agents.base import Agent
+from aif_sumo.config import Config
 from aif_sumo.sim import VehicleState
 
 LEFT, RIGHT = 1, -1  # a side of an object: towards larger d (left) or smaller d (right)
@@ -56,7 +58,7 @@ def coming_clearance_m(me: VehicleState, o: VehicleState) -> float:
     return lateral_clearance_m(me, o) - max(towards, 0.0) * LOOKAHEAD_S
 
 
-class OvertakingRule:
+class OvertakingRule(Agent):
     """Overtake by a fixed rule: out to the roomier side, keep a gap until clear, then pass.
 
     - Object: the nearest one not yet passed by `gap_target_m` (rear to front), but not
@@ -106,17 +108,25 @@ class OvertakingRule:
         self.accel_mps2 = accel_mps2
         self.decel_mps2 = decel_mps2
 
+    @classmethod
+    def load(cls, path, config: Config, n_objects: int | None = None) -> OvertakingRule:
+        """The rule, with the learners' lateral speed (it has no model file: `path` None)."""
+        return cls(config.protocol.lateral_mps)
+
     def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
-        self.learner, self.objects = learner, list(objects)
+        super().begin(learner, objects, rng)
         self.side = 0  # LEFT, RIGHT, or 0: none chosen (or none fits)
         self.start_d_m: float | None = None
         self.traffic: set[str] | None = None  # cars behind and faster at the start: let by
         self.estimate: dict[str, tuple[float, float]] = {}  # (s, d) per vehicle, smoothed
         self.last: dict[str, VehicleState] = {}  # the readings last delivered
 
-    def act(self, states: dict[str, VehicleState] | None) -> tuple[float, float]:
+    def observe(self, states: dict[str, VehicleState] | None) -> None:
         """`states` None: the sensors delivered nothing; the estimates are predicted alone."""
-        states = self._smoothed(states)
+        self.seen = self._smoothed(states)
+
+    def decide(self) -> tuple[float, float]:
+        states = self.seen
         me = states[self.learner]
         objects = [states[o] for o in self.objects if o in states]
         if self.start_d_m is None:

@@ -119,7 +119,7 @@ def _fit_on_demos(config: Config, method: str, n_objects: int, k: int) -> None:
     cloning), with a seed of its own from the run's training seed; saves the agent."""
     demos = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
     rng = derive_rng(seeds.training_seed(config.run.seed, k), method, n_objects)
-    agent = methods.get(method).new(config, n_objects, demos, int(rng.integers(2**31)))
+    agent = methods.get(method).agent.new(config, n_objects, demos, int(rng.integers(2**31)))
     agent.save(methods.get(method).model_path(config, n_objects, k))
 
 
@@ -137,7 +137,7 @@ def _train(config: Config, method: str, n_objects: int, k: int, parts: str,
     checkpoint = training.Checkpoint(parts / f"agent-{k}-{name}.pickle")
     agent, first = checkpoint.load() or (None, 0)
     if agent is None:
-        agent = methods.get(method).new(config, n_objects)
+        agent = methods.get(method).agent.new(config, n_objects)
         if agent.demonstrated:
             _demonstrate(config, mine, agent, seeds.training_seed(config.run.seed, k))
 

@@ -21,8 +21,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from aif_sumo import methods, store, training
-from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams
+from aif_sumo.agents.afp.agent import AFPAgent
 from aif_sumo.agents.afp.incremental import incremental_learning
+from aif_sumo.agents.afp.model import AFPModel
+from aif_sumo.agents.afp.params import AFPParams
 from aif_sumo.config import Config
 from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor

@@ -5,7 +5,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from aif_sumo.agents.afp.agent import AFPModel
+from aif_sumo.agents.afp.model import AFPModel
 from aif_sumo.errors import InputError
 from aif_sumo.stages import demos, offline, online
 

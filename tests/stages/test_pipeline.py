@@ -1,13 +1,19 @@
 """The smoke pipeline end to end: demos → offline → online → baselines → eval → report."""
 
 import dataclasses
+import hashlib
+import json
+import os
 import shutil
+from pathlib import Path
 
+import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 
 from aif_sumo import methods
+from aif_sumo.agents.base import LastDelivered
 from aif_sumo.executor import Executor
 from aif_sumo.rollout import OUTCOMES
 from aif_sumo.stages import baselines, demos, evaluate, offline, online, report
@@ -139,24 +145,20 @@ def test_the_same_seed_gives_the_same_rows_whatever_runs_the_tasks(pipeline, tmp
         assert there[path].equals(table), path
 
 
-class Hold:
+class Hold(LastDelivered):
     """A method of the test's own: hold the start speed, keep the lane."""
 
-    def begin(self, learner, objects, rng):
-        self.learner = learner
+    @classmethod
+    def load(cls, path, config, n_objects):
+        return cls()
 
-    def act(self, states):
-        return states[self.learner].speed_s, 0.0
-
-    def finish(self, outcome):
-        pass
+    def decide(self):
+        return self.seen[self.learner].speed_s, 0.0
 
 
 @pytest.fixture
 def hold():
-    method = methods.register(
-        methods.Method("hold", "Hold the lane", lambda config, path, n_objects: Hold())
-    )
+    method = methods.register(methods.Method("hold", "Hold the lane", Hold))
     yield method
     methods.unregister("hold")
 
@@ -184,3 +186,38 @@ def test_a_method_is_one_registration_away_from_eval_and_the_report(pipeline, tm
     md = (config.run_dir / "report.md").read_text()
     assert "| scenario | AFP (ours) | Hold the lane |" in md
     assert "### Hold the lane in " in md  # its replay
+
+
+# The smoke pipeline's decisions, pinned: a change that should leave every agent's behaviour
+# as it was (a refactor) must leave these as they are. Set PIN_SMOKE_ROWS=1 to write them
+# anew after a change that is meant to change behaviour (say so in its commit).
+PINNED = Path(__file__).parent.parent / "data" / "smoke_rows.json"
+DECISIONS = {  # the file, the columns that say what happened (no float that CPUs round apart)
+    "online/episodes.parquet": ["training_seed", "agent", "episode", "outcome", "steps",
+                                "actions"],
+    "online/steps.parquet": ["training_seed", "agent", "episode", "step", "configuration",
+                             "action", "mode"],
+    "eval/episodes.parquet": ["method", "training_seed", "scenario", "seed", "outcome", "steps"],
+    **{f"baselines/{m}/episodes.parquet": ["training_seed", "agent", "episode", "outcome",
+                                           "steps", "actions"]
+       for m in ("qlearning", "irl", "self_learning")},
+}  # fmt: skip
+
+
+def _decisions(run_dir: Path) -> dict[str, str]:
+    digests = {}
+    for name, columns in DECISIONS.items():
+        table = pq.read_table(run_dir / name, columns=columns)
+        if "method" in columns:  # torch's training differs between CPUs: not pinned
+            table = table.filter(pc.invert(pc.is_in(table["method"], pa.array(["dqn", "ppo"]))))
+        key = columns[: columns.index("outcome" if "outcome" in columns else "configuration")]
+        rows = table.sort_by([(c, "ascending") for c in key]).to_pylist()
+        digests[name] = hashlib.sha256(json.dumps(rows).encode()).hexdigest()
+    return digests
+
+
+def test_the_smoke_pipelines_decisions_are_those_pinned(pipeline):
+    digests = _decisions(pipeline.run_dir)
+    if os.environ.get("PIN_SMOKE_ROWS"):
+        PINNED.write_text(json.dumps(digests, indent=1) + "\n")
+    assert digests == json.loads(PINNED.read_text())

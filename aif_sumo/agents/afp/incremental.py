@@ -19,14 +19,43 @@ actions into near-uniform rows: single_right, trained alone and tested frozen, f
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from aif_sumo.agents.afp.model import AFPModel
 from aif_sumo.models.situation import sample_covariance
 
 if TYPE_CHECKING:
-    from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, Experience
+    from aif_sumo.agents.afp.agent import AFPAgent
+
+
+@dataclass
+class Experience:
+    """What exploring gathered for incremental learning, one entry per step: the episode, the
+    generalized observation, the objects' velocity, and the Q-table row it was recorded in
+    (a novel D^+) or the configuration it was in (when exploiting)."""
+
+    episode: list[int] = field(default_factory=list)
+    z_tilde: list[np.ndarray] = field(default_factory=list)
+    object_velocity: list[np.ndarray] = field(default_factory=list)
+    row: list[int] = field(default_factory=list)
+    explored: list[bool] = field(default_factory=list)
+
+    # A training checkpoint pickles the agent every 100 episodes: the observations go as one
+    # array each, not as a hundred thousand small ones (seconds per checkpoint by the end)
+    def __getstate__(self) -> dict:
+        state = dict(vars(self))
+        for name in ("z_tilde", "object_velocity"):
+            if state[name]:
+                state[name] = np.stack(state[name])
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        for name in ("z_tilde", "object_velocity"):
+            state[name] = list(state[name])  # the same values, row by row
+        vars(self).update(state)
 
 
 def incremental_learning(agent: AFPAgent) -> AFPModel:

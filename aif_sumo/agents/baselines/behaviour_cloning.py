@@ -27,9 +27,8 @@ from sklearn.preprocessing import StandardScaler
 
 from aif_sumo import observation, store
 from aif_sumo.agents import compass
-from aif_sumo.config import BaselinesConfig
-from aif_sumo.sensing import last_delivered
-from aif_sumo.sim import VehicleState
+from aif_sumo.agents.base import LastDelivered
+from aif_sumo.config import BaselinesConfig, Config
 
 SCHEMA_VERSION = 2  # 2: the observation ends with the room to the edges
 
@@ -40,7 +39,10 @@ def mlp_settings(b: BaselinesConfig) -> dict:
             "learning_rate_init": b.bc_learning_rate, "max_iter": b.bc_epochs}  # fmt: skip
 
 
-class BehaviourCloning:
+class BehaviourCloning(LastDelivered):
+    """The expert's compass action as a classifier of its view predicts it, frozen once
+    fitted: it learns nothing in SUMO."""
+
     method = "bc"
 
     def __init__(self, n_objects: int, speed_step_mps: float, lateral_mps: float,
@@ -68,6 +70,14 @@ class BehaviourCloning:
         return cls(n_objects, speed_step_mps, lateral_mps, scaler.mean_, scaler.scale_,
                    mlp.coefs_, mlp.intercepts_, mlp.classes_)  # fmt: skip
 
+    @classmethod
+    def new(cls, config: Config, n_objects: int, demos: pd.DataFrame,
+            seed: int) -> BehaviourCloning:  # fmt: skip
+        """Fitted on `demos` as [baselines] and [protocol] set it."""
+        p = config.protocol
+        return cls.from_demos(demos, n_objects, p.speed_step_mps, p.lateral_mps, seed,
+                              **mlp_settings(config.baselines))  # fmt: skip
+
     def choose(self, X: np.ndarray) -> np.ndarray:
         """The action index for each observation row of X: the network's argmax."""
         h = (np.atleast_2d(X) - self.mean) / self.scale
@@ -81,16 +91,13 @@ class BehaviourCloning:
     # --- an episode ----------------------------------------------------------------------
 
     def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
-        self.learner, self.objects = learner, sorted(objects)
+        super().begin(learner, sorted(objects), rng)
 
-    @last_delivered
-    def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
+    def decide(self) -> tuple[float, float]:
+        states = self.seen
         me = states[self.learner]
         a = int(self.choose(observation.vector(me, [states.get(o) for o in self.objects]))[0])
         return compass.velocity(a, me.speed_s, self.speed_step_mps, self.lateral_mps)
-
-    def finish(self, outcome: str) -> None:
-        pass
 
     # --- files ---------------------------------------------------------------------------
 
@@ -103,8 +110,8 @@ class BehaviourCloning:
         })  # fmt: skip
 
     @classmethod
-    def load(cls, path, stage: str) -> BehaviourCloning:
-        d = store.read_model(path, cls.method, SCHEMA_VERSION, stage=stage)
+    def load(cls, path, config: Config | None = None, n_objects: int | None = None):
+        d = store.read_model(path, cls.method, SCHEMA_VERSION, stage="baselines")
         return cls(d["n_objects"], d["speed_step_mps"], d["lateral_mps"], d["mean"],
                    d["scale"], d["weights"], d["biases"], d["classes"])  # fmt: skip
 

@@ -23,14 +23,14 @@ import numpy as np
 
 from aif_sumo import observation, seeds, store, training
 from aif_sumo.agents import compass
+from aif_sumo.agents.base import LastDelivered
 from aif_sumo.agents.baselines import qlearning
-from aif_sumo.config import Config
+from aif_sumo.config import DEEP_RL, Config
 from aif_sumo.errors import InputError
 from aif_sumo.gym import OvertakeEnv
 from aif_sumo.rollout import Episode
 from aif_sumo.scenario import find_scenario
-from aif_sumo.sensing import episode_sensor, last_delivered
-from aif_sumo.sim import VehicleState
+from aif_sumo.sensing import episode_sensor
 
 # what the network's input means (`observation.vector`), kept in the model file: 2, the
 # room to each edge in place of the distances to them
@@ -148,10 +148,18 @@ def train(config: Config, method: str, n_objects: int, k: int, parts, schema, na
     partial.replace(path)
 
 
-class DeepRLAgent:
-    """A trained DQN or PPO model, frozen: the greedy choice on the environment's view."""
+class DeepRLAgent(LastDelivered):
+    """A trained DQN or PPO model, frozen: the greedy choice on the environment's view.
+    SB3's own loop trains it (`train`), not the protocol's."""
 
-    def __init__(self, method: str, path, config: Config):
+    method = ""  # the algorithm's name in DEEP_RL: each has its class (`AGENTS`)
+
+    @classmethod
+    def load(cls, path, config: Config, n_objects: int | None = None) -> DeepRLAgent:
+        return cls(path, config)
+
+    def __init__(self, path, config: Config):
+        method = self.method
         if not Path(path).is_file():
             raise InputError(f"{path}: model file not found; run `aif-sumo baselines` first")
         self.model = _algorithm(method).load(path, device="cpu")
@@ -165,11 +173,8 @@ class DeepRLAgent:
         space = self.model.observation_space
         self.low, self.high = space.low, space.high
 
-    def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
-        self.learner, self.objects = learner, objects
-
-    @last_delivered
-    def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
+    def decide(self) -> tuple[float, float]:
+        states = self.seen
         me = states[self.learner]
         seen = observation.vector(me, [states.get(o) for o in self.objects])
         return compass.velocity(self.choice(np.clip(seen, self.low, self.high)), me.speed_s,
@@ -185,5 +190,6 @@ class DeepRLAgent:
             obs = torch.as_tensor(seen.reshape(1, -1)).float()  # as obs_to_tensor + preprocess
             return int(self.model.policy._predict(obs, deterministic=True)[0])
 
-    def finish(self, outcome: str) -> None:
-        pass
+
+# the frozen agent of each algorithm, by name
+AGENTS = {m: type(f"{m.upper()}Agent", (DeepRLAgent,), {"method": m}) for m in DEEP_RL}

@@ -1,5 +1,5 @@
 """What the tabular baselines share: a discretised relative state, a Q-table over the 8
-compass actions and the episode interface the AFP agent has (`begin`, `act`, `finish`).
+compass actions and every agent's contract (`agents.base.Agent`).
 
 The state is what the AFP agent sees, in bins: per object its offset from the learner
 along the road (Δs) and across it (Δd), then the learner's own room to the right and left
@@ -19,9 +19,9 @@ import numpy as np
 from aif_sumo import observation, store
 from aif_sumo.agents import compass
 from aif_sumo.agents.afp.qtable import greedy
+from aif_sumo.agents.base import LastDelivered
 from aif_sumo.config import Config
 from aif_sumo.rollout import TERMINAL_REWARD
-from aif_sumo.sensing import last_delivered
 from aif_sumo.sim import VehicleState
 
 # bin edges: Δs object − learner [m], Δd [m] (a lane is 3.2 m), the learner's room to each
@@ -87,12 +87,12 @@ class EpisodeLog:
     explored: list[bool] = field(default_factory=list)
 
 
-class TabularAgent:
+class TabularAgent(LastDelivered):
     """A Q-table over discretised states and the 8 compass directions, acting ε-greedily.
 
     Subclasses say how it learns (`_learn`, `_learn_episode`); a frozen agent (test time)
-    acts greedily and learns nothing. States never met at training time act as an all-zero
-    row: ties broken at random."""
+    acts greedily. States never met at training time act as an all-zero row: ties broken at
+    random."""
 
     method = "tabular"
     demonstrated = False  # True: it watches SUMO's driver before training (`add_demonstration`)
@@ -104,6 +104,11 @@ class TabularAgent:
         self.epsilon = 0.0  # set per episode by the trainer
         self.Q: dict[tuple[int, ...], np.ndarray] = {}
 
+    @classmethod
+    def new(cls, config: Config, n_objects: int) -> TabularAgent:
+        """A fresh learner, as [baselines] sets it."""
+        return cls(n_objects, TabularParams.from_config(config))
+
     def row(self, state: tuple[int, ...]) -> np.ndarray:
         if state not in self.Q:
             if self.frozen:
@@ -114,33 +119,39 @@ class TabularAgent:
     # --- an episode ----------------------------------------------------------------------
 
     def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
-        self.learner, self.objects, self.rng = learner, list(objects), rng
+        super().begin(learner, objects, rng)
         self.log = EpisodeLog()
 
-    @last_delivered
-    def act(self, states: dict[str, VehicleState]) -> tuple[float, float]:
-        me = states[self.learner]
-        state = discretise(me, [states[o] for o in self.objects])
-        if not self.frozen and self.log.states:
-            self._learn(self.log.states[-1], self.log.actions[-1], -self.params.step_cost, state)
+    def observe(self, states: dict[str, VehicleState] | None) -> None:
+        super().observe(states)
+        self.state = discretise(self.seen[self.learner], [self.seen[o] for o in self.objects])
+
+    def learn(self, outcome: str | None = None) -> None:
+        """The step's update on the last (state, action), with the step cost; at the end,
+        the terminal one and the episode's (a SUMO failure, "error", is not learned)."""
+        if not self.log.states:
+            return
+        if outcome is None:
+            self._learn(self.log.states[-1], self.log.actions[-1], -self.params.step_cost,
+                        self.state)  # fmt: skip
+        elif outcome != "error":
+            reward = TERMINAL_REWARD[outcome] - self.params.step_cost
+            self._learn(self.log.states[-1], self.log.actions[-1], reward, None)
+            self._learn_episode(outcome)
+
+    def decide(self) -> tuple[float, float]:
         explore = not self.frozen and self.rng.random() < self.epsilon
-        q = self.row(state)
+        q = self.row(self.state)
         if explore:
             a = int(self.rng.integers(len(q)))
         else:
             a = greedy(q, self.rng)
-        self.log.states.append(state)
+        self.log.states.append(self.state)
         self.log.actions.append(a)
         self.log.explored.append(explore)
         p = self.params
-        return compass.velocity(a, me.speed_s, p.speed_step_mps, p.lateral_mps)
-
-    def finish(self, outcome: str) -> None:
-        if self.frozen or not self.log.states or outcome == "error":  # SUMO failed: not learned
-            return
-        reward = TERMINAL_REWARD[outcome] - self.params.step_cost
-        self._learn(self.log.states[-1], self.log.actions[-1], reward, None)
-        self._learn_episode(outcome)
+        return compass.velocity(a, self.seen[self.learner].speed_s, p.speed_step_mps,
+                                p.lateral_mps)  # fmt: skip
 
     # --- learning: Q-learning by default -------------------------------------------------
 
@@ -167,9 +178,9 @@ class TabularAgent:
         })  # fmt: skip
 
     @classmethod
-    def load(cls, path, stage: str) -> TabularAgent:
-        """The saved agent, frozen."""
-        data = store.read_model(path, cls.method, SCHEMA_VERSION, stage=stage)
+    def load(cls, path, config: Config | None = None, n_objects: int | None = None):
+        """The saved agent, frozen (it holds its own settings)."""
+        data = store.read_model(path, cls.method, SCHEMA_VERSION, stage="baselines")
         agent = cls(data["n_objects"], TabularParams(**data["params"]), frozen=True)
         agent.Q = {
             tuple(k): np.array(q, dtype=float)

@@ -4,7 +4,11 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from aif_sumo.agents.afp.agent import AFPAgent, AFPModel, AFPParams, Experience
+from aif_sumo.agents.afp.agent import AFPAgent
+from aif_sumo.agents.afp.incremental import Experience
+from aif_sumo.agents.afp.model import AFPModel
+from aif_sumo.agents.afp.params import AFPParams
+from aif_sumo.agents.base import learning
 from aif_sumo.agents.compass import COMPASS
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
@@ -27,11 +31,23 @@ def _vehicle(vid, role, s, d, speed_s, speed_d=0.0):
     return VehicleState(vid, role, s, d - 6.4, s, d, speed_s, speed_d, 0, 4.5, 1.8, 6.4, 3.2)
 
 
+def _driver(agent):
+    """How the agent drives: learning as the training loop has it, unless it is frozen."""
+    return agent.act if agent.frozen else learning(agent)
+
+
+def _finish(agent, outcome):
+    agent.finish(outcome)
+    if not agent.frozen:
+        agent.learn(outcome)
+
+
 def _feed(agent, trajectory):
     """Run the agent over a list of (ego, object) state pairs; returns its step records."""
     agent.begin("ego", ["obj0"], np.random.default_rng(0))
+    drive = _driver(agent)
     for ego, obj in trajectory:
-        agent.act({"ego": ego, "obj0": obj})
+        drive({"ego": ego, "obj0": obj})
     return agent.records
 
 
@@ -76,25 +92,26 @@ def test_a_lost_observation_is_a_prediction_step_that_learns_nothing(smoke):
               "obj0": _vehicle("obj0", "object", o.s, o.d, o.speed_s)}
              for e, o in zip(ego.itertuples(), obj.itertuples(), strict=True)][:10]  # fmt: skip
     agent.begin("ego", ["obj0"], np.random.default_rng(0))
+    drive = learning(agent)
     for k, states in enumerate(steps):
         if k in (4, 5):  # the sensors deliver nothing
             q, particles = agent.q.P.copy(), agent.pf.x.copy()
             explored = len(agent.experience.explored)
-            velocity = agent.act(None)
+            velocity = drive(None)
             assert np.array_equal(agent.q.P, q) and len(agent.experience.explored) == explored
             assert not np.array_equal(agent.pf.x, particles)  # the particles moved on
             assert np.isfinite(velocity).all()
         else:
-            agent.act(states)
+            drive(states)
     lost = agent.records[4:6]
     assert all(r.free_energy is None and r.mode in ("exploit", "explore") for r in lost)
     assert all(r.free_energy is not None for r in agent.records[6:])
     # lost before the filter's first estimate: held as at the start, and the filter starts
     # at the next observation, not from the last episode's particles
     agent.begin("ego", ["obj0"], np.random.default_rng(0))
-    agent.act(steps[0])
-    assert agent.act(None) == agent.last_velocity and agent.records[1].mode == "start"
-    agent.act(steps[2])
+    drive(steps[0])
+    assert drive(None) == agent.last_velocity and agent.records[1].mode == "start"
+    drive(steps[2])
     assert agent.records[2].free_energy == 0.0  # the filter's first estimate
 
 
@@ -102,13 +119,15 @@ def test_a_frozen_agent_makes_no_update(smoke):
     config, situation = smoke
     params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params, frozen=True)
+    with pytest.raises(ValueError, match="frozen"):  # no training loop takes it
+        learning(agent)
     q, mean, TM = agent.q.P.copy(), agent.configs.mean.copy(), agent.configs.TM.copy()
     scenario = find_scenario("", "single_right")  # novel: it explores
     with Simulation(scenario) as sim:
         rng = episode_rng(0, scenario.name, 1)
         agent.begin("ego", ["obj0"], rng)
         run_episode(sim, scenario.sample_start(rng), driver=agent.act)
-        agent.finish("collision")
+        _finish(agent, "collision")
     assert any(r.mode == "explore" for r in agent.records)
     assert np.array_equal(agent.q.P, q)
     assert np.array_equal(agent.configs.mean, mean) and np.array_equal(agent.configs.TM, TM)
@@ -124,8 +143,8 @@ def test_learning_agent_records_novel_pairs_and_updates_by_eq8(smoke):
     with Simulation(scenario) as sim:
         rng = episode_rng(0, scenario.name, 1)
         agent.begin("ego", ["obj0"], rng)
-        run_episode(sim, scenario.sample_start(rng), driver=agent.act)
-        agent.finish("collision")
+        run_episode(sim, scenario.sample_start(rng), driver=learning(agent))
+        _finish(agent, "collision")
     assert len(agent.q) > rows_before == len(agent.configs)
     assert agent.q.P.sum(axis=1) == pytest.approx(np.ones(len(agent.q)))
     assert agent.experience.explored.count(True) > 0
@@ -151,8 +170,8 @@ def test_novel_rows_learn_from_how_the_episode_ended(smoke):
     _feed(agent, _right_side_pass())
     assert agent.novel_pairs  # it explored in D^+
     won, lost = copy.deepcopy(agent), copy.deepcopy(agent)
-    won.finish("overtake")
-    lost.finish("collision")
+    _finish(won, "overtake")
+    _finish(lost, "collision")
     for _, row, a in agent.novel_pairs:
         assert won.q.P[row, a] > lost.q.P[row, a]
     # the expert's rows learn by Eq. 8 only: the outcome trace leaves them alone
@@ -167,7 +186,7 @@ def test_each_novel_situation_becomes_a_configuration_and_is_then_normal(smoke):
     params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     before = _feed(agent, _right_side_pass())
-    agent.finish("overtake")
+    _finish(agent, "overtake")
     model = incremental_learning(agent)
     M = model.n_offline
     assert len(model.mean) == M + len(agent.novel) and len(agent.novel) > 0
@@ -195,10 +214,10 @@ def test_incremental_learning_runs_during_training_every_few_episodes(smoke):
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     M = len(agent.configs)
     _feed(agent, _right_side_pass())
-    agent.finish("collision")
+    _finish(agent, "collision")
     assert len(agent.configs) == M  # one episode: not yet
     _feed(agent, _right_side_pass())
-    agent.finish("overtake")
+    _finish(agent, "overtake")
     assert len(agent.configs) == M + len(agent.novel) > M
     assert agent.model.n_offline == M and len(agent.offline.mean) == M
 
@@ -217,7 +236,7 @@ def test_each_ablation_takes_out_its_component_alone(smoke):
     eq8 = _ablated(config, situation, "eq8_only")
     _feed(eq8, _right_side_pass())
     kept = eq8.q.P.copy()
-    eq8.finish("overtake")
+    _finish(eq8, "overtake")
     changed = np.flatnonzero((eq8.q.P != kept).any(axis=1))
     assert list(changed) == [eq8.last[0]]
     # uniform exploration: a^+ ignores what its D^+ row learned
@@ -231,7 +250,7 @@ def test_each_ablation_takes_out_its_component_alone(smoke):
     frozen = _ablated(config, situation, "no_incremental", incremental_every=1)
     M = len(frozen.configs)
     _feed(frozen, _right_side_pass())
-    frozen.finish("overtake")
+    _finish(frozen, "overtake")
     assert len(frozen.model.mean) > M == len(frozen.configs)
 
 

@@ -62,7 +62,7 @@ def test_a_training_run_is_its_seed(demonstrations):
 def test_a_saved_clone_loads_with_the_same_choices_and_drives(demonstrations, tmp_path):
     bc = _clone(demonstrations, n_objects=2)
     bc.save(tmp_path / "bc.json")
-    loaded = BehaviourCloning.load(tmp_path / "bc.json", stage="baselines")
+    loaded = BehaviourCloning.load(tmp_path / "bc.json")
     X, _ = fitting_set(demonstrations, 2)
     assert np.array_equal(loaded.choose(X), bc.choose(X))
     with Simulation(find_scenario("", "multi_left")) as sim:

@@ -54,7 +54,7 @@ def test_a_saved_baseline_loads_frozen_with_the_same_table(tmp_path):
     irl, chain = _chain_irl()
     irl.fit()
     irl.save(tmp_path / "irl.json")
-    loaded = MaxEntIRL.load(tmp_path / "irl.json", stage="baselines")
+    loaded = MaxEntIRL.load(tmp_path / "irl.json")
     assert loaded.frozen and set(loaded.Q) == set(irl.Q)
     assert all(np.allclose(loaded.Q[s], irl.Q[s]) for s in chain)
 
