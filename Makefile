@@ -7,9 +7,10 @@ STAMP  := $(VENV)/.installed
 RL     := $(VENV)/.installed-rl
 
 GENERALIZE := pipelines/generalize.toml
+VALIDATE   := pipelines/validate.toml
 
 .PHONY: run test test-all bench lint networks demos offline online baselines eval report \
-	generalize status clean
+	generalize validate status clean
 
 # The virtual environment is rebuilt whenever pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -37,6 +38,15 @@ run: $(RL)
 generalize: $(RL)
 	$(BIN)/aif-sumo eval --config $(GENERALIZE)
 	$(BIN)/aif-sumo report --config $(GENERALIZE)
+
+# The code's validation table before any test row is made: AFP trained where it is out of
+# date (into the paper run, which `make run` then finds up to date), played on validation seeds.
+validate: $(STAMP)
+	$(BIN)/aif-sumo demos --config $(CONFIG)
+	$(BIN)/aif-sumo offline --config $(CONFIG)
+	$(BIN)/aif-sumo online --config $(CONFIG)
+	$(BIN)/aif-sumo eval --config $(VALIDATE)
+	$(BIN)/aif-sumo report --config $(VALIDATE)
 
 # What `make run` would run, task by task, and why (it runs nothing).
 status: $(STAMP)

@@ -43,11 +43,23 @@ def _stage(args) -> int:
 
             print("\n".join(report.table1_lines(config)))
         return 0
+    tasks = [t for t in stale if t]
+    # what the stale tasks read upstream ("task <stage>/<name>", or a whole "stage <name>")
+    # must be up to date; a stage without a manifest may be files made by the library (a
+    # missing file is an error of its own)
+    reads = {name for t in stage.tasks(config) if t.name in tasks for name in t.inputs
+             if name.startswith(("task ", "stage "))}  # fmt: skip
     for name, upstream, where in _upstream(stage, config):
-        if upstream.manifest(where) and not upstream.up_to_date(where):
+        if not upstream.manifest(where):
+            continue
+        mine = {r for r in reads if r.startswith(f"task {name}/")}
+        if f"stage {name}" not in reads and not mine:
+            continue
+        behind = upstream.status(where)
+        if behind and (f"stage {name}" in reads or "" in behind
+                       or {f"task {name}/{t}" for t in behind} & mine):  # fmt: skip
             raise InputError(f"{args.stage} reads what {name} writes, which is not up to date: "
                              f"run `aif-sumo {name} --config {where.path}` first")  # fmt: skip
-    tasks = [t for t in stale if t]
     if tasks:
         print(f"{stage.name}: {len(tasks)} of {len(stage.tasks(config))} tasks to run")
     keys = {t.name: t.key for t in stage.tasks(config)}

@@ -203,7 +203,9 @@ class EvalConfig:
         metadata=_range(),
     )
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
-    episodes: int = field(default=500, metadata=_range(1, 10_000_000))  # test seeds each
+    episodes: int = field(default=500, metadata=_range(1, 10_000_000))  # seeds each
+    # the seeds played (`seeds.SPLITS`): "test" to report; "validation" to choose on
+    split: str = field(default="test", metadata=_range(choices=("test", "validation")))
     # the frozen AFP agent draws from a learned D^+ row as P(a | D^+)^afp_precision: 1 is the
     # training's draw (it collides), the greedy choice gets stuck behind the objects (it
     # times out); chosen on held-out training seeds (`python -m bench.precision`)

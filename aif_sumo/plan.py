@@ -279,8 +279,8 @@ class Plan:
     def _eval(self) -> list[Task]:
         c = self.config
         shared = {**self._seed(), **config_input(c, "sensor"), **config_input(c, "protocol"),
-                  **config_input(c, "eval", ("sensor_R_m2", "sensor_drop"))}  # fmt: skip
-        seeds = tuple(episode_seeds("test", c.eval.episodes))
+                  **config_input(c, "eval", ("sensor_R_m2", "sensor_drop", "split"))}  # fmt: skip
+        seeds = tuple(episode_seeds(c.eval.split, c.eval.episodes))
         out = []
         for name in c.eval.methods:
             m = methods.get(name, f"{c.path}: [eval] methods")

@@ -46,24 +46,44 @@ class ReportSummary:
 
 GENERALIZATION = ("Generalization — safe overtake % on held-out scenarios, the mean over "
                   "training runs (95% bootstrap interval over the runs; over test episodes, "
-                  "Wilson, for a method not trained)")
+                  "Wilson, for a method not trained), and the worst run")
 TABLE1 = ("Table 1 — safe overtake %, the mean over training runs (95% bootstrap interval "
-          "over the runs; over test episodes, Wilson, for a method not trained) "
-          "[the paper's figure]")
+          "over the runs; over test episodes, Wilson, for a method not trained), the worst "
+          "run, [the paper's figure]")
+VALIDATION = ("Validation — safe overtake % on validation seeds, the mean over training runs "
+              "(95% bootstrap interval over the runs), and the worst run")
+
+
+def heading(config: Config) -> str:
+    """What the run's main table is: Table 1, the generalization table (a run playing
+    another's models on its own scenarios) or the validation table."""
+    if config.eval.split == "validation":
+        return VALIDATION
+    return GENERALIZATION if config.run.models_of else TABLE1
 
 
 def table1_lines(config: Config) -> list[str]:
     """Table 1 (the generalization table, for a run playing another's models) as `aif-sumo
     report` prints it, from eval's summary."""
-    return [TABLE1 if not config.run.models_of else GENERALIZATION, table1(summary(config))]
+    return [heading(config), table1(summary(config))]
 
 
 def summary(config: Config):
-    """eval's summary as a DataFrame, one row per method and scenario."""
+    """eval's summary as a DataFrame, one row per method and scenario, with the worst
+    training run's safe overtake % (`worst_pct`, NaN for a method not trained)."""
     columns = ["method", "scenario", "training_seeds", "episodes", "interval"] + [
         f"{o}_{k}" for o in OUTCOMES for k in ("pct", "lo", "hi")]  # fmt: skip
     path = config.run_dir / "eval" / "summary.parquet"
-    return store.read_table(path, columns, stage="eval").to_pandas()
+    df = store.read_table(path, columns, stage="eval").to_pandas()
+    runs = per_run(config)
+    worst = runs[runs.training_seed.notna()].groupby(["method", "scenario"]).overtake_pct.min()
+    return df.join(worst.rename("worst_pct"), on=["method", "scenario"])
+
+
+def per_run(config: Config):
+    """eval's outcome shares per method, training run and scenario."""
+    return _eval_table(config, "seeds.parquet", ["method", "training_seed", "scenario",
+                                                 *(f"{o}_pct" for o in OUTCOMES)])  # fmt: skip
 
 
 def _eval_table(config: Config, name: str, columns: list[str]):
@@ -91,8 +111,7 @@ def difficulty(df) -> list[str]:
 
 def per_seed_table(config: Config) -> str:
     """Each trained method's safe-overtake % in each scenario, training run by run."""
-    df = _eval_table(config, "seeds.parquet", ["method", "training_seed", "scenario",
-                                               "overtake_pct"])  # fmt: skip
+    df = per_run(config)
     df = df[df.training_seed.notna()]
     runs = sorted(int(k) for k in df.training_seed.unique())
     head = ["method", "scenario", *(f"run {k}" for k in runs)]
@@ -101,6 +120,20 @@ def per_seed_table(config: Config) -> str:
         pct = dict(zip(group.training_seed.astype(int), group.overtake_pct, strict=True))
         cells = [f"{pct[k]:.1f}" if k in pct else "—" for k in runs]
         lines.append(f"| {_label(method)} | {scenario} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def outcome_mix_table(config: Config, method: str = "afp") -> str:
+    """How `method`'s episodes ended in each scenario, training run by run [% of episodes]."""
+    df = per_run(config)
+    df = df[(df.method == method) & df.training_seed.notna()]
+    if df.empty:
+        return f"{_label(method)} has no training runs in this run."
+    head = ["scenario", "run", *(o.replace("_", " ") for o in OUTCOMES)]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    for r in df.sort_values(["scenario", "training_seed"], kind="stable").itertuples():
+        cells = [f"{getattr(r, o + '_pct'):.1f}" for o in OUTCOMES]
+        lines.append(f"| {r.scenario} | {int(r.training_seed)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -283,24 +316,32 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
     df = summary(config)
     table = table1(df)
     trained_here = not config.run.models_of
-    heading = (f"# aif_sumo report — run `{config.run.name}`" if trained_here else
-               f"# aif_sumo report — run `{config.run.name}`: generalization")  # fmt: skip
+    validating = config.eval.split == "validation"
+    title = (f"# aif_sumo report — run `{config.run.name}`" if trained_here else
+             f"# aif_sumo report — run `{config.run.name}`: "
+             + ("validation" if validating else "generalization"))  # fmt: skip
     played = ("" if trained_here else
               f"The models trained by `{config.run.models_of}` ({config.models_dir}), as they "
-              f"are, on scenarios none of them trained, was tuned or was demonstrated on "
-              f"(`{config.run.scenarios_dir}`). ")  # fmt: skip
+              f"are, on " + ("their own scenarios' validation seeds. " if validating else
+                             f"scenarios none of them trained, was tuned or was demonstrated "
+                             f"on (`{config.run.scenarios_dir}`). "))  # fmt: skip
+    seeds = ("validation seeds, the split every setting is chosen on (training draws from "
+             "neither it nor the test)" if validating else "test seeds that neither training "
+             "nor the choice of any setting draws from")  # fmt: skip
     md = "\n".join([
-        heading, "",
-        played + "Learned agents tested with learning frozen, on test seeds that neither "
-        "training nor the choice of any setting draws from. An overtake counts only when it "
+        title, "",
+        played + f"Learned agents played with learning frozen, on {seeds}. "
+        "An overtake counts only when it "
         "is safe: the learner kept SUMO's own margins of its vType all the way (minGapLat to "
         "a car alongside, minGap in line); breaking one is a near miss, touching a collision. "
-        f"{TABLE1 if trained_here else GENERALIZATION}; {config.run.training_seeds} training "
+        f"{heading(config)}; {config.run.training_seeds} training "
         "run(s) per learned method.", "",
         table, "", *verdicts(df), "",
         "## How hard the scenarios are", "", *difficulty(df), "",
         "## All outcomes", "", outcomes_table(df), "",
         "## Training run by training run", "", per_seed_table(config), "",
+        f"How {_label('afp')}'s episodes ended, run by run [% of episodes]:", "",
+        outcome_mix_table(config), "",
         "## AFP against each trained method", "",
         "The difference of the mean safe-overtake % over the training runs; significant when "
         "its 95% bootstrap interval excludes 0.", "", differences_table(config), "",
@@ -322,7 +363,7 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
     ])  # fmt: skip
     store.write_text(out / "report.md", md)
     store.write_text(out / "report.html", to_html(md, out))
-    return ReportSummary(table, str(out / "report.md"), TABLE1 if trained_here else GENERALIZATION)
+    return ReportSummary(table, str(out / "report.md"), heading(config))
 
 
 def training_sections(config: Config) -> list[str]:
@@ -361,7 +402,7 @@ def replays(config: Config) -> list[str]:
             scenario, seed = pick.scenario.iloc[0], int(pick.seed.iloc[0])
             episode = replay.replay(config, method, scenario, seed)
             learner = find_scenario(config.run.scenarios_dir, scenario).learner.id
-            title = f"{label} in {scenario}, test seed {seed}: {episode.outcome}"
+            title = f"{label} in {scenario}, {config.eval.split} seed {seed}: {episode.outcome}"
             still = f"replays/{method}-{scenario}-{seed}.png"
             figures.replay_still(episode, learner, title, config.run_dir / still)
             drawn.add(config.run_dir / still)
@@ -395,6 +436,8 @@ def table1(df) -> str:
                 continue
             r = r.iloc[0]
             cell = f"{r.overtake_pct:.2f} ({r.overtake_lo:.1f}–{r.overtake_hi:.1f})"
+            if r.worst_pct == r.worst_pct:  # a trained method: its worst run (NaN: none)
+                cell += f", worst {r.worst_pct:.1f}"
             paper = _paper(m, scenario)
             cells.append(cell + (f" [{paper:.2f}]" if paper is not None else ""))
         lines.append(f"| {scenario} | " + " | ".join(cells) + " |")

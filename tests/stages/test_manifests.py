@@ -169,3 +169,26 @@ def test_code_edited_while_a_stage_runs_is_not_recorded_as_what_made_its_files(
     assert main(["offline", "--config", str(config_file), "--workers", "1"]) == 2
     assert "changed while it ran" in capsys.readouterr().err
     assert RECORDS["offline"].manifest_path(config).read_bytes() == manifest
+
+
+def test_a_stage_is_refused_only_when_what_its_tasks_read_is_out_of_date(pipeline, tmp_path,
+                                                                          capsys):  # fmt: skip
+    config_file, config = _recorded(pipeline, tmp_path)
+    config_file.write_text(config_file.read_text() + "\n[baselines.qlearning]\nalpha = 0.2\n")
+    # Q-learning's test episodes read its models, which are out of date: refused
+    assert main(["eval", "--config", str(config_file), "--workers", "1"]) == 2
+    assert "run `aif-sumo baselines" in capsys.readouterr().err
+    # a validation run of AFP's models reads nothing of the baselines: it runs
+    validate = tmp_path / "validate.toml"
+    validate.write_text(
+        f"[run]\nname = 'validate'\nseed = 7\ntraining_seeds = 2\n"
+        f"results_dir = '{config.run.results_dir}'\nscenarios_dir = '{config.run.scenarios_dir}'\n"
+        f"models_of = '{config_file}'\n\n[eval]\nmethods = ['afp']\nsplit = 'validation'\n"
+        f"episodes = 1\nscenarios = ['single_left', 'multi_right']\n"
+    )
+    out = _run(validate, "eval", capsys)
+    rows = pq.read_table(load_config(validate).run_dir / "eval" / "episodes.parquet")
+    assert set(rows["seed"].to_pylist()) == {2}  # the first validation seed
+    assert "episodes written" in out
+    report = _run(validate, "report", capsys)
+    assert "Validation — safe overtake %" in report
