@@ -20,7 +20,6 @@ from numba import njit
 
 from aif_sumo.agents.afp.configurations import ConfigurationSet
 from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
-from aif_sumo.observation import ROOM_CAP_M
 
 
 def observation_indices(n_objects: int) -> np.ndarray:
@@ -72,9 +71,12 @@ def _filter_step(m, x, u, TM_cumulative, object_velocity, own, dt_s, obs, z, z_t
                 rel = object_velocity[j, i, k] - own[k]
                 predicted[n, b + k] += rel * dt_s
                 predicted[n, b + 2 + k] = rel
-        # the right edge falls behind moving left; room is observed within [0, its cap]
-        predicted[n, e] = min(max(predicted[n, e] + own[1] * dt_s, 0.0), ROOM_CAP_M)
-        predicted[n, e + 1] = min(max(predicted[n, e + 1] - own[1] * dt_s, 0.0), ROOM_CAP_M)
+        # the right edge falls behind moving left. Not clipped to the observed [0, cap]: a
+        # prediction held at the cap cannot tell a learner moving out on a wide road from
+        # one standing still, and the filter then misreads the two-object pass on the
+        # right (validation: multi_right 58.4, worst run 0.0, with the clip; see the docs)
+        predicted[n, e] += own[1] * dt_s
+        predicted[n, e + 1] -= own[1] * dt_s
         # λ(D_n) = N(Z; H X̃_n, S) · N(H X̃_n; μ_D, Σ_D)
         for a in range(n_obs):
             hx[n, a] = predicted[n, obs[a]]
