@@ -22,7 +22,8 @@ from aif_sumo.errors import InputError
 
 # the methods the baselines stage can train, each of which may have its own settings; the
 # last two need the optional extra aif_sumo[rl], and are default methods when it is there
-LEARNERS, RL_LEARNERS = ("qlearning", "irl", "self_learning", "bc"), ("dqn", "ppo")
+LEARNERS = ("qlearning", "irl", "self_learning", "bc", "qlearning_masked")
+RL_LEARNERS = ("dqn", "ppo")
 BASELINES = (*LEARNERS, *RL_LEARNERS)
 DEEP_RL = RL_LEARNERS if importlib.util.find_spec("stable_baselines3") else ()
 FAMILIES = ("single_left", "single_right", "single_both", "multi_left", "multi_right", "multi_both")
@@ -141,6 +142,13 @@ class OnlineConfig:
     # every incremental_every training episodes the D^+ met so far become configurations the
     # particle filter runs over (0: only at the end of training)
     incremental_every: int = field(default=250, metadata=_range(0, 10_000_000))
+    # our extension beyond the paper (`agents.afp.preference`): the agent prefers to see its
+    # vType's margins kept to every car and its body on the road; it predicts what each
+    # action would show it over the next preference_horizon_s [s] (0: no preference, the
+    # paper's agent) and weighs each predicted broken step by preference_weight against the
+    # log-probability of the action in its row
+    preference_horizon_s: float = field(default=1.0, metadata=_range(0.0, 10.0))
+    preference_weight: float = field(default=4.0, metadata=_range(0.0, 1e3))
     # one component taken out, to measure what it is worth (python -m bench.tune
     # online.ablation ...): "none", or "uniform_rows" (no imitation prior: every row starts
     # uniform), "eq8_only" (Eq. 8 for every row, D^+ and learned ones too, no outcome
@@ -183,6 +191,9 @@ class BaselinesConfig:
     bc_epochs: int = field(default=500, metadata=_range(1, 100_000))
     # SL replays this many of its own overtakes after every episode
     sl_replays: int = field(default=4, metadata=_range(0, 10_000))
+    # the margin-masked Q-learning's horizon [s] (`agents.baselines.margin_mask`): the AFP
+    # agent's [online] preference_horizon_s, so that the check is the same
+    margin_horizon_s: float = field(default=1.0, metadata=_range(0.0, 10.0))
     # DQN's and PPO's networks (two ReLU layers of rl_hidden units each) and Adam's step
     rl_hidden: int = field(default=64, metadata=_range(1, 10_000))
     rl_learning_rate: float = field(default=3e-4, metadata=_range(0.0, 1.0))
@@ -199,7 +210,7 @@ class BaselinesConfig:
 class EvalConfig:
     # any registered method (aif_sumo.methods)
     methods: tuple[str, ...] = field(
-        default=("afp", *LEARNERS, *DEEP_RL, "rule", "sumo"),
+        default=("afp", "afp_no_preference", *LEARNERS, *DEEP_RL, "rule", "sumo"),
         metadata=_range(),
     )
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())

@@ -186,7 +186,7 @@ def safety_boxes(episodes, labels: dict[str, str], path: Path) -> None:
     episodes: eval's episodes table as a DataFrame; labels: each method's name in the report."""
     method_names = list(dict.fromkeys(episodes.method))
     scenario_names = list(dict.fromkeys(episodes.scenario))
-    colours = dict(zip(method_names, plt.get_cmap("tab10").colors, strict=False))
+    colours = {m: plt.get_cmap("tab20").colors[i % 20] for i, m in enumerate(method_names)}
     width = 0.8 / max(1, len(method_names))
     fig, axes = plt.subplots(2, 3, figsize=(16, 8.5))
     for ax, (column, ylabel, margin) in zip(axes.flat, SAFETY_PANELS, strict=False):
@@ -232,7 +232,7 @@ def learning_curves(curve_df, labels: dict[str, str], path: Path) -> None:
     agents += sorted(set(curve_df.agent) - set(agents))
     agents = agents or ["single", "multi"]
     method_names = list(dict.fromkeys(curve_df.method))
-    colours = dict(zip(method_names, plt.get_cmap("tab10").colors, strict=False))
+    colours = {m: plt.get_cmap("tab20").colors[i % 20] for i, m in enumerate(method_names)}
     fig, axes = plt.subplots(1, len(agents), figsize=(6 * len(agents), 4.2), squeeze=False)
     for ax, agent in zip(axes[0], agents, strict=True):
         for method in method_names:

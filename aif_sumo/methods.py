@@ -17,10 +17,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from aif_sumo import expert
-from aif_sumo.agents.afp.agent import AFPAgent
+from aif_sumo.agents.afp.agent import AFPAgent, AFPWithoutPreference
 from aif_sumo.agents.base import Agent
 from aif_sumo.agents.baselines.behaviour_cloning import BehaviourCloning
 from aif_sumo.agents.baselines.irl import MaxEntIRL
+from aif_sumo.agents.baselines.margin_mask import MarginMaskedQLearning
 from aif_sumo.agents.baselines.qlearning import QLearning
 from aif_sumo.agents.baselines.self_learning import SelfLearning
 from aif_sumo.agents.baselines.tabular import TabularAgent
@@ -64,6 +65,7 @@ class Method:
     # has no agent, SUMO drives), `new` a fresh learner of a stage that trains several alike
     agent: type[Agent] | None
     trained_by: str | None = None  # the stage that trains it; None: nothing to train
+    plays: str | None = None  # the method whose trained models it plays (None: its own)
     model_file: str | None = None  # under results/<run>/<trained_by>/; {difficulty}: single|multi
     play: Callable[..., Episode] = play_agent
     paper: dict[str, float] = field(default_factory=dict)  # Table 1's overtake % per scenario
@@ -157,6 +159,12 @@ register(Method(
     paper={"single_left": 97.42, "single_right": 96.81, "single_both": 94.86,
            "multi_left": 95.26, "multi_right": 93.13, "multi_both": 92.05},
 ))
+# AFP's own models, tested with its preference over observations switched off
+register(Method(
+    "afp_no_preference", "AFP, no preference at test", AFPWithoutPreference,
+    trained_by="online", model_file="afp_{difficulty}.json", plays="afp",
+    code=("aif_sumo.agents.afp.agent",),
+))
 register(Method(
     "qlearning", "Q-learning", **_tabular(QLearning),
     paper={"single_left": 88.13, "single_right": 84.01, "single_both": 81.35,
@@ -174,6 +182,9 @@ register(Method(
     paper={"single_left": 79.67, "single_right": 71.52, "single_both": 69.43,
            "multi_left": 73.51, "multi_right": 66.17, "multi_both": 64.09},
 ))
+# the control: the best tabular learner with AFP's margin check bolted on
+register(Method("qlearning_masked", "Q-learning + margin mask",
+                **_tabular(MarginMaskedQLearning, ("margin_horizon_s",))))
 register(Method(
     "bc", "BC", BehaviourCloning, trained_by="baselines", model_file="bc_{difficulty}.json",
     in_sumo=False, code=(BehaviourCloning.__module__,),

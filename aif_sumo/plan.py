@@ -196,8 +196,9 @@ class Plan:
         if self._trained is None:
             models_of = self.config.run.models_of
             self._trained = Plan(load_config(models_of)) if models_of else self
-        name = f"{method}-{k:03d}-{methods.difficulty(n_objects)}"
-        stage = methods.get(method).trained_by
+        m = methods.get(method)
+        name = f"{m.plays or method}-{k:03d}-{methods.difficulty(n_objects)}"
+        stage = m.trained_by
         return next(t for t in self._trained.tasks(stage) if t.name == name)
 
     # -- inputs
@@ -284,7 +285,8 @@ class Plan:
         out = []
         for name in c.eval.methods:
             m = methods.get(name, f"{c.path}: [eval] methods")
-            own = config_input(c, "eval", ("afp_precision",)) if name == "afp" else {}
+            afp = (m.plays or name) == "afp"
+            own = config_input(c, "eval", ("afp_precision",)) if afp else {}
             code = code_input("aif_sumo.stages.evaluate", *m.code)
             for k in m.training_seeds(c):
                 for s in c.eval.scenarios:

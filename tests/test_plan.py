@@ -52,7 +52,7 @@ def test_an_afp_key_moves_afps_tasks_alone():
     assert all(before[t] != after[t] for t in before)
     assert _keys(SMOKE, "baselines") == _keys(tuned, "baselines")
     moved = {t for t, k in _keys(SMOKE, "eval").items() if _keys(tuned, "eval")[t] != k}
-    assert moved and {t.split("-")[0] for t in moved} == {"afp"}
+    assert moved and {t.split("-")[0] for t in moved} == {"afp", "afp_no_preference"}
 
 
 def test_one_baselines_key_moves_the_methods_that_read_it():

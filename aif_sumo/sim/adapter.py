@@ -83,6 +83,9 @@ class VehicleState:
     width: float  # [m]
     road_width_m: float  # the road's width where the vehicle is: d_left = road_width_m - d
     lane_width_m: float  # the width of the lane it is on
+    # its vType's margins (`safety`): what its driver keeps to a car ahead and alongside [m]
+    min_gap_m: float = 2.5
+    min_gap_lat_m: float = 0.6
 
     def moved(self, ds: float, dd: float) -> VehicleState:
         """This state with its position moved by ds along and dd across the road (what a
@@ -336,6 +339,7 @@ class Simulation:
         values = values if values is not None else self.api.vehicle.getSubscriptionResults(vid)
         edge, lane, pos, lat, (x, y), speed, speed_lat = (values[v] for v in self._vars)
         length, width = self._dims[vid]
+        margins = self.margins[vid]
         try:
             s, d = self.frame.to_road(edge, lane, pos, lat)
         except KeyError:
@@ -346,7 +350,8 @@ class Simulation:
             id=vid, role=self._roles[vid], x=x, y=y, s=s - length / 2, d=d, speed_s=speed,
             speed_d=speed_lat, lane=lane, length=length, width=width,
             road_width_m=self.frame.road_width_m(edge),
-            lane_width_m=self.frame.lane_width(edge, lane),
+            lane_width_m=self.frame.lane_width(edge, lane), min_gap_m=margins.min_gap_m,
+            min_gap_lat_m=margins.min_gap_lat_m,
         )  # fmt: skip
 
     def drive_learner(self, speed_s: float, speed_d: float, me: VehicleState | None = None) -> None:

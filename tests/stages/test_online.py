@@ -5,7 +5,9 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
+from aif_sumo.agents.afp.agent import AFPAgent
 from aif_sumo.agents.afp.model import AFPModel
+from aif_sumo.agents.afp.params import AFPParams
 from aif_sumo.errors import InputError
 from aif_sumo.stages import demos, offline, online
 
@@ -113,3 +115,39 @@ def test_a_committed_training_run_trained_again_repeats_its_outcomes_steps_and_a
     committed = committed[(committed.training_seed == 0) & (committed.agent == "single")]
     pd.testing.assert_frame_equal(again.reset_index(drop=True),
                                   committed[columns].reset_index(drop=True))  # fmt: skip
+
+
+def test_afp_learns_the_pass_the_expert_never_showed_within_a_small_budget(tmp_path):
+    """Learning works, in the default suite: trained 400 episodes on single_right (the expert
+    only ever passed on the left), the frozen agent passes at least 80% of 20 validation
+    seeds safely (0.95 when written), where the agent before any online learning passes at
+    most half as many (0.00)."""
+    from aif_sumo import methods
+    from aif_sumo.scenario import find_scenario
+    from aif_sumo.seeds import episode_seeds
+    from aif_sumo.sim import Simulation
+
+    config = _config(tmp_path)
+    config = dataclasses.replace(config, run=dataclasses.replace(config.run, training_seeds=1),
+                                 protocol=dataclasses.replace(
+                                     config.protocol, scenarios=("single_right",),
+                                     start_positions=100, attempts=4))  # fmt: skip
+    demos.run(config)
+    offline.run(config)
+    afp = methods.get("afp")
+    scenario = find_scenario(config.run.scenarios_dir, "single_right")
+
+    def safe_share(agent) -> float:
+        with Simulation(scenario, seed=config.run.seed) as sim:
+            outcomes = [afp.test_episode(config, sim, agent, seed).outcome
+                        for seed in episode_seeds("validation", 20)]  # fmt: skip
+        return outcomes.count("overtake") / len(outcomes)
+
+    untrained = online.offline_models(config)[1]
+    params = dataclasses.replace(AFPParams.from_config(config, 1),
+                                 action_precision=config.eval.afp_precision)  # fmt: skip
+    before = safe_share(AFPAgent(AFPModel.from_situation(untrained, params.imitation_prior),
+                                 params, frozen=True))  # fmt: skip
+    online.run(config)
+    after = safe_share(afp.frozen(config, 1, 0))
+    assert after >= 0.8 and before <= after / 2, (before, after)

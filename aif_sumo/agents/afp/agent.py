@@ -43,7 +43,7 @@ from numba import njit
 
 from aif_sumo import observation
 from aif_sumo.agents import compass
-from aif_sumo.agents.afp import abnormality, free_energy, perception
+from aif_sumo.agents.afp import abnormality, free_energy, perception, preference
 from aif_sumo.agents.afp.imitation import Imitation
 from aif_sumo.agents.afp.incremental import Experience, learned_model
 from aif_sumo.agents.afp.model import AFPModel
@@ -152,6 +152,11 @@ class AFPAgent(Agent):
     # --- actions ---------------------------------------------------------------------------
 
     @property
+    def preferring(self) -> bool:
+        """Whether it weighs actions by its preference over observations (`prefer`)."""
+        return self.params.preference_horizon_s > 0
+
+    @property
     def n_actions(self) -> int:
         return self.model.n_offline + len(COMPASS)
 
@@ -187,6 +192,7 @@ class AFPAgent(Agent):
         self._filtering = False  # the particle filter has its first estimate of the episode
         self._me: VehicleState | None = None  # the learner as the sensors last delivered it
         self.now: Inference | None = None  # None: nothing to act on yet (hold)
+        self._bodies: tuple | None = None  # the cars' sizes and margins (`preference.risk`)
 
     def observe(self, states: dict[str, VehicleState] | None) -> None:
         """Steps 1 and 2: perceive, infer the situation and choose the Q-table row to act
@@ -197,6 +203,8 @@ class AFPAgent(Agent):
             return
         self._me = me = states[self.learner]
         first = self.nff is None
+        if first:
+            self._bodies = preference.bodies(me, [states[o] for o in self.objects])
         z, z_tilde = self.perceive(states)
         self._unseen = 0
         if first:
@@ -272,8 +280,11 @@ class AFPAgent(Agent):
             self.records.append(HOLD)
             return self.last_velocity
         a = self.sample_action(now.row, now.explore)
-        room = tuple(now.z_tilde[OBJECT_DIMS * self.model.n_objects :])
-        velocity = self.velocity(a, now.me.speed_s, room, now.z_tilde, now.me.lane_width_m)
+        velocity = self._velocity(a, now)
+        if self.preferring and self._risk(velocity, now):
+            a, velocity = self.prefer(now)
+        if now.row >= self.model.n_offline:  # a D^+ or learned row learns from the outcome
+            self.novel_pairs.append((len(self.records), now.row, a))
         b, mode = now.belief, "explore" if now.explore else "exploit"
         F = b.free_energy if now.observed else None
         self.records.append(StepRecord(now.row, self.action_name(a), mode, b.alpha, b.epsilon,
@@ -284,18 +295,37 @@ class AFPAgent(Agent):
 
     def sample_action(self, row: int, explore: bool) -> int:
         """Eq. 6: exploit the row's best action, or explore: a^+ drawn from a D^+ row with the
-        action precision (a pair a learning agent records), or at random from A^+ if there is
-        no D^+ row (a frozen agent that learned none)."""
+        action precision, or at random from A^+ if there is no D^+ row (a frozen agent that
+        learned none)."""
         M = self.model.n_offline
         if not explore:
-            a = self.q.best(row, self.rng)
-        elif row >= M and self.params.ablation != "uniform_exploration":
-            a = self.q.sample(row, self.rng, self.params.action_precision)
-        else:
-            a = M + int(self.rng.integers(len(COMPASS)))
-        if row >= M:  # a D^+ or learned row learns from the outcome
-            self.novel_pairs.append((len(self.records), row, a))
-        return a
+            return self.q.best(row, self.rng)
+        if row >= M and self.params.ablation != "uniform_exploration":
+            return self.q.sample(row, self.rng, self.params.action_precision)
+        return M + int(self.rng.integers(len(COMPASS)))
+
+    def _velocity(self, a: int, now: Inference) -> tuple[float, float]:
+        room = tuple(now.z_tilde[OBJECT_DIMS * self.model.n_objects :])
+        return self.velocity(a, now.me.speed_s, room, now.z_tilde, now.me.lane_width_m)
+
+    def _risk(self, velocity: tuple[float, float], now: Inference) -> int:
+        """The predicted broken steps of holding `velocity` (`preference.risk`)."""
+        me = now.me
+        steps = round(self.params.preference_horizon_s / self.model.dt_s)
+        return preference.risk(now.z_tilde, np.array([me.speed_s, me.speed_d]),
+                               np.asarray(velocity, dtype=float), *self._bodies,
+                               observation.REFERENCE_LANE_M / me.lane_width_m,
+                               self.model.dt_s, steps)  # fmt: skip
+
+    def prefer(self, now: Inference) -> tuple[int, tuple[float, float]]:
+        """The action sampled would break a preference: the one of least expected free
+        energy over every action instead (`preference.choose`), exploring or not."""
+        velocities = [self._velocity(a, now) for a in range(self.n_actions)]
+        risks = np.array([self._risk(v, now) for v in velocities], dtype=float)
+        with np.errstate(divide="ignore"):  # an action the row never takes: log 0
+            log_p = np.log(self.q.row(now.row))
+        a = preference.choose(log_p, risks, self.params.preference_weight)
+        return a, velocities[a]
 
     def _novel_row(self, z_tilde: np.ndarray, active: int) -> int:
         """The Q-table row of the D^+ the observation falls in (new while learning, the
@@ -375,3 +405,15 @@ class AFPAgent(Agent):
         filter runs over, with the TM re-estimated (`incremental`)."""
         self.model = learned_model(self.offline, self.experience, self.q.P, len(self.novel))
         self.configs = self.model.configurations(self.params)
+
+
+class AFPWithoutPreference(AFPAgent):
+    """The trained agent with its preference over observations switched off at test: what
+    its policy is worth without the check (a preference that only hid an unsafe policy
+    would show here)."""
+
+    @classmethod
+    def load(cls, path, config: Config, n_objects: int) -> AFPWithoutPreference:
+        agent = super().load(path, config, n_objects)
+        agent.params = replace(agent.params, preference_horizon_s=0.0)
+        return agent

@@ -38,6 +38,8 @@ class AFPParams:
     novel_gamma: float
     incremental_every: int  # episodes between incremental learnings while training; 0: at the end
     ablation: str  # "none", or the component taken out (config.OnlineConfig.ablation)
+    preference_horizon_s: float  # 0: no preference over observations (the paper's agent)
+    preference_weight: float
     # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
     # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice
     action_precision: float = 1.0

@@ -64,6 +64,10 @@ class QTable:
     def __len__(self) -> int:
         return len(self._rows)
 
+    def row(self, row: int) -> np.ndarray:
+        """P(· | D_row), read-only."""
+        return self._rows[row]
+
     def add_row(self, prior: np.ndarray) -> int:
         self._rows.append(np.asarray(prior, dtype=float) / np.sum(prior))
         return len(self._rows) - 1

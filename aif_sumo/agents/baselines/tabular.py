@@ -69,6 +69,9 @@ class TabularParams:
     irl_gamma: float
     irl_horizon_steps: int
     sl_replays: int
+    # the margin mask's horizon [s] (`margin_mask`; 0 elsewhere): a field with a default, so
+    # a model file made before it loads as it was
+    margin_horizon_s: float = 0.0
 
     @classmethod
     def from_config(cls, config: Config) -> TabularParams:
@@ -139,10 +142,18 @@ class TabularAgent(LastDelivered):
             self._learn(self.log.states[-1], self.log.actions[-1], reward, None)
             self._learn_episode(outcome)
 
+    def allowed(self) -> np.ndarray | None:
+        """The actions it may take this step (`margin_mask`); None: every one."""
+        return None
+
     def decide(self) -> tuple[float, float]:
         explore = not self.frozen and self.rng.random() < self.epsilon
         q = self.row(self.state)
-        if explore:
+        allowed = self.allowed()
+        if allowed is not None:  # explore among the allowed, or the best of them
+            a = (int(allowed[self.rng.integers(len(allowed))]) if explore else
+                 int(allowed[greedy(q[allowed], self.rng)]))  # fmt: skip
+        elif explore:
             a = int(self.rng.integers(len(q)))
         else:
             a = greedy(q, self.rng)

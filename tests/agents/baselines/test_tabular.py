@@ -59,10 +59,10 @@ def test_a_saved_baseline_loads_frozen_with_the_same_table(tmp_path):
     assert all(np.allclose(loaded.Q[s], irl.Q[s]) for s in chain)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize(
-    "method", [m for m in methods.trained_by("baselines") if methods.get(m).in_sumo]
-)
+@pytest.mark.parametrize("method", [  # Q-learning in the default suite: learning works
+    m if m == "qlearning" else pytest.param(m, marks=pytest.mark.slow)
+    for m in methods.trained_by("baselines") if methods.get(m).in_sumo
+])  # fmt: skip
 def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
     config = _config(tmp_path)
     config = dataclasses.replace(
@@ -80,7 +80,8 @@ def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
         quarter = len(run) // 4
         first.append((run.outcome.iloc[:quarter] == "overtake").mean())  # ε near 1: random
         last.append((run.outcome.iloc[-quarter:] == "overtake").mean())
-    assert np.mean(last) > np.mean(first)
+    # ε near 1 at first: the last quarter, near greedy, at least 20 points up on it
+    assert np.mean(last) >= np.mean(first) + 0.2, (first, last)
 
 
 def test_irl_trained_twice_with_one_seed_gives_the_same_rows_and_model(tmp_path):

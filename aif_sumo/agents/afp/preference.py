@@ -1,0 +1,86 @@
+"""Preferences over what the agent will see: the risk term of the expected free energy.
+
+Our extension beyond the paper, whose agent prefers nothing but the outcome's F. Active
+inference acts to bring about the observations it prefers; this agent prefers to see its
+vType's margins kept (SUMO's `minGapLat` to a car alongside, `minGap` to a car in line,
+`safety`) and its body on the road. For a candidate action it predicts what it would see
+over the next steps with its own generative model: the objects at the velocities its NFFs
+estimate (z̃), itself at the action's velocity, the room to the edges moving with it. The
+risk of the action is how many of those steps break a preference (a preferred observation
+has probability 1, any other 0, so the risk is the count of predicted dispreferred steps);
+`choose` weighs it against the action's log-probability in its row.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from aif_sumo import observation
+from aif_sumo.models.first_person import OBJECT_DIMS
+from aif_sumo.sim import VehicleState
+
+
+def bodies(me: VehicleState, objects: list[VehicleState]) -> tuple:
+    """What `risk` needs of the cars' sizes and vType margins (half_length, half_width,
+    gap_ahead, gap_behind, gap_lat, edge_m), from their states."""
+    return (np.array([(me.length + o.length) / 2 for o in objects]),
+            np.array([(me.width + o.width) / 2 for o in objects]), me.min_gap_m,
+            np.array([o.min_gap_m for o in objects]), me.min_gap_lat_m, me.width / 2)  # fmt: skip
+
+
+def risks(me: VehicleState, objects: list[VehicleState], velocities, dt_s: float,
+          steps: int) -> np.ndarray:  # fmt: skip
+    """`risk` of each of `velocities`, predicted from the states themselves (positions and
+    speeds as delivered, not an agent's estimates): (len(velocities),)."""
+    seen = [(o.s - me.s, o.d - me.d, o.speed_s - me.speed_s, o.speed_d - me.speed_d)
+            for o in objects]  # fmt: skip
+    z = np.array([*(x for o in seen for x in o), *observation.room_of(me)])
+    own, b = np.array([me.speed_s, me.speed_d]), bodies(me, objects)
+    scale = observation.REFERENCE_LANE_M / me.lane_width_m
+    return np.array([risk(z, own, np.asarray(v, dtype=float), *b, scale, dt_s, steps)
+                     for v in velocities])  # fmt: skip
+
+
+@njit(cache=True)
+def risk(z_tilde, own, velocity, half_length, half_width, gap_ahead, gap_behind, gap_lat,
+         edge_m, room_scale, dt_s, steps):  # fmt: skip
+    """How many of the next `steps` steps of `dt_s` break a preference if the learner holds
+    `velocity` (speed_s, speed_d) [m/s] from now, its current velocity being `own`.
+
+    z_tilde: (OBJECT_DIMS n + 2,) per object (Δs, Δd, relative speed along, across), then the
+    room to the right and left edges [reference-lane m]; half_length, half_width: (n,) the
+    sums of the learner's and each object's half length and half width [m]; gap_ahead: the
+    learner's minGap, gap_behind: (n,) each object's, gap_lat: the learner's minGapLat [m];
+    edge_m: the learner's half width [m]; room_scale: reference-lane m per road m."""
+    n = len(half_length)
+    e = OBJECT_DIMS * n
+    broken = 0
+    for k in range(1, steps + 1):
+        t = k * dt_s
+        bad = False
+        for i in range(n):
+            b = OBJECT_DIMS * i
+            # the object's own velocity is its relative one plus ours; held, as ours is
+            ds = z_tilde[b] + (z_tilde[b + 2] + own[0] - velocity[0]) * t
+            dd = z_tilde[b + 1] + (z_tilde[b + 3] + own[1] - velocity[1]) * t
+            if abs(ds) < half_length[i]:  # alongside: the lateral gap
+                if abs(dd) - half_width[i] < gap_lat:
+                    bad = True
+            elif abs(dd) < half_width[i]:  # in line: the follower's gap
+                gap = abs(ds) - half_length[i]
+                if gap < (gap_ahead if ds > 0 else gap_behind[i]):
+                    bad = True
+        right = z_tilde[e] + velocity[1] * t * room_scale
+        left = z_tilde[e + 1] - velocity[1] * t * room_scale
+        if min(right, left) < edge_m * room_scale:
+            bad = True
+        broken += bad
+    return broken
+
+
+def choose(log_p: np.ndarray, risks: np.ndarray, weight: float) -> int:
+    """The action of least expected free energy, G(a) = weight · risk(a) − log P(a | row)
+    (the first of equals): the row's own preference, overruled where a break is predicted.
+    log_p, risks: (A,)."""
+    return int(np.argmax(log_p - weight * risks))

@@ -1,0 +1,44 @@
+"""The risk term of the expected free energy: known answers on hand-made situations."""
+
+import numpy as np
+
+from aif_sumo.agents.afp import preference
+
+DT_S, STEPS = 0.2, 5  # a second ahead
+CAR = dict(half_length=np.array([4.5]), half_width=np.array([1.8]), gap_ahead=2.5,
+           gap_behind=np.array([2.5]), gap_lat=0.6, edge_m=0.9, room_scale=1.0)  # fmt: skip
+
+
+def _risk(z_tilde, own, velocity):
+    return preference.risk(np.array(z_tilde, float), np.array(own, float),
+                           np.array(velocity, float), *CAR.values(), DT_S, STEPS)  # fmt: skip
+
+
+def test_closing_in_line_breaks_min_gap_once_the_gap_falls_below_it():
+    # an object 10 m ahead in the lane at 5 m/s, the learner at 10: the gap 5.5 m shrinks by
+    # 1 m a step and falls below minGap (2.5 m) at 0.8 s and 1.0 s
+    ahead = [10.0, 0.0, -5.0, 0.0, 4.8, 4.8]
+    assert _risk(ahead, (10.0, 0.0), (10.0, 0.0)) == 2
+    assert _risk(ahead, (10.0, 0.0), (5.0, 0.0)) == 0  # matching its speed keeps the gap
+    # moving out at 2 m/s: in line at 0.8 s (1.6 m across, less than the half widths' 1.8)
+    assert _risk(ahead, (10.0, 0.0), (10.0, 2.0)) == 1
+
+
+def test_alongside_the_lateral_gap_must_keep_min_gap_lat():
+    beside = [0.0, 2.6, 0.0, 0.0, 4.8, 4.8]  # 0.8 m of lateral gap, alongside
+    assert _risk(beside, (10.0, 0.0), (10.0, 0.0)) == 0
+    # drifting towards it at 0.5 m/s: below 0.6 m from 0.4 s on
+    assert _risk(beside, (10.0, 0.0), (10.0, 0.5)) == 4
+
+
+def test_the_body_must_stay_on_the_road():
+    far = [-30.0, 0.0, 0.0, 0.0, 1.0, 4.8]  # the object well behind; 1 m of room on the right
+    assert _risk(far, (10.0, 0.0), (10.0, 0.0)) == 0
+    assert _risk(far, (10.0, 0.0), (10.0, -1.0)) == 5  # the half width over the edge at once
+
+
+def test_the_choice_is_the_rows_unless_a_break_is_predicted():
+    log_p = np.log([0.6, 0.3, 0.1])
+    assert preference.choose(log_p, np.zeros(3), 4.0) == 0
+    assert preference.choose(log_p, np.array([2.0, 0.0, 0.0]), 4.0) == 1
+    assert preference.choose(log_p, np.array([2.0, 0.0, 0.0]), 0.0) == 0  # no weight: the row
