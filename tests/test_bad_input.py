@@ -189,11 +189,13 @@ ROWS = {
     ),
     "unknown method to evaluate": (
         "eval", None, "[eval]\nmethods = ['hold']\n", None,
-        r"\[eval\] methods = 'hold': expected one of afp, qlearning, irl, self_learning, bc",
+        r"\[eval\] methods = 'hold': expected one of afp, afp_no_preference, qlearning, irl, "
+        r"self_learning, qlearning_masked, bc",
     ),
     "a baseline the baselines stage does not train": (
         "baselines", None, "[baselines]\nmethods = ['afp']\n", None,
-        r"\[baselines\] methods = 'afp': expected one of qlearning, irl, self_learning, bc",
+        r"\[baselines\] methods = 'afp': expected one of qlearning, irl, self_learning, "
+        r"qlearning_masked, bc",
     ),
     "missing input": (
         "offline", None, "", None, r"demos.parquet: not found; run `aif-sumo demos` first",

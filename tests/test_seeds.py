@@ -34,6 +34,7 @@ def test_training_draws_only_training_seeds_for_every_training_run():
 # the modules that may draw test seeds: eval, the plan that lists eval's tasks, the
 # benchmark that replays eval's paths, and the held-out suite's report of the frozen models
 # (they choose nothing)
+SPLIT_OF_CONFIG = {"aif_sumo.plan"}  # eval's seeds: the split its config names
 MAY_TEST = {"aif_sumo.stages.evaluate", "aif_sumo.plan", "bench.afp", "bench.held_out"}
 
 
@@ -51,6 +52,8 @@ def _splits_drawn(path) -> set[str]:
 def test_no_training_or_tuning_code_draws_a_test_seed():
     for path in MODULES:
         drawn = _splits_drawn(path)
+        if _name(path) in SPLIT_OF_CONFIG:  # [eval] split, "test" or "validation" (validated)
+            drawn = drawn - {"<not a literal>"} | {"test", "validation"}
         assert "<not a literal>" not in drawn, f"{_name(path)}: say which split it draws"
         if _name(path) not in MAY_TEST:
             assert "test" not in drawn, f"{_name(path)} draws test seeds"

@@ -95,7 +95,8 @@ def _interrupt_after(monkeypatch, module, name, n):
 INTERRUPTED = [
     ("online", ["episodes.parquet", "steps.parquet"], (training, "run_episode"), 2 * 24 - 5),
     ("baselines", ["qlearning/episodes.parquet", "irl/episodes.parquet",
-                   "self_learning/episodes.parquet"], (training, "run_episode"), 2 * 72 - 5),
+                   "self_learning/episodes.parquet", "qlearning_masked/episodes.parquet"],
+     (training, "run_episode"), 2 * 96 - 5),
     ("demos", ["demos.parquet", "outcomes.parquet"], (expert, "run_episode"), 10 - 5),
 ]  # fmt: skip
 

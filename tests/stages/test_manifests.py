@@ -16,6 +16,7 @@ from aif_sumo.stages import evaluate
 from ..conftest import smoke_config_file
 
 STAGES = ["demos", "offline", "online", "baselines", "eval", "report"]
+AFP_MODELS = ("afp", "afp_no_preference")  # the methods that play AFP's trained models
 
 
 def _run(config_file, stage, capsys) -> str:
@@ -64,7 +65,7 @@ def test_up_to_date_stages_do_nothing_and_a_change_reruns_what_follows(
     stale = [s for s in STAGES if not RECORDS[s].up_to_date(config)]
     assert stale == ["offline", "online", "eval", "report"]
     assert set(RECORDS["eval"].status(config)) == {
-        t.name for t in RECORDS["eval"].tasks(config) if t.params["method"] == "afp"}
+        t.name for t in RECORDS["eval"].tasks(config) if t.params["method"] in AFP_MODELS}
 
 
 def _recorded(pipeline, tmp_path, extra=""):
@@ -101,7 +102,7 @@ def test_a_change_to_an_afp_module_reruns_afp_and_no_baseline(pipeline, tmp_path
     assert stale["online"] == {t.name for t in RECORDS["online"].tasks(config)}
     assert not stale["baselines"] and not stale["demos"] and not stale["offline"]
     assert stale["eval"] == {t.name for t in RECORDS["eval"].tasks(config)
-                             if t.params["method"] == "afp"}  # fmt: skip
+                             if t.params["method"] in AFP_MODELS}  # fmt: skip
     for stage in STAGES:
         _run(config_file, stage, capsys)
     assert _files(config.run_dir / "baselines") == baselines
