@@ -149,6 +149,17 @@ class OnlineConfig:
     # log-probability of the action in its row
     preference_horizon_s: float = field(default=1.0, metadata=_range(0.0, 10.0))
     preference_weight: float = field(default=4.0, metadata=_range(0.0, 1e3))
+    # a row's probability counts as at least this when the preference weighs actions: at 0
+    # an action the row never takes (log 0) is never chosen, even where it alone keeps the
+    # margins
+    preference_floor: float = field(default=0.0, metadata=_range(0.0, 1.0))
+    # the agent also prefers smooth controls (`agents.afp.comfort`): its acceleration along
+    # the road changing from one step to the next by no more than one compass speed step
+    # does; each speed step beyond weighs comfort_weight (0: no such preference)
+    comfort_weight: float = field(default=0.0, metadata=_range(0.0, 1e3))
+    # an expert action's target speed is kept within this many compass speed steps of the
+    # learner's speed (0: as far as the expert's acceleration and the closing gain take it)
+    imitation_speed_steps: float = field(default=0.0, metadata=_range(0.0, 100.0))
     # one component taken out, to measure what it is worth (python -m bench.tune
     # online.ablation ...): "none", or "uniform_rows" (no imitation prior: every row starts
     # uniform), "eq8_only" (Eq. 8 for every row, D^+ and learned ones too, no outcome

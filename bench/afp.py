@@ -13,7 +13,7 @@ import dataclasses
 import time
 from pathlib import Path
 
-from aif_sumo import methods, replay
+from aif_sumo import methods, metrics, replay
 from aif_sumo.agents.afp.agent import AFPAgent
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
@@ -163,18 +163,29 @@ def growth_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
     }  # fmt: skip
 
 
-def frozen_outcomes(config, family: str, seeds: list[int], training_seed: int = 0,
-                    method: str = "afp") -> collections.Counter:  # fmt: skip
+def frozen_episodes(config, family: str, seeds: list[int], training_seed: int = 0,
+                    method: str = "afp") -> list[tuple[str, float | None]]:  # fmt: skip
     """How the run's agent of `method` (of training run `training_seed`), frozen, ends
-    episodes `seeds` of one family, played as eval plays them."""
+    episodes `seeds` of one family, played as eval plays them: (outcome, max |jerk| along
+    the road [m/s³]) per episode."""
     scenario = find_scenario(config.run.scenarios_dir, family)
     played = methods.get(method)
     agent = played.frozen(config, len(scenario.objects), training_seed)
-    outcomes = collections.Counter()
+    ended = []
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in seeds:
-            outcomes[played.test_episode(config, sim, agent, seed).outcome] += 1
-    return outcomes
+            episode = played.test_episode(config, sim, agent, seed)
+            jerk = metrics.episode_metrics(episode, scenario.learner.id, 1)["max_abs_jerk_mps3"]
+            ended.append((episode.outcome, jerk))
+    return ended
+
+
+def frozen_outcomes(config, family: str, seeds: list[int], training_seed: int = 0,
+                    method: str = "afp") -> collections.Counter:  # fmt: skip
+    """How the run's agent of `method` (of training run `training_seed`), frozen, ends
+    episodes `seeds` of one family (`frozen_episodes`)."""
+    ended = frozen_episodes(config, family, seeds, training_seed, method)
+    return collections.Counter(outcome for outcome, _ in ended)
 
 
 def test_success(run_dir: Path, family: str = "single_left") -> dict:

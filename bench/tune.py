@@ -25,6 +25,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from aif_sumo import methods
 from aif_sumo.config import Config, load_config
 from aif_sumo.executor import Executor
@@ -77,10 +79,14 @@ def train(config: Config, table: str) -> None:
         subprocess.run(cli, check=True, stdout=subprocess.DEVNULL)
 
 
-def validation_pct(config_path: str, method: str, scenario: str, k: int, episodes: int) -> float:
+def validation_pct(config_path: str, method: str, scenario: str, k: int,
+                   episodes: int) -> tuple[float, list[float]]:  # fmt: skip
+    """(safe overtake %, the max |jerk| of each safe overtake) on validation seeds."""
     config = load_config(config_path)
     seeds = episode_seeds("validation", episodes)
-    return 100 * afp.frozen_outcomes(config, scenario, seeds, k, method)["overtake"] / episodes
+    ended = afp.frozen_episodes(config, scenario, seeds, k, method)
+    jerks = [jerk for outcome, jerk in ended if outcome == "overtake" and jerk is not None]
+    return 100 * sum(outcome == "overtake" for outcome, _ in ended) / episodes, jerks
 
 
 def main() -> None:
@@ -98,25 +104,36 @@ def main() -> None:
     learners = ([method] if method else list(base.baselines.methods)
                 if table == "baselines" else ["afp"])  # fmt: skip
     scenarios = base.eval.scenarios
-    rows, per_scenario = {}, {}
+    rows, per_scenario, worst, jerk = {}, {}, {}, {}
     for value in (parse(base, table, key, text, method) for text in args.values):
         config = candidate(base, table, key, value, args.runs, method)
         train(config, table)
         path = str(config.run_dir / "config.toml")
         tasks = [(path, m, s, k, args.episodes)
                  for m in learners for s in scenarios for k in range(args.runs)]  # fmt: skip
-        pct = iter(Executor(workers=2).map(validation_pct, tasks))
-        per_scenario[value] = {(m, s): [next(pct) for _ in range(args.runs)]
-                               for m in learners for s in scenarios}  # fmt: skip
+        played = iter(Executor(workers=2).map(validation_pct, tasks))
+        per_scenario[value], jerks = {}, {m: [] for m in learners}
+        for m in learners:
+            for s in scenarios:
+                runs = [next(played) for _ in range(args.runs)]
+                per_scenario[value][m, s] = [pct for pct, _ in runs]
+                jerks[m] += [j for _, js in runs for j in js]
         rows[value] = {m: sum(sum(per_scenario[value][m, s]) for s in scenarios)
                        / (len(scenarios) * args.runs) for m in learners}  # fmt: skip
+        worst[value] = {m: min(min(per_scenario[value][m, s]) for s in scenarios)
+                        for m in learners}  # fmt: skip
+        jerk[value] = {m: float(np.percentile(jerks[m], 95)) if jerks[m] else float("nan")
+                       for m in learners}  # fmt: skip
     where = f"{table}.{method}" if method else table
     print(f"[{where}] {key}: safe overtake % on {args.episodes} validation seeds per scenario, "
-          f"mean over {len(scenarios)} scenarios and {args.runs} training runs")  # fmt: skip
+          f"mean over {len(scenarios)} scenarios and {args.runs} training runs (the worst "
+          "run of any scenario; the 95th percentile of the max |jerk| over the safe "
+          "overtakes [m/s³])")  # fmt: skip
     print("| value | " + " | ".join(methods.get(m).label for m in learners) + " | mean |")
     print("|---" * (len(learners) + 2) + "|")
     for value, figures in rows.items():
-        cells = " | ".join(f"{figures[m]:.2f}" for m in learners)
+        cells = " | ".join(f"{figures[m]:.2f} (worst {worst[value][m]:.0f}; jerk "
+                           f"{jerk[value][m]:.1f})" for m in learners)  # fmt: skip
         print(f"| {label(value)} | {cells} | {sum(figures.values()) / len(learners):.2f} |")
     best = max(rows, key=lambda v: sum(rows[v].values()))
     print(f"best: {args.setting} = {label(best)}")

@@ -210,8 +210,30 @@ def safety(config: Config) -> list[str]:
         f"learner's footprint inside one lane. SUMO's default minGapLat is "
         f"{figures.SUMO_MIN_GAP_LAT_M} m, its minGap {figures.SUMO_MIN_GAP_M} m.", "",
         safety_table(df), "",
+        *comfort_lines(df),
         f"![{title}]({SAFETY_FIGURE})", "",
     ]  # fmt: skip
+
+
+def comfort_lines(df) -> list[str]:
+    """How smoothly each method drives its safe overtakes: the median and the 95th
+    percentile of the episode's max |jerk| along the road, over every scenario, and the
+    95th percentile's ratio to SUMO's driver's where it was played."""
+    safe = df[df.outcome == "overtake"].dropna(subset=["max_abs_jerk_mps3"])
+    p95 = safe.groupby("method", sort=False).max_abs_jerk_mps3.quantile(0.95)
+    median = safe.groupby("method", sort=False).max_abs_jerk_mps3.median()
+    sumo = p95.get("sumo")
+    lines = [
+        "Comfort over the safe overtakes of every scenario: the episode's max \\|jerk\\| "
+        "along the road (the second difference of the learner's speed over the step).", "",
+        "| method | safe overtakes | median [m/s³] | 95th percentile [m/s³] | × SUMO's driver |",
+        "|---|---|---|---|---|",
+    ]  # fmt: skip
+    for method in p95.index:
+        ratio = "—" if sumo is None or not sumo else f"{p95[method] / sumo:.2f}"
+        lines.append(f"| {_label(method)} | {int((safe.method == method).sum())} | "
+                     f"{median[method]:.1f} | {p95[method]:.1f} | {ratio} |")  # fmt: skip
+    return [*lines, ""]
 
 
 CURVES_FIGURE = "figures/learning_curves.png"

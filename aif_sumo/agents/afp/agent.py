@@ -43,7 +43,7 @@ from numba import njit
 
 from aif_sumo import observation
 from aif_sumo.agents import compass
-from aif_sumo.agents.afp import abnormality, free_energy, perception, preference
+from aif_sumo.agents.afp import abnormality, comfort, free_energy, perception, preference
 from aif_sumo.agents.afp.imitation import Imitation
 from aif_sumo.agents.afp.incremental import Experience, learned_model
 from aif_sumo.agents.afp.model import AFPModel
@@ -153,8 +153,8 @@ class AFPAgent(Agent):
 
     @property
     def preferring(self) -> bool:
-        """Whether it weighs actions by its preference over observations (`prefer`)."""
-        return self.params.preference_horizon_s > 0
+        """Whether it weighs actions by its preferences over observations (`prefer`)."""
+        return self.params.preference_horizon_s > 0 or self.params.comfort_weight > 0
 
     @property
     def n_actions(self) -> int:
@@ -193,6 +193,7 @@ class AFPAgent(Agent):
         self._me: VehicleState | None = None  # the learner as the sensors last delivered it
         self.now: Inference | None = None  # None: nothing to act on yet (hold)
         self._bodies: tuple | None = None  # the cars' sizes and margins (`preference.risk`)
+        self._accel_s = 0.0  # the last step's acceleration along the road (`comfort`)
 
     def observe(self, states: dict[str, VehicleState] | None) -> None:
         """Steps 1 and 2: perceive, infer the situation and choose the Q-table row to act
@@ -278,10 +279,11 @@ class AFPAgent(Agent):
         now = self.now
         if now is None:
             self.records.append(HOLD)
+            self._accel_s = 0.0
             return self.last_velocity
         a = self.sample_action(now.row, now.explore)
         velocity = self._velocity(a, now)
-        if self.preferring and self._risk(velocity, now):
+        if self.preferring and self._dispreferred(velocity, now):
             a, velocity = self.prefer(now)
         if now.row >= self.model.n_offline:  # a D^+ or learned row learns from the outcome
             self.novel_pairs.append((len(self.records), now.row, a))
@@ -291,6 +293,7 @@ class AFPAgent(Agent):
                                        F, None if F is None else 1.0 - F))  # fmt: skip
         self.last = (now.row, a)
         self.last_velocity = velocity
+        self._accel_s = (velocity[0] - now.me.speed_s) / self.model.dt_s
         return velocity
 
     def sample_action(self, row: int, explore: bool) -> int:
@@ -317,14 +320,31 @@ class AFPAgent(Agent):
                                observation.REFERENCE_LANE_M / me.lane_width_m,
                                self.model.dt_s, steps)  # fmt: skip
 
+    def _roughness(self, speeds_s, now: Inference) -> np.ndarray:
+        """How far each target speed breaks the preference for smooth controls."""
+        return comfort.roughness(speeds_s, now.me.speed_s, self._accel_s, self.model.dt_s,
+                                 self.params.speed_step_mps)  # fmt: skip
+
+    def _dispreferred(self, velocity: tuple[float, float], now: Inference) -> bool:
+        if self.params.comfort_weight and self._roughness([velocity[0]], now)[0] > 0:
+            return True
+        return self._risk(velocity, now) > 0
+
     def prefer(self, now: Inference) -> tuple[int, tuple[float, float]]:
         """The action sampled would break a preference: the one of least expected free
-        energy over every action instead (`preference.choose`), exploring or not."""
+        energy over every action instead (`preference.choose`), exploring or not. Each
+        predicted broken step of a margin weighs preference_weight, each speed step a
+        control is rougher than the preference allows comfort_weight, and log P(a | row)
+        counts P as at least preference_floor."""
+        p = self.params
         velocities = [self._velocity(a, now) for a in range(self.n_actions)]
         risks = np.array([self._risk(v, now) for v in velocities], dtype=float)
+        cost = p.preference_weight * risks
+        if p.comfort_weight:
+            cost += p.comfort_weight * self._roughness([v[0] for v in velocities], now)
         with np.errstate(divide="ignore"):  # an action the row never takes: log 0
-            log_p = np.log(self.q.row(now.row))
-        a = preference.choose(log_p, risks, self.params.preference_weight)
+            log_p = np.log(np.maximum(self.q.row(now.row), p.preference_floor))
+        a = preference.choose(log_p, cost)
         return a, velocities[a]
 
     def _novel_row(self, z_tilde: np.ndarray, active: int) -> int:
@@ -415,5 +435,5 @@ class AFPWithoutPreference(AFPAgent):
     @classmethod
     def load(cls, path, config: Config, n_objects: int) -> AFPWithoutPreference:
         agent = super().load(path, config, n_objects)
-        agent.params = replace(agent.params, preference_horizon_s=0.0)
+        agent.params = replace(agent.params, preference_horizon_s=0.0, comfort_weight=0.0)
         return agent

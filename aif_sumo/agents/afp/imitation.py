@@ -61,6 +61,9 @@ class Imitation:
             # (more negative) slows us down
             rel = z_tilde[OBJECT_DIMS * ahead + 2]
             speed += p.closing_gain_per_s * self.dt_s * (rel - self.closing[a, ahead])
+        if p.imitation_speed_steps:  # no further from its own speed than compass steps go
+            reach = p.imitation_speed_steps * p.speed_step_mps
+            speed = min(max(speed, speed_mps - reach), speed_mps + reach)
         return max(speed, 0.0), speed_d
 
 

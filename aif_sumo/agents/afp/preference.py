@@ -8,7 +8,8 @@ over the next steps with its own generative model: the objects at the velocities
 estimate (z̃), itself at the action's velocity, the room to the edges moving with it. The
 risk of the action is how many of those steps break a preference (a preferred observation
 has probability 1, any other 0, so the risk is the count of predicted dispreferred steps);
-`choose` weighs it against the action's log-probability in its row.
+`choose` weighs it (and the preference for smooth controls, `comfort`) against the
+action's log-probability in its row.
 """
 
 from __future__ import annotations
@@ -79,8 +80,8 @@ def risk(z_tilde, own, velocity, half_length, half_width, gap_ahead, gap_behind,
     return broken
 
 
-def choose(log_p: np.ndarray, risks: np.ndarray, weight: float) -> int:
-    """The action of least expected free energy, G(a) = weight · risk(a) − log P(a | row)
-    (the first of equals): the row's own preference, overruled where a break is predicted.
-    log_p, risks: (A,)."""
-    return int(np.argmax(log_p - weight * risks))
+def choose(log_p: np.ndarray, cost: np.ndarray) -> int:
+    """The action of least expected free energy, G(a) = cost(a) − log P(a | row) (the first
+    of equals), cost(a) the weighted count of its predicted dispreferred observations: the
+    row's own preference, overruled where a break is predicted. log_p, cost: (A,)."""
+    return int(np.argmax(log_p - cost))

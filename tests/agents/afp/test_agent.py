@@ -1,4 +1,5 @@
 import pickle
+from dataclasses import replace
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -271,6 +272,23 @@ def test_imitating_the_expert_closes_the_offset_from_where_the_expert_was(smoke)
     assert on_line == pytest.approx(agent.model.expert_actions[m, 1])
     assert further_left == pytest.approx(on_line - params.position_gain_per_s * 1.0)
     assert capped == pytest.approx(on_line - params.position_gain_per_s * 0.5)
+
+
+def test_an_expert_action_stays_within_its_speed_steps_of_the_learners_speed(smoke):
+    config, situation = smoke
+    params = replace(AFPParams.from_config(config, 1), closing_gain_per_s=2.0)
+    free = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
+    bounded = AFPAgent(free.model, replace(params, imitation_speed_steps=1.0))
+    room = tuple(free.model.mean[0, 4:])
+    # closing fast on an object just ahead: the expert's gain would brake harder than a step
+    z_tilde = np.array([8.0, 0.0, -12.0, 0.0, *room])
+    for m in range(free.model.n_offline):
+        speed, _ = free.velocity(m, 15.0, room, z_tilde)
+        kept, _ = bounded.velocity(m, 15.0, room, z_tilde)
+        assert kept == pytest.approx(min(max(speed, 15.0 - params.speed_step_mps),
+                                         15.0 + params.speed_step_mps))  # fmt: skip
+    assert any(abs(free.velocity(m, 15.0, room, z_tilde)[0] - 15.0) > params.speed_step_mps
+               for m in range(free.model.n_offline))  # fmt: skip
 
 
 def test_experience_pickles_as_arrays_and_comes_back_the_same():

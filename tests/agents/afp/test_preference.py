@@ -39,6 +39,10 @@ def test_the_body_must_stay_on_the_road():
 
 def test_the_choice_is_the_rows_unless_a_break_is_predicted():
     log_p = np.log([0.6, 0.3, 0.1])
-    assert preference.choose(log_p, np.zeros(3), 4.0) == 0
-    assert preference.choose(log_p, np.array([2.0, 0.0, 0.0]), 4.0) == 1
-    assert preference.choose(log_p, np.array([2.0, 0.0, 0.0]), 0.0) == 0  # no weight: the row
+    assert preference.choose(log_p, np.zeros(3)) == 0
+    assert preference.choose(log_p, 4.0 * np.array([2.0, 0.0, 0.0])) == 1
+    assert preference.choose(log_p, 0.0 * np.array([2.0, 0.0, 0.0])) == 0  # no weight: the row
+    # an action the row never takes (log 0) wins only once its probability has a floor
+    never = np.log([0.6, 0.4, 1e-6])
+    assert preference.choose(never, np.array([8.0, 8.0, 0.0])) == 0
+    assert preference.choose(never, np.array([20.0, 20.0, 0.0])) == 2
