@@ -48,6 +48,10 @@ class RunConfig:
     # a pipeline config whose trained models this run plays as they are (no training here:
     # `eval` and `report` only, e.g. on held-out roads); its training tables are this run's
     models_of: str = field(default="", metadata=_range())
+    # a pipeline config whose trained models this run's learners start from: they learn on,
+    # on this run's scenarios and budget; the training tables are that run's but for the
+    # keys set here (the AFP agent and the tabular learners; see `aif_sumo.stages.online`)
+    continue_from: str = field(default="", metadata=_range())
 
 
 @dataclass(frozen=True)
@@ -267,6 +271,11 @@ class Config:
         """The run folder the trained models are in: this run's, or that of `models_of`."""
         return _models_dir(self.run.models_of) if self.run.models_of else self.run_dir
 
+    @property
+    def continued(self) -> Config | None:
+        """The config of the run whose models this one learns on from (`continue_from`)."""
+        return _loaded(self.run.continue_from) if self.run.continue_from else None
+
     def to_toml(self) -> str:
         """Every table of the config as TOML, defaults included (`load_config` reads it back
         as this config)."""
@@ -335,7 +344,40 @@ def load_config(path: str | Path) -> Config:
         # the frozen AFP agent's precision was chosen with its models
         built["eval"] = dataclasses.replace(built.get("eval", EvalConfig()),
                                             afp_precision=trained.eval.afp_precision)
+    continue_from = built["run"].continue_from if "run" in built else ""
+    if continue_from:
+        where = f"{path}: [run] continue_from = {continue_from!r}"
+        if models_of:
+            raise InputError(f"{where}, and models_of = {models_of!r}: a run learns on from "
+                             "another's models or plays them as they are, not both")
+        if not Path(continue_from).is_file():
+            raise InputError(f"{where}: no such config file (a path from the folder the "
+                             "command runs in)")
+        trained = load_config(continue_from)
+        if trained.run.models_of:
+            raise InputError(f"{where}, which trains nothing (it plays the models of "
+                             f"{trained.run.models_of!r}): name a run that trains")
+        runs = built["run"].training_seeds
+        if runs > trained.run.training_seeds:
+            raise InputError(f"{where}: [run] training_seeds = {runs}, but it trains "
+                             f"{trained.run.training_seeds} run(s)")  # fmt: skip
+        for name in TRAINED_TABLES:
+            built[name] = _over(getattr(trained, name), built.get(name), raw.get(name, {}))
     return Config(**built, path=str(path))
+
+
+def _over(trained, here, raw: dict):
+    """A training table of the run continued from, with the keys this config sets (`raw`,
+    built as `here`) over it; a method's own table [baselines.<method>] key by key too."""
+    if here is None:
+        return trained
+    changes = {k: getattr(here, k) for k, v in raw.items() if not isinstance(v, dict)}
+    if any(isinstance(v, dict) for v in raw.values()):
+        own = {m: dict(kv) for m, kv in trained.per_method}
+        for m, kv in here.per_method:
+            own.setdefault(m, {}).update(kv)
+        changes["per_method"] = tuple((m, tuple(kv.items())) for m, kv in own.items())
+    return dataclasses.replace(trained, **changes)
 
 
 # what a run's trained models were made with, which a run playing them (models_of) takes over
@@ -350,6 +392,11 @@ MOVED = {"online": {k: "protocol" for k in ("scenarios", "start_positions", "att
 @functools.cache
 def _models_dir(models_of: str) -> Path:
     return load_config(models_of).run_dir
+
+
+@functools.cache
+def _loaded(path: str) -> Config:
+    return load_config(path)
 
 
 def _build(path: Path, section: str, cls: type, table: dict, own: bool = False):

@@ -181,6 +181,7 @@ class Plan:
         self._tasks: dict[str, list[Task]] = {}
         self._scenarios: dict[str, tuple[int, dict[str, str]]] = {}
         self._trained: Plan | None = None
+        self._continued: Plan | None = None
 
     def tasks(self, stage: str) -> list[Task]:
         if stage not in self._tasks:
@@ -254,10 +255,21 @@ class Plan:
     def _online(self) -> list[Task]:
         c = self.config
         inputs = {**self._protocol(), **config_input(c, "online"),
-                  **task_input(self.tasks("offline")[0]),
                   **code_input("aif_sumo.stages.online", *methods.get("afp").code)}
-        return [self._training("afp", n, k, inputs)
+        return [self._training("afp", n, k, {**inputs, **self._start("afp", n, k)})
                 for n in self._counts() for k in range(c.run.training_seeds)]  # fmt: skip
+
+    def _start(self, method: str, n_objects: int, k: int) -> dict[str, str]:
+        """What a learner's training run starts from, as an input: the offline model (AFP's),
+        or the trained run's task of the same learner, object count and run that this run
+        learns on from (`[run] continue_from`); nothing for a fresh baseline."""
+        source = self.config.continued
+        if source is not None:
+            if self._continued is None:
+                self._continued = Plan(source)
+            task = self._continued.training_task(method, n_objects, k)
+            return {f"continues {source.path}: {task.stage}/{task.name}": task.key}
+        return task_input(self.tasks("offline")[0]) if method == "afp" else {}
 
     def _baselines(self) -> list[Task]:
         c = self.config
@@ -273,7 +285,7 @@ class Plan:
                         **code_input("aif_sumo.stages.baselines", *m.code),
                         **({} if m.in_sumo else task_input(self.tasks("demos")[0])),
                     }  # fmt: skip
-                    out += [self._training(m.name, n, k, inputs)
+                    out += [self._training(m.name, n, k, {**inputs, **self._start(m.name, n, k)})
                             for k in range(c.run.training_seeds)]
         return out
 

@@ -24,6 +24,8 @@ class Agent:
     """What a method's agent does; subclasses give `observe`, `decide` and the files."""
 
     frozen = True  # a loaded agent is; a learner's own constructor makes one that is not
+    # its training may go on from a saved model ([run] continue_from, `continued`)
+    learns_on = False
 
     def begin(self, learner: str, objects: list[str], rng: np.random.Generator) -> None:
         """Start an episode driving `learner` among `objects`; `rng` is the episode's."""
@@ -56,6 +58,12 @@ class Agent:
     def load(cls, path: Path | None, config, n_objects: int) -> Agent:
         """The frozen agent of model file `path` (a missing or foreign one: an InputError
         naming it and the stage to run), set as `config` says for `n_objects` objects."""
+        raise NotImplementedError
+
+    @classmethod
+    def continued(cls, path: Path, config, n_objects: int) -> Agent:
+        """A learner set as `config` says, starting from what model file `path` learned (an
+        agent that `learns_on`)."""
         raise NotImplementedError
 
 

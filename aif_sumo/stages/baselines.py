@@ -71,6 +71,11 @@ def run(config: Config, executor: Executor = IN_PROCESS,
         if method not in mine:
             raise InputError(f"{config.path}: [baselines] methods = {method!r}: expected one "
                              f"of {', '.join(mine)}")  # fmt: skip
+        if config.run.continue_from and not methods.get(method).agent.learns_on:
+            able = [m for m in mine if methods.get(m).agent.learns_on]
+            raise InputError(f"{config.path}: [baselines] methods = {method!r}, which cannot "
+                             f"learn on from a trained model ([run] continue_from): expected "
+                             f"some of {', '.join(able)}")  # fmt: skip
     fingerprint = STAGE.fingerprint(config)
     in_sumo = [m for m in config.baselines.methods if methods.get(m).in_sumo]
     planned = STAGE.tasks(config)
@@ -136,7 +141,10 @@ def _train(config: Config, method: str, n_objects: int, k: int, parts: str,
     name = methods.difficulty(n_objects)
     checkpoint = training.Checkpoint(parts / f"agent-{k}-{name}.pickle")
     agent, first = checkpoint.load() or (None, 0)
-    if agent is None:
+    if agent is None and config.run.continue_from:  # its table as that run left it
+        source = methods.get(method).model_path(config.continued, n_objects, k)
+        agent = methods.get(method).agent.continued(source, config, n_objects)
+    elif agent is None:
         agent = methods.get(method).agent.new(config, n_objects)
         if agent.demonstrated:
             _demonstrate(config, mine, agent, seeds.training_seed(config.run.seed, k))

@@ -94,14 +94,18 @@ def run(config: Config, executor: Executor = IN_PROCESS,
     they share nothing) named in `stale` (None: all), gather their rows with those of the
     others and draw the figures (of training run 0)."""
     out = config.run_dir / "online"
-    models = offline_models(config)
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.protocol.scenarios]
-    for s in scenarios:
-        if len(s.objects) not in models:
-            raise InputError(
-                f"{s.sumocfg}: {len(s.objects)} objects, but no offline model was "
-                f"learned for that many (have: {sorted(models)})"
-            )
+    if config.run.continue_from:  # each learner starts from the model that run trained
+        for s in scenarios:
+            AFPModel.load(AFP.model_path(config.continued, len(s.objects), 0))
+    else:
+        models = offline_models(config)
+        for s in scenarios:
+            if len(s.objects) not in models:
+                raise InputError(
+                    f"{s.sumocfg}: {len(s.objects)} objects, but no offline model was "
+                    f"learned for that many (have: {sorted(models)})"
+                )
     fingerprint = STAGE.fingerprint(config)
     parts, meta = STAGE.work_folder(config, fingerprint), STAGE.meta(config, fingerprint)
     plan = STAGE.tasks(config)
@@ -141,8 +145,7 @@ def _train(config: Config, n_objects: int, k: int, parts: str, bar_position: int
     checkpoint = training.Checkpoint(Path(parts) / f"agent-{k}-{name}.pickle")
     agent, first = checkpoint.load() or (None, 0)
     if agent is None:
-        situation = offline_models(config)[n_objects]
-        agent = AFPAgent(AFPModel.from_situation(situation, params.imitation_prior), params)
+        agent = _start(config, n_objects, k, params)
     with (
         store.Journal(parts, f"steps-{k:03d}-{name}", STEPS_SCHEMA) as steps,
         store.Journal(parts, f"episodes-{k:03d}-{name}", EPISODE_SCHEMA) as episodes,
@@ -168,6 +171,17 @@ def _train(config: Config, n_objects: int, k: int, parts: str, bar_position: int
         after, f"b) TM after incremental learning ({name})", out / f"fig4b_{name}.png"
     )
     return model
+
+
+def _start(config: Config, n_objects: int, k: int, params: AFPParams) -> AFPAgent:
+    """The learner of training run `k`: from the offline model, or (`[run] continue_from`)
+    from the model that run's training run `k` learned, its configurations, counts and
+    rows as they were (read, never written)."""
+    if config.run.continue_from:
+        return AFPAgent.continued(AFP.model_path(config.continued, n_objects, k), config,
+                                  n_objects)  # fmt: skip
+    situation = offline_models(config)[n_objects]
+    return AFPAgent(AFPModel.from_situation(situation, params.imitation_prior), params)
 
 
 def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[list[dict], dict]:

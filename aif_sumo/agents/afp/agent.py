@@ -111,9 +111,11 @@ def _assess(z, z_tilde, predicted, configuration, log_weight, pi_mean, pi_cov, R
 
 
 class AFPAgent(Agent):
+    learns_on = True  # from its model: configurations, counts and rows (`stages.online`)
+
     def __init__(self, model: AFPModel, params: AFPParams, frozen: bool = False):
         self.model = model
-        self.offline = model  # what incremental learning starts from (when it is offline)
+        self.offline = model  # what incremental learning adds to: the model it started from
         self.params = params
         self.frozen = frozen
         self.configs = model.configurations(params)
@@ -148,6 +150,13 @@ class AFPAgent(Agent):
         params = replace(AFPParams.from_config(config, n_objects),
                          action_precision=config.eval.afp_precision)  # fmt: skip
         return cls(AFPModel.load(path), params, frozen=True)
+
+    @classmethod
+    def continued(cls, path, config: Config, n_objects: int) -> AFPAgent:
+        """A learner set as [online] says, starting from the model file `path`: its
+        configurations, transition counts and rows; what it meets anew becomes D^+ and then
+        configurations past those it learned before (`incremental.learned_model`)."""
+        return cls(AFPModel.load(path), AFPParams.from_config(config, n_objects))
 
     # --- actions ---------------------------------------------------------------------------
 

@@ -59,35 +59,39 @@ class Experience:
 
 
 def incremental_learning(agent: AFPAgent) -> AFPModel:
-    """The model of `agent`'s training so far: its offline model with one new configuration
-    per D^+ it has met."""
+    """The model of `agent`'s training so far: the model it started from with one new
+    configuration per D^+ it has met."""
     return learned_model(agent.offline, agent.experience, agent.q.P, len(agent.novel))
 
 
-def learned_model(offline: AFPModel, e: Experience, q: np.ndarray, K: int) -> AFPModel:
-    """`offline` (no learned configurations) with the K D^+ of experience `e` as configurations
-    M..M+K−1 and `q` as the Q-table (row M + j: D^+ j)."""
-    M = offline.n_offline
-    if len(offline.mean) != M:
-        raise ValueError("incremental learning starts from an offline model")
+def learned_model(start: AFPModel, e: Experience, q: np.ndarray, K: int) -> AFPModel:
+    """`start` with the K D^+ of experience `e` as configurations M..M+K−1 and `q` as the
+    Q-table (row M + j: D^+ j), M = start.n_offline. A model that learned configurations
+    already (a run learning on from another's) keeps theirs as they were: the first D^+
+    are they, and only those met since are added."""
+    M, L = start.n_offline, len(start.mean)
+    if K < L - M:
+        raise ValueError(f"{K} D^+, fewer than the {L - M} configurations learned before")
     rows = np.array(e.row, dtype=int)
     explored = np.array(e.explored, dtype=bool)
-    Z = np.array(e.z_tilde).reshape(len(rows), offline.mean.shape[1])
-    velocity = np.array(e.object_velocity).reshape(len(rows), *offline.object_velocity.shape[1:])
-    members = [explored & (rows == M + j) for j in range(K)]  # each D^+ was made exploring
+    Z = np.array(e.z_tilde).reshape(len(rows), start.mean.shape[1])
+    velocity = np.array(e.object_velocity).reshape(len(rows), *start.object_velocity.shape[1:])
+    added = K - (L - M)
+    members = [explored & (rows == L + j) for j in range(added)]  # each D^+ was made exploring
 
     def per_member(f, like: np.ndarray) -> np.ndarray:
-        return np.concatenate([like, np.array([f(m) for m in members]).reshape(K, *like.shape[1:])])
+        new = np.array([f(m) for m in members]).reshape(added, *like.shape[1:])
+        return np.concatenate([like, new])
 
-    counts = np.pad(offline.counts, ((0, K), (0, K))).astype(float)
+    counts = np.pad(start.counts, ((0, added), (0, added))).astype(float)
     episode = np.array(e.episode)
     same = episode[1:] == episode[:-1]
     np.add.at(counts, (rows[:-1][same], rows[1:][same]), 1)
     return dataclasses.replace(
-        offline,
-        mean=per_member(lambda m: Z[m].mean(axis=0), offline.mean),
-        cov=per_member(lambda m: sample_covariance(Z[m]), offline.cov),
-        object_velocity=per_member(lambda m: velocity[m].mean(axis=0), offline.object_velocity),
+        start,
+        mean=per_member(lambda m: Z[m].mean(axis=0), start.mean),
+        cov=per_member(lambda m: sample_covariance(Z[m]), start.cov),
+        object_velocity=per_member(lambda m: velocity[m].mean(axis=0), start.object_velocity),
         counts=counts,
         q=np.array(q),
     )

@@ -169,6 +169,9 @@ def maxent_irl(mdp: MDP, mu_expert: np.ndarray, gamma: float, horizon: int,
 class MaxEntIRL(TabularAgent):
     method = "irl"
     demonstrated = True
+    # its reward is fitted on the demonstrations and transitions it holds in memory, which
+    # its model file does not keep: it cannot learn on from a saved model
+    learns_on = False
 
     def __init__(self, n_objects: int, params: TabularParams, frozen: bool = False):
         super().__init__(n_objects, params, frozen)

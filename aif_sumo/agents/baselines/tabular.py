@@ -99,6 +99,7 @@ class TabularAgent(LastDelivered):
 
     method = "tabular"
     demonstrated = False  # True: it watches SUMO's driver before training (`add_demonstration`)
+    learns_on = True  # its table is all it learned
 
     def __init__(self, n_objects: int, params: TabularParams, frozen: bool = False):
         self.n_objects = n_objects
@@ -111,6 +112,13 @@ class TabularAgent(LastDelivered):
     def new(cls, config: Config, n_objects: int) -> TabularAgent:
         """A fresh learner, as [baselines] sets it."""
         return cls(n_objects, TabularParams.from_config(config))
+
+    @classmethod
+    def continued(cls, path, config: Config, n_objects: int) -> TabularAgent:
+        """A learner as [baselines] sets it, starting from the table saved at `path`."""
+        agent = cls.new(config, n_objects)
+        agent.Q = cls.load(path).Q
+        return agent
 
     def row(self, state: tuple[int, ...]) -> np.ndarray:
         if state not in self.Q:
