@@ -5,16 +5,19 @@ it cannot continue from."""
 import hashlib
 
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 
-from aif_sumo import methods
+from aif_sumo import methods, training
 from aif_sumo.agents.afp.model import AFPModel
 from aif_sumo.agents.baselines.qlearning import QLearning
+from aif_sumo.cli import main
 from aif_sumo.config import load_config
 from aif_sumo.errors import InputError
 from aif_sumo.stages import baselines, demos, offline, online
 
 from ..conftest import SCENARIOS
+from .test_faults import _interrupt_after
 
 SOURCE = """
 [run]
@@ -41,7 +44,7 @@ methods = ["qlearning"]
 
 CONTINUED = """
 [run]
-name = "continued"
+name = "{name}"
 seed = 7
 results_dir = "{results}"
 scenarios_dir = "{scenarios}"
@@ -77,8 +80,8 @@ def source(tmp_path_factory):
     return results, config
 
 
-def _continued(results, source_config, extra=""):
-    path = _write(results / "continued.toml", CONTINUED, results=results,
+def _continued(results, source_config, extra="", name="continued"):
+    path = _write(results / f"{name}.toml", CONTINUED, results=results, name=name,
                   source=source_config.path, extra=extra)  # fmt: skip
     return load_config(path)
 
@@ -144,3 +147,19 @@ def test_what_cannot_be_continued_is_a_one_line_error(source, tmp_path):
     config = _continued(tmp_path, load_config(untrained))
     with pytest.raises(InputError, match="afp_single.json: model file not found"):
         online.run(config)
+
+
+def test_a_continued_run_stopped_halfway_resumes_with_the_rows_of_an_unstopped_one(
+    source, monkeypatch
+):
+    results, trained = source
+    whole = _continued(results, trained, name="whole")
+    online.run(whole)
+    config = _continued(results, trained, name="resumed")
+    with monkeypatch.context() as m:
+        _interrupt_after(m, training, "run_episode", 3)
+        assert main(["online", "--config", config.path, "--workers", "1"]) == 130
+    assert main(["online", "--config", config.path, "--workers", "1"]) == 0
+    for name in ("episodes.parquet", "steps.parquet"):
+        resumed = pq.read_table(config.run_dir / "online" / name)
+        assert resumed.equals(pq.read_table(whole.run_dir / "online" / name)), name
