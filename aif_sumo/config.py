@@ -329,41 +329,37 @@ def load_config(path: str | Path) -> Config:
         if "afp_precision" in raw.get("eval", {}):
             raise InputError(f"{path}: [eval] afp_precision is set, but [run] models_of = "
                              f"{models_of!r} plays that run's models: it is its config's")
-        if not Path(models_of).is_file():
-            raise InputError(f"{path}: [run] models_of = {models_of!r}: no such config file "
-                             "(a path from the folder the command runs in)")
-        trained = load_config(models_of)
-        if trained.run.models_of:
-            raise InputError(f"{path}: [run] models_of = {models_of!r}, which plays the models "
-                             f"of {trained.run.models_of!r} itself: name that one")  # fmt: skip
-        runs = built["run"].training_seeds
-        if runs > trained.run.training_seeds:
-            raise InputError(f"{path}: [run] training_seeds = {runs}, but {models_of} trains "
-                             f"{trained.run.training_seeds} run(s)")  # fmt: skip
+        trained = _trained_run(path, "models_of", models_of, built["run"].training_seeds)
         built.update({name: getattr(trained, name) for name in TRAINED_TABLES})
         # the frozen AFP agent's precision was chosen with its models
         built["eval"] = dataclasses.replace(built.get("eval", EvalConfig()),
                                             afp_precision=trained.eval.afp_precision)
     continue_from = built["run"].continue_from if "run" in built else ""
     if continue_from:
-        where = f"{path}: [run] continue_from = {continue_from!r}"
         if models_of:
-            raise InputError(f"{where}, and models_of = {models_of!r}: a run learns on from "
-                             "another's models or plays them as they are, not both")
-        if not Path(continue_from).is_file():
-            raise InputError(f"{where}: no such config file (a path from the folder the "
-                             "command runs in)")
-        trained = load_config(continue_from)
-        if trained.run.models_of:
-            raise InputError(f"{where}, which trains nothing (it plays the models of "
-                             f"{trained.run.models_of!r}): name a run that trains")
-        runs = built["run"].training_seeds
-        if runs > trained.run.training_seeds:
-            raise InputError(f"{where}: [run] training_seeds = {runs}, but it trains "
-                             f"{trained.run.training_seeds} run(s)")  # fmt: skip
+            raise InputError(f"{path}: [run] continue_from = {continue_from!r}, and models_of = "
+                             f"{models_of!r}: a run learns on from another's models or plays "
+                             "them as they are, not both")  # fmt: skip
+        trained = _trained_run(path, "continue_from", continue_from, built["run"].training_seeds)
         for name in TRAINED_TABLES:
             built[name] = _over(getattr(trained, name), built.get(name), raw.get(name, {}))
     return Config(**built, path=str(path))
+
+
+def _trained_run(path, key: str, source: str, runs: int) -> Config:
+    """The config `[run] key = source` names: a run that trains `runs` runs or more."""
+    where = f"{path}: [run] {key} = {source!r}"
+    if not Path(source).is_file():
+        raise InputError(f"{where}: no such config file (a path from the folder the command "
+                         "runs in)")
+    trained = load_config(source)
+    if trained.run.models_of:
+        raise InputError(f"{where}, which plays the models of {trained.run.models_of!r} "
+                         "itself: name that one")
+    if runs > trained.run.training_seeds:
+        raise InputError(f"{path}: [run] training_seeds = {runs}, but {source} trains "
+                         f"{trained.run.training_seeds} run(s)")
+    return trained
 
 
 def _over(trained, here, raw: dict):
