@@ -25,6 +25,7 @@ from pathlib import Path
 
 from aif_sumo import methods, scenario
 from aif_sumo.config import Config, load_config
+from aif_sumo.errors import InputError
 from aif_sumo.seeds import episode_seeds
 
 _ROOT = Path(__file__).resolve().parent.parent  # the folder holding the package
@@ -267,7 +268,12 @@ class Plan:
         if source is not None:
             if self._continued is None:
                 self._continued = Plan(source)
-            task = self._continued.training_task(method, n_objects, k)
+            try:
+                task = self._continued.training_task(method, n_objects, k)
+            except StopIteration:
+                raise InputError(f"{self.config.path}: [run] continue_from = {source.path!r} "
+                                 f"does not train {method} with {n_objects} object(s): "
+                                 "nothing to learn on from") from None
             return {f"continues {source.path}: {task.stage}/{task.name}": task.key}
         return task_input(self.tasks("offline")[0]) if method == "afp" else {}
 

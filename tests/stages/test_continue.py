@@ -163,3 +163,40 @@ def test_a_continued_run_stopped_halfway_resumes_with_the_rows_of_an_unstopped_o
     for name in ("episodes.parquet", "steps.parquet"):
         resumed = pq.read_table(config.run_dir / "online" / name)
         assert resumed.equals(pq.read_table(whole.run_dir / "online" / name)), name
+
+
+@pytest.mark.parametrize("method", ["dqn", "ppo"])
+def test_dqn_and_ppo_learn_on_from_the_weights_they_learned(source, method):
+    pytest.importorskip("stable_baselines3", reason="the optional extra aif_sumo[rl]")
+    import dataclasses
+
+    import torch
+
+    results, _ = source
+    text = SOURCE.replace('"source"', f'"source_{method}"')
+    text = text.replace('["qlearning"]', f'["{method}"]')
+    trained = load_config(_write(results / f"source_{method}.toml", text, results=results))
+    with pytest.raises(InputError, match=f"does not train {method}"):
+        baselines.run(_continued(results, source[1], name="nothing",
+                                 extra=f'\n[baselines]\nmethods = ["{method}"]\n'))  # fmt: skip
+    baselines.run(trained)
+    before = _digests(trained.run_dir)
+
+    def weights(c):
+        policy = methods.get(method).frozen(c, 1, 0).model.policy
+        return [p.detach().clone() for p in policy.parameters()]
+
+    def learned_on(episodes: int):
+        config = _continued(results, trained, name=f"continued_{method}_{episodes}")
+        config = dataclasses.replace(config, protocol=dataclasses.replace(
+            config.protocol, start_positions=episodes // 2))  # fmt: skip
+        baselines.run(config)
+        return weights(config)
+
+    start = weights(trained)
+    # too few steps for SB3 to update (DQN's learning_starts, PPO's rollout): the weights
+    # are the trained ones exactly, where a fresh network would be drawn anew
+    assert all(torch.equal(a, b) for a, b in zip(start, learned_on(8), strict=True))
+    # enough for both: they learn on
+    assert any(not torch.equal(a, b) for a, b in zip(start, learned_on(240), strict=True))
+    assert _digests(trained.run_dir) == before

@@ -133,10 +133,17 @@ def train(config: Config, method: str, n_objects: int, k: int, parts, schema, na
 
         seed = int(seeds.derive_rng(seeds.training_seed(config.run.seed, k), method,
                                     n_objects).integers(2**31))  # fmt: skip
-        model = _algorithm(method)(
-            "MlpPolicy", env, learning_rate=b.rl_learning_rate, gamma=b.gamma,
-            policy_kwargs={"net_arch": [b.rl_hidden] * 2}, seed=seed, device="cpu", verbose=0,
-        )  # fmt: skip
+        if config.run.continue_from:  # the weights that run learned, learning on here
+            source = config.continued.models_dir / Path(path).relative_to(config.models_dir)
+            model = _load(method, source, env=env, custom_objects={
+                "learning_rate": b.rl_learning_rate, "gamma": b.gamma})  # fmt: skip
+            model.set_random_seed(seed)
+        else:
+            model = _algorithm(method)(
+                "MlpPolicy", env, learning_rate=b.rl_learning_rate, gamma=b.gamma,
+                policy_kwargs={"net_arch": [b.rl_hidden] * 2}, seed=seed, device="cpu",
+                verbose=0,
+            )  # fmt: skip
         if method == "dqn":
             model.exploration_schedule = schedule
         model.learn(total_timesteps=10**12, callback=Budget())  # Budget ends it
@@ -148,25 +155,34 @@ def train(config: Config, method: str, n_objects: int, k: int, parts, schema, na
     partial.replace(path)
 
 
+def _load(method: str, path, **kwargs):
+    """The model file at `path` (a missing one, or one of another observation: an
+    InputError naming it), loaded by Stable-Baselines3 with `kwargs`."""
+    if not Path(path).is_file():
+        raise InputError(f"{path}: model file not found; run `aif-sumo baselines` first")
+    model = _algorithm(method).load(path, device="cpu", **kwargs)
+    seen = getattr(model, "aif_observation", None)
+    if seen != OBSERVATION_VERSION:
+        raise InputError(f"{path}: a {method} model of observation version {seen!r}, "
+                         f"expected {OBSERVATION_VERSION}; rerun `aif-sumo baselines`")
+    return model
+
+
 class DeepRLAgent(LastDelivered):
     """A trained DQN or PPO model, frozen: the greedy choice on the environment's view.
-    SB3's own loop trains it (`train`), not the protocol's."""
+    SB3's own loop trains it (`train`), not the protocol's, and learns on from a saved
+    model there too ([run] continue_from: the weights and what SB3 keeps with them; a DQN's
+    replay buffer starts empty, as SB3 does not keep it in the model file)."""
 
     method = ""  # the algorithm's name in DEEP_RL: each has its class (`AGENTS`)
+    learns_on = True
 
     @classmethod
     def load(cls, path, config: Config, n_objects: int | None = None) -> DeepRLAgent:
         return cls(path, config)
 
     def __init__(self, path, config: Config):
-        method = self.method
-        if not Path(path).is_file():
-            raise InputError(f"{path}: model file not found; run `aif-sumo baselines` first")
-        self.model = _algorithm(method).load(path, device="cpu")
-        seen = getattr(self.model, "aif_observation", None)
-        if seen != OBSERVATION_VERSION:
-            raise InputError(f"{path}: a {method} model of observation version {seen!r}, "
-                             f"expected {OBSERVATION_VERSION}; rerun `aif-sumo baselines`")
+        self.model = _load(self.method, path)
         self.speed_step_mps = config.protocol.speed_step_mps
         self.lateral_mps = config.protocol.lateral_mps
         self.model.policy.set_training_mode(False)
