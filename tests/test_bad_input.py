@@ -233,6 +233,15 @@ ROWS = {
         "eval", None, f"models_of = '{ROOT / 'pipelines' / 'smoke.toml'}'\n[online]\nrho = 0.5\n",
         None, r"c.toml: \[online\] is set, but \[run\] models_of = .* plays that run's models",
     ),
+    "a continue_from file that does not exist": (
+        "online", None, "continue_from = 'nowhere.toml'\n", None,
+        r"c.toml: \[run\] continue_from = 'nowhere.toml': no such config file",
+    ),
+    "a learner that cannot learn on from a trained model": (
+        "baselines", None,
+        f"continue_from = '{ROOT / 'pipelines' / 'smoke.toml'}'\n[baselines]\nmethods = ['irl']\n",
+        None, r"c.toml: \[baselines\] methods = 'irl', which cannot learn on from a trained model",
+    ),
     "lost steps at eval without the noise beside them": (
         "eval", None, "[eval]\nsensor_drop = 0.1\n", None,
         r"c.toml: \[eval\] sensor_drop needs \[eval\] sensor_R_m2 beside it",
