@@ -10,7 +10,9 @@ differ, are up to date here all the same.
 
 The methods registry (`aif_sumo.methods`) imports every agent; its own bytes count, its
 imports do not: each method declares the modules it runs (`Method.code`) and the
-[baselines] keys it reads (`Method.settings`).
+[baselines] keys it reads (`Method.settings`). The config module (`aif_sumo.config`) is
+read through what it gives, the values of the tables a task reads (defaults included),
+not through its bytes: a key added for one learner moves no other learner's tasks.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from aif_sumo.seeds import episode_seeds
 
 _ROOT = Path(__file__).resolve().parent.parent  # the folder holding the package
 REGISTRY = "aif_sumo.methods"
+CONFIG = "aif_sumo.config"  # its values are inputs of their own (`config_input`)
 
 
 @dataclass(frozen=True)
@@ -104,12 +107,13 @@ def task_input(task: Task) -> dict[str, str]:
 
 def closure(*modules: str) -> tuple[str, ...]:
     """The package's files that importing `modules` runs (their packages' `__init__` files
-    too), as paths from the package's folder; `aif_sumo.methods` is not followed."""
+    too), as paths from the package's folder; `aif_sumo.methods` is not followed, and
+    `aif_sumo.config` counts through its values alone."""
     seen: set[str] = set()
     todo = list(modules)
     while todo:
         module = todo.pop()
-        if module in seen or _path(module) is None:
+        if module in seen or module == CONFIG or _path(module) is None:
             continue
         seen.add(module)
         parts = module.split(".")

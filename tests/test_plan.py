@@ -46,6 +46,14 @@ def test_the_closure_follows_imports_but_not_into_the_registry():
     assert "aif_sumo/stages/baselines.py" in baselines
 
 
+def test_the_config_module_counts_through_the_values_it_gives_not_its_bytes():
+    # a key added to one table (its field in config.py) moves no task that does not read it
+    for stage in ("aif_sumo.stages.online", "aif_sumo.stages.baselines",
+                  "aif_sumo.stages.evaluate", *(c for m in methods.METHODS.values()
+                                                for c in m.code)):  # fmt: skip
+        assert "aif_sumo/config.py" not in plan.closure(stage), stage
+
+
 def test_an_afp_key_moves_afps_tasks_alone():
     tuned = dataclasses.replace(SMOKE, online=dataclasses.replace(SMOKE.online, rho=0.6))
     before, after = _keys(SMOKE, "online"), _keys(tuned, "online")
