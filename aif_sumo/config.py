@@ -50,7 +50,8 @@ class RunConfig:
     models_of: str = field(default="", metadata=_range())
     # a pipeline config whose trained models this run's learners start from: they learn on,
     # on this run's scenarios and budget; the training tables are that run's but for the
-    # keys set here (the AFP agent and the tabular learners; see `aif_sumo.stages.online`)
+    # keys set here (every learner whose agent `learns_on`: AFP, the tabular ones but IRL,
+    # DQN and PPO)
     continue_from: str = field(default="", metadata=_range())
 
 
@@ -269,7 +270,7 @@ class Config:
     @property
     def models_dir(self) -> Path:
         """The run folder the trained models are in: this run's, or that of `models_of`."""
-        return _models_dir(self.run.models_of) if self.run.models_of else self.run_dir
+        return _loaded(self.run.models_of).run_dir if self.run.models_of else self.run_dir
 
     @property
     def continued(self) -> Config | None:
@@ -386,12 +387,8 @@ MOVED = {"online": {k: "protocol" for k in ("scenarios", "start_positions", "att
 
 
 @functools.cache
-def _models_dir(models_of: str) -> Path:
-    return load_config(models_of).run_dir
-
-
-@functools.cache
 def _loaded(path: str) -> Config:
+    """The config another names (`models_of`, `continue_from`), read once."""
     return load_config(path)
 
 

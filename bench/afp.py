@@ -164,10 +164,11 @@ def growth_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
 
 
 def frozen_episodes(config, family: str, seeds: list[int], training_seed: int = 0,
-                    method: str = "afp") -> list[tuple[str, float | None]]:  # fmt: skip
+                    method: str = "afp",
+                    jerk: bool = False) -> list[tuple[str, float | None]]:  # fmt: skip
     """How the run's agent of `method` (of training run `training_seed`), frozen, ends
-    episodes `seeds` of one family, played as eval plays them: (outcome, max |jerk| along
-    the road [m/s³]) per episode."""
+    episodes `seeds` of one family, played as eval plays them: (outcome, the max |jerk|
+    along the road [m/s³] if `jerk` is asked for, else None) per episode."""
     scenario = find_scenario(config.run.scenarios_dir, family)
     played = methods.get(method)
     agent = played.frozen(config, len(scenario.objects), training_seed)
@@ -175,8 +176,9 @@ def frozen_episodes(config, family: str, seeds: list[int], training_seed: int = 
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in seeds:
             episode = played.test_episode(config, sim, agent, seed)
-            jerk = metrics.episode_metrics(episode, scenario.learner.id, 1)["max_abs_jerk_mps3"]
-            ended.append((episode.outcome, jerk))
+            comfort = (metrics.episode_metrics(episode, scenario.learner.id, 1)
+                       ["max_abs_jerk_mps3"] if jerk else None)  # fmt: skip
+            ended.append((episode.outcome, comfort))
     return ended
 
 

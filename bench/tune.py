@@ -84,7 +84,7 @@ def validation_pct(config_path: str, method: str, scenario: str, k: int,
     """(safe overtake %, the max |jerk| of each safe overtake) on validation seeds."""
     config = load_config(config_path)
     seeds = episode_seeds("validation", episodes)
-    ended = afp.frozen_episodes(config, scenario, seeds, k, method)
+    ended = afp.frozen_episodes(config, scenario, seeds, k, method, jerk=True)
     jerks = [jerk for outcome, jerk in ended if outcome == "overtake" and jerk is not None]
     return 100 * sum(outcome == "overtake" for outcome, _ in ended) / episodes, jerks
 

@@ -63,7 +63,8 @@ class Agent:
     @classmethod
     def continued(cls, path: Path, config, n_objects: int) -> Agent:
         """A learner set as `config` says, starting from what model file `path` learned (an
-        agent that `learns_on`)."""
+        agent that `learns_on` and is trained by the stage's loop; a method with a trainer
+        of its own, `Method.trainer`, learns on there)."""
         raise NotImplementedError
 
 

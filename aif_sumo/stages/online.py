@@ -96,8 +96,8 @@ def run(config: Config, executor: Executor = IN_PROCESS,
     out = config.run_dir / "online"
     scenarios = [find_scenario(config.run.scenarios_dir, s) for s in config.protocol.scenarios]
     if config.run.continue_from:  # each learner starts from the model that run trained
-        for s in scenarios:
-            AFPModel.load(AFP.model_path(config.continued, len(s.objects), 0))
+        for n_objects in {len(s.objects) for s in scenarios}:
+            AFPModel.load(AFP.model_path(config.continued, n_objects, 0))
     else:
         models = offline_models(config)
         for s in scenarios:
