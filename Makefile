@@ -8,9 +8,10 @@ RL     := $(VENV)/.installed-rl
 
 GENERALIZE := pipelines/generalize.toml
 VALIDATE   := pipelines/validate.toml
+ADAPT      := pipelines/adapt.toml
 
 .PHONY: run test test-all bench lint networks demos offline online baselines eval report \
-	generalize validate status clean
+	generalize validate adapt status clean
 
 # The virtual environment is rebuilt whenever pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -38,6 +39,12 @@ run: $(RL)
 generalize: $(RL)
 	$(BIN)/aif-sumo eval --config $(GENERALIZE)
 	$(BIN)/aif-sumo report --config $(GENERALIZE)
+
+# The models `make run` trained, each training run learning on, separately, on held-out
+# families, beside learners from scratch: how fast they adapt and what they forget.
+adapt: $(RL)
+	$(BIN)/aif-sumo adapt --config $(ADAPT)
+	$(BIN)/aif-sumo report --config $(ADAPT)
 
 # The code's validation table before any test row is made: AFP trained where it is out of
 # date (into the paper run, which `make run` then finds up to date), played on validation seeds.

@@ -49,6 +49,9 @@ def _stage(args) -> int:
     # missing file is an error of its own)
     reads = {name for t in stage.tasks(config) if t.name in tasks for name in t.inputs
              if name.startswith(("task ", "stage "))}  # fmt: skip
+    # a task of the run learned on from: "continues <config>: <stage>/<task>"
+    reads |= {"task " + name.split(": ", 1)[1] for t in stage.tasks(config) if t.name in tasks
+              for name in t.inputs if name.startswith("continues ")}  # fmt: skip
     for name, upstream, where in _upstream(stage, config):
         if not upstream.manifest(where):
             continue
@@ -80,7 +83,10 @@ def _upstream(stage, config):
     must be up to date; one without may be files made by the library (a missing file is an
     error of its own)."""
     for name in stage.after:
-        yield name, STAGES[name], _runs_with(STAGES[name], config)
+        # adapt learns on from the models of the run it continues from
+        where = ((config.continued or config) if stage.name == "adapt" else
+                 _runs_with(STAGES[name], config))  # fmt: skip
+        yield name, STAGES[name], where
 
 
 def _runs_with(stage, config):
@@ -93,6 +99,8 @@ def _status(args) -> int:
     """What `make run` would run with this config, stage by stage, and why."""
     config = load_config(args.config)
     for name, stage in STAGES.items():
+        if name != "report" and (name == "adapt") != bool(config.adapt.families):
+            continue  # an adaptation run has adapt and report; any other run all but adapt
         where = _runs_with(stage, config)
         stale = stage.status(where)
         tasks = stage.tasks(where)

@@ -247,6 +247,28 @@ class EvalConfig:
 
 
 @dataclass(frozen=True)
+class AdaptConfig:
+    # the held-out families (in [run] scenarios_dir) each training run of the run continued
+    # from ([run] continue_from) learns on, a new adaptation from its models per family;
+    # each is also learned from scratch with the same budget, the reference
+    families: tuple[str, ...] = field(default=(), metadata=_range(unset_ok=True))
+    # learners whose agent `learns_on` in the training loop (AFP, the tabular ones but IRL)
+    methods: tuple[str, ...] = field(
+        default=("afp", "qlearning", "self_learning", "qlearning_masked"), metadata=_range()
+    )
+    # adaptation episodes at which a frozen copy is tested, rising from 0; the last is the
+    # budget (the training draws from the family's training seeds)
+    checkpoints: tuple[int, ...] = field(
+        default=(0, 25, 50, 100, 250), metadata=_range(0, 1_000_000)
+    )
+    episodes: int = field(default=50, metadata=_range(1, 100_000))  # seeds per checkpoint
+    # after the last checkpoint, the seeds played on each row of the run continued from
+    # ([eval] scenarios of its object count), as before any adaptation: forgetting
+    forgetting_episodes: int = field(default=50, metadata=_range(1, 100_000))
+    split: str = field(default="test", metadata=_range(choices=("test", "validation")))
+
+
+@dataclass(frozen=True)
 class Config:
     run: RunConfig = RunConfig()
     sensor: SensorConfig = SensorConfig()
@@ -256,6 +278,7 @@ class Config:
     online: OnlineConfig = OnlineConfig()
     baselines: BaselinesConfig = BaselinesConfig()
     eval: EvalConfig = EvalConfig()
+    adapt: AdaptConfig = AdaptConfig()
     path: str = ""
 
     def for_method(self, method: str) -> Config:
@@ -344,6 +367,13 @@ def load_config(path: str | Path) -> Config:
         trained = _trained_run(path, "continue_from", continue_from, built["run"].training_seeds)
         for name in TRAINED_TABLES:
             built[name] = _over(getattr(trained, name), built.get(name), raw.get(name, {}))
+        if "afp_precision" not in raw.get("eval", {}):  # chosen with the models learned on
+            built["eval"] = dataclasses.replace(built.get("eval", EvalConfig()),
+                                                afp_precision=trained.eval.afp_precision)
+    checkpoints = built["adapt"].checkpoints if "adapt" in built else (0,)
+    if checkpoints[0] != 0 or list(checkpoints) != sorted(set(checkpoints)):
+        raise InputError(f"{path}: [adapt] checkpoints = {list(checkpoints)}: expected "
+                         "episode counts rising from 0")
     return Config(**built, path=str(path))
 
 

@@ -282,3 +282,72 @@ def afp_dynamics(over_seeds_df, labels: dict[str, str], path: Path) -> None:
                  "95% bootstrap interval)")  # fmt: skip
     fig.tight_layout()
     _save(fig, path)
+
+
+def adaptation_curves(curves_df, path: Path, labels: dict[str, str] | None = None) -> None:
+    """The safe share on each held-out family over its adaptation, one panel per family: x
+    the adaptation episodes (the checkpoints), y safe overtakes [%], per method a solid line
+    learning on from the trained models and a dashed one from scratch (the mean over
+    training runs, the 95% bootstrap interval shaded).
+
+    curves_df: `aif_sumo.adaptation.curves`'s table."""
+    labels = labels or {}
+    families = list(dict.fromkeys(curves_df.family))
+    method_names = list(dict.fromkeys(curves_df.method))
+    colours = {m: plt.get_cmap("tab10").colors[i % 10] for i, m in enumerate(method_names)}
+    cols = min(3, len(families)) or 1
+    rows_n = -(-len(families) // cols) or 1
+    fig, axes = plt.subplots(rows_n, cols, figsize=(5 * cols, 3.8 * rows_n), squeeze=False)
+    for ax, family in zip(axes.flat, families, strict=False):
+        for method in method_names:
+            for start, style in (("adapted", "-"), ("scratch", "--")):
+                df = curves_df
+                rows = df[(df.family == family) & (df.method == method) & (df.start == start)]
+                if rows.empty:
+                    continue
+                rows = rows.sort_values("checkpoint")
+                x = rows.checkpoint.to_numpy(dtype=float)
+                label = labels.get(method, method) + ("" if start == "adapted" else ", scratch")
+                ax.plot(x, rows.safe_pct.to_numpy(dtype=float), style, color=colours[method],
+                        marker="o", markersize=3, label=label)  # fmt: skip
+                ax.fill_between(x, rows.lo.to_numpy(dtype=float), rows.hi.to_numpy(dtype=float),
+                                color=colours[method], alpha=0.12, lw=0)  # fmt: skip
+        ax.axhline(90, color="grey", lw=0.8, ls=":")
+        ax.set(xlabel="adaptation episodes", ylabel="safe overtakes [%]", ylim=(0, 100),
+               title=family)  # fmt: skip
+    for ax in list(axes.flat)[len(families):]:
+        ax.axis("off")
+    if families:
+        axes.flat[0].legend(fontsize="x-small", loc="lower right")
+    fig.suptitle("Adapting to held-out roads: learning on (solid) and from scratch (dashed); "
+                 "mean over training runs, 95% bootstrap interval")  # fmt: skip
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def adaptation_epsilon(training_df, path: Path, window: int = 10) -> None:
+    """AFP's ε over each adaptation: x the adaptation episode, y its mean ε over the
+    episode's decisions (the mean over training runs, then over `window` episodes), one
+    line per family, learning on (solid) and from scratch (dashed).
+
+    training_df: the adapt stage's training.parquet as a DataFrame."""
+    df = training_df[training_df.epsilon.notna()]
+    families = list(dict.fromkeys(df.family))
+    colours = dict(zip(families, plt.get_cmap("tab10").colors, strict=False))
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    for family in families:
+        for start, style in (("adapted", "-"), ("scratch", "--")):
+            rows = df[(df.family == family) & (df.start == start)]
+            if rows.empty:
+                continue
+            mean = rows.groupby("episode").epsilon.mean().sort_index()
+            y = _rolling(mean.to_numpy(), window)  # each point at its window's last episode
+            ax.plot(mean.index[len(mean) - len(y):], y, style,
+                    color=colours[family], label=family if start == "adapted" else None)
+    ax.set(xlabel="adaptation episode", ylabel="mean ε of the episode", ylim=(0, 1),
+           title=f"AFP's ε over adaptation (solid: learning on, dashed: from scratch; "
+                 f"rolling mean of {window})")  # fmt: skip
+    if families:
+        ax.legend(title="family", fontsize="small")
+    fig.tight_layout()
+    _save(fig, path)

@@ -101,6 +101,16 @@ def combined_key(tasks) -> str:
     return _hash(json.dumps([(t.name, t.key, len(t.params.get("seeds", ()))) for t in tasks]))
 
 
+def _adapts(m: methods.Method) -> bool:
+    """Whether a method learns on in the training loop from a model it trained (the adapt
+    stage's learners): not one playing another's models, nor one with a trainer of its own."""
+    return m.trained and m.plays is None and m.agent.learns_on and m.trainer is None
+
+
+def _merged(inputs: dict[str, dict[str, str]]) -> dict[str, str]:
+    return {k: v for named in inputs.values() for k, v in named.items()}
+
+
 def task_input(task: Task) -> dict[str, str]:
     return {f"task {task.stage}/{task.name}": task.key}
 
@@ -205,7 +215,12 @@ class Plan:
         m = methods.get(method)
         name = f"{m.plays or method}-{k:03d}-{methods.difficulty(n_objects)}"
         stage = m.trained_by
-        return next(t for t in self._trained.tasks(stage) if t.name == name)
+        found = [t for t in self._trained.tasks(stage) if t.name == name]
+        if not found:
+            raise InputError(f"{self.config.path}: [eval] methods = {method!r}, which "
+                             f"{self._trained.config.path} does not train ({stage} stage: "
+                             f"see its [baselines] methods)")
+        return found[0]
 
     # -- inputs
 
@@ -274,7 +289,7 @@ class Plan:
                 self._continued = Plan(source)
             try:
                 task = self._continued.training_task(method, n_objects, k)
-            except StopIteration:
+            except InputError:
                 raise InputError(f"{self.config.path}: [run] continue_from = {source.path!r} "
                                  f"does not train {method} with {n_objects} object(s): "
                                  "nothing to learn on from") from None
@@ -323,10 +338,74 @@ class Plan:
                     ))  # fmt: skip
         return out
 
+    def _adapt(self) -> list[Task]:
+        """Per learner and training run of the run continued from: its models played as they
+        are on the rows it was tested on (before any adaptation), and per held-out family an
+        adaptation from them and one from scratch, the longest (AFP's) first."""
+        c, a = self.config, self.config.adapt
+        if not a.families:  # not an adaptation run
+            return []
+        source = c.continued
+        if source is None:
+            raise InputError(f"{c.path}: [adapt] families is set but [run] continue_from is "
+                             "not: expected the config of the run whose models adapt")
+        rows = {}  # the rows of the run continued from, by object count
+        for name in source.eval.scenarios:
+            s = scenario.find_scenario(source.run.scenarios_dir, name)
+            rows.setdefault(len(s.objects), {})[name] = scenario_input(s)
+        if self._continued is None:
+            self._continued = Plan(source)
+        # the protocol's scenarios are those the models trained on: each adaptation plays its
+        # family alone, the protocol's attempts per start position
+        shared = {**self._seed(), **config_input(c, "sensor"),
+                  **config_input(c, "protocol", ("attempts", "speed_step_mps", "lateral_mps")),
+                  **config_input(c, "adapt", ("checkpoints", "episodes", "split"))}  # fmt: skip
+        forgetting = config_input(c, "adapt", ("forgetting_episodes",))
+        out = []
+        for name in a.methods:
+            m = methods.get(name, f"{c.path}: [adapt] methods")
+            if not _adapts(m):
+                able = [n for n, x in methods.METHODS.items() if _adapts(x)]
+                raise InputError(f"{c.path}: [adapt] methods = {name!r}, which does not learn "
+                                 f"on in the training loop: expected some of {', '.join(able)}")
+            own = (config_input(c, "online") if m.trained_by == "online" else
+                   config_input(c.for_method(name), "baselines", m.settings,
+                                f"baselines.{name}"))  # fmt: skip
+            code = {**own, **code_input("aif_sumo.stages.adapt", *m.code)}
+            for k in range(c.run.training_seeds):
+                for n_objects, played in sorted(rows.items()):  # before: the models as they are
+                    inputs = {**shared, **forgetting, **code, **self._start(name, n_objects, k),
+                              **_merged(played)}
+                    out.append(Task("adapt", f"{name}-trained-{k:03d}-"
+                                             f"{methods.difficulty(n_objects)}", inputs,
+                                    params={"method": name, "k": k, "start": "trained",
+                                            "family": "", "n_objects": n_objects}))
+                for family in a.families:
+                    n_objects, played = self._scenario(family)
+                    if n_objects not in rows:
+                        raise InputError(f"{c.path}: [adapt] families = {family!r} has "
+                                         f"{n_objects} object(s): {source.path} tests no row "
+                                         "with that many, so nothing was trained for it")
+                    mine = {**shared, **code, **played}
+                    trained = self._start(name, n_objects, k)
+                    after = _merged(rows[n_objects])
+                    scratch = (task_input(self._continued.tasks("offline")[0])
+                               if m.trained_by == "online" else {})  # fmt: skip
+                    for start, inputs in (("adapted", {**mine, **forgetting, **trained, **after}),
+                                          ("scratch", {**mine, **scratch})):
+                        out.append(Task("adapt", f"{name}-{start}-{k:03d}-{family}", inputs,
+                                        params={"method": name, "k": k, "start": start,
+                                                "family": family, "n_objects": n_objects}))
+        return out
+
     def _report(self) -> list[Task]:
         c = self.config
-        reads = ["eval"] if c.run.models_of else ["demos", "offline", "online", "baselines",
-                                                  "eval"]  # fmt: skip
+        if c.adapt.families:  # an adaptation run's report is of its adaptations
+            reads = ["adapt"]
+        elif c.run.models_of:
+            reads = ["eval"]
+        else:
+            reads = ["demos", "offline", "online", "baselines", "eval"]
         # the report prints the whole config
         inputs = {"config": _hash(c.to_toml()), **code_input("aif_sumo.stages.report")}
         for stage in reads:

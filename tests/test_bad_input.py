@@ -242,6 +242,20 @@ ROWS = {
         f"continue_from = '{ROOT / 'pipelines' / 'smoke.toml'}'\n[baselines]\nmethods = ['irl']\n",
         None, r"c.toml: \[baselines\] methods = 'irl', which cannot learn on from a trained model",
     ),
+    "an adaptation without a run to learn on from": (
+        "adapt", None, "[adapt]\nfamilies = ['single_right']\n", None,
+        r"c.toml: \[adapt\] families is set but \[run\] continue_from is not",
+    ),
+    "a learner that cannot adapt in the training loop": (
+        "adapt", None,
+        f"continue_from = '{ROOT / 'pipelines' / 'smoke.toml'}'\n[adapt]\n"
+        "families = ['single_right']\nmethods = ['irl']\n",
+        None, r"c.toml: \[adapt\] methods = 'irl', which does not learn on in the training loop",
+    ),
+    "adaptation checkpoints that do not rise from 0": (
+        "adapt", None, "[adapt]\ncheckpoints = [5, 10]\n", None,
+        r"c.toml: \[adapt\] checkpoints = \[5, 10\]: expected episode counts rising from 0",
+    ),
     "lost steps at eval without the noise beside them": (
         "eval", None, "[eval]\nsensor_drop = 0.1\n", None,
         r"c.toml: \[eval\] sensor_drop needs \[eval\] sensor_R_m2 beside it",

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aif_sumo.errors import InputError
 from aif_sumo.models.first_person import FirstPersonModel
 from aif_sumo.models.gng import GNGU, GNGUParams
 
@@ -277,3 +278,17 @@ def learn_situation_model(
         first_person,
     )
     return model, DemoLabels([np.stack(d) for d in gs], clusters, per_demo)
+
+
+def offline_models(run_dir: Path) -> dict[int, SituationModel]:
+    """The offline stage's model for each object count in the run folder `run_dir` (the
+    first demonstrated scenario with it)."""
+    out = Path(run_dir) / "offline"
+    paths = sorted(out.glob("model_*.json"))
+    if not paths:
+        raise InputError(f"{out}: no offline model (model_*.json); run `aif-sumo offline` first")
+    models: dict[int, SituationModel] = {}
+    for path in paths:
+        model = SituationModel.load(path)
+        models.setdefault(model.n_objects, model)
+    return models

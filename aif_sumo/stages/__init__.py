@@ -186,9 +186,14 @@ STAGES = {s.name: s for s in (
           reads=("run", "sensor", "protocol", "baselines"), after=("demos",)),
     Stage("eval", "evaluate", "every method on every scenario's test seeds, learning frozen",
           reads=("run", "sensor", "protocol", "eval"), after=("online", "baselines")),
+    Stage("adapt", "adapt", "trained learners adapt to held-out roads, against learners "
+          "from scratch; what they forget", reads=("run", "sensor", "protocol", "online",
+                                                   "baselines", "adapt"),
+          after=("online", "baselines")),
     Stage("report", "report", "Table 1, the figures and replays as Markdown and HTML",
-          reads=("run", "sensor", "demos", "protocol", "offline", "online", "baselines", "eval"),
-          after=("demos", "offline", "online", "baselines", "eval"),
+          reads=("run", "sensor", "demos", "protocol", "offline", "online", "baselines", "eval",
+                 "adapt"),
+          after=("demos", "offline", "online", "baselines", "eval", "adapt"),
           writes=("report.md", "report.html", "replays/*.png", "figures/*.png")),
 )}  # fmt: skip
 

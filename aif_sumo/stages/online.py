@@ -24,11 +24,10 @@ from aif_sumo import methods, store, training
 from aif_sumo.agents.afp.agent import AFPAgent
 from aif_sumo.agents.afp.incremental import incremental_learning
 from aif_sumo.agents.afp.model import AFPModel
-from aif_sumo.agents.afp.params import AFPParams
 from aif_sumo.config import Config
 from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor
-from aif_sumo.models.situation import SituationModel
+from aif_sumo.models.situation import offline_models
 from aif_sumo.plan import training_run
 from aif_sumo.scenario import find_scenario
 from aif_sumo.stages import STAGES
@@ -75,19 +74,6 @@ class OnlineSummary:
         ]  # fmt: skip
 
 
-def offline_models(config: Config) -> dict[int, SituationModel]:
-    """The offline model for each object count (the first demonstrated scenario with it)."""
-    out = config.run_dir / "offline"
-    paths = sorted(out.glob("model_*.json"))
-    if not paths:
-        raise InputError(f"{out}: no offline model (model_*.json); run `aif-sumo offline` first")
-    models: dict[int, SituationModel] = {}
-    for path in paths:
-        model = SituationModel.load(path)
-        models.setdefault(model.n_objects, model)
-    return models
-
-
 def run(config: Config, executor: Executor = IN_PROCESS,
         stale: set[str] | None = None) -> OnlineSummary:  # fmt: skip
     """Train the agents (one per object count and training seed, each in a task of its own:
@@ -99,7 +85,7 @@ def run(config: Config, executor: Executor = IN_PROCESS,
         for n_objects in {len(s.objects) for s in scenarios}:
             AFPModel.load(AFP.model_path(config.continued, n_objects, 0))
     else:
-        models = offline_models(config)
+        models = offline_models(config.run_dir)
         for s in scenarios:
             if len(s.objects) not in models:
                 raise InputError(
@@ -140,12 +126,11 @@ def _train(config: Config, n_objects: int, k: int, parts: str, bar_position: int
     ends, then learn its new configurations; the learned model is written under
     online/seed-<k>/, and run 0's Fig. 4 under online/."""
     out = config.run_dir / "online"
-    params = AFPParams.from_config(config, n_objects)
     name = methods.difficulty(n_objects)
     checkpoint = training.Checkpoint(Path(parts) / f"agent-{k}-{name}.pickle")
     agent, first = checkpoint.load() or (None, 0)
     if agent is None:
-        agent = _start(config, n_objects, k, params)
+        agent = _start(config, n_objects, k)
     with (
         store.Journal(parts, f"steps-{k:03d}-{name}", STEPS_SCHEMA) as steps,
         store.Journal(parts, f"episodes-{k:03d}-{name}", EPISODE_SCHEMA) as episodes,
@@ -173,15 +158,14 @@ def _train(config: Config, n_objects: int, k: int, parts: str, bar_position: int
     return model
 
 
-def _start(config: Config, n_objects: int, k: int, params: AFPParams) -> AFPAgent:
+def _start(config: Config, n_objects: int, k: int) -> AFPAgent:
     """The learner of training run `k`: from the offline model, or (`[run] continue_from`)
     from the model that run's training run `k` learned, its configurations, counts and
     rows as they were (read, never written)."""
     if config.run.continue_from:
         return AFPAgent.continued(AFP.model_path(config.continued, n_objects, k), config,
                                   n_objects)  # fmt: skip
-    situation = offline_models(config)[n_objects]
-    return AFPAgent(AFPModel.from_situation(situation, params.imitation_prior), params)
+    return AFPAgent.new(config, n_objects)
 
 
 def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[list[dict], dict]:

@@ -63,8 +63,10 @@ def heading(config: Config) -> str:
 
 
 def table1_lines(config: Config) -> list[str]:
-    """Table 1 (the generalization table, for a run playing another's models) as `aif-sumo
-    report` prints it, from eval's summary."""
+    """Table 1 (the generalization table, for a run playing another's models; the
+    adaptation table, for an adaptation run) as `aif-sumo report` prints it."""
+    if config.adapt.families:
+        return [ADAPTATION, adaptation_table(config)]
     return [heading(config), table1(summary(config))]
 
 
@@ -335,6 +337,11 @@ def afp_dynamics(config: Config) -> list[str]:
 def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSummary:
     """Write the report (in this process: `executor` unused)."""
     out = config.run_dir
+    if config.adapt.families:
+        md = adaptation_report(config)
+        store.write_text(out / "report.md", md)
+        store.write_text(out / "report.html", to_html(md, out))
+        return ReportSummary(adaptation_table(config), str(out / "report.md"), ADAPTATION)
     df = summary(config)
     table = table1(df)
     trained_here = not config.run.models_of
@@ -386,6 +393,144 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
     store.write_text(out / "report.md", md)
     store.write_text(out / "report.html", to_html(md, out))
     return ReportSummary(table, str(out / "report.md"), heading(config))
+
+
+ADAPTATION = ("Adaptation — safe overtake % on each held-out family, learning on from the "
+              "trained models: on arrival, at the budget (mean over training runs, 95% "
+              "bootstrap interval, worst run), from scratch at the budget, and the episodes "
+              "each needs to reach 90% (—: not within the budget)")
+
+
+def _adapt_table(config: Config, name: str):
+    path = config.run_dir / "adapt" / f"{name}.parquet"
+    return store.read_table(path, [], stage="adapt").to_pandas()
+
+
+def _ci(mean: float, lo: float, hi: float, digits: int = 1) -> str:
+    if math.isnan(lo):
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def adaptation_table(config: Config) -> str:
+    """Per family and method: arrival, budget, scratch and episodes to 90%."""
+    df = _adapt_table(config, "transfer")
+    head = ("| family | method | on arrival | after the budget | worst run | from scratch | "
+            "episodes to 90% (scratch) | forward transfer |")
+    lines = [head, "|" + "---|" * 8]
+    for r in df.itertuples():
+        to = "—" if r.episodes_to_90 is None or math.isnan(r.episodes_to_90) else \
+            f"{int(r.episodes_to_90)}"  # fmt: skip
+        ref = ("—" if r.scratch_episodes_to_90 is None or math.isnan(r.scratch_episodes_to_90)
+               else f"{int(r.scratch_episodes_to_90)}")  # fmt: skip
+        lines.append(f"| {r.family} | {_label(r.method)} | {r.arrival_pct:.1f} | "
+                     f"{_ci(r.final_pct, r.final_lo, r.final_hi)} | {r.final_worst_pct:.1f} | "
+                     f"{r.scratch_final_pct:.1f} | {to} ({ref}) | "
+                     f"{_ci(r.forward_transfer, r.ft_lo, r.ft_hi, 2)} |")  # fmt: skip
+    return "\n".join(lines)
+
+
+def _to_90(value) -> float:
+    """Episodes to 90% for comparing: never within the budget counts as past it."""
+    return math.inf if value is None or math.isnan(value) else float(value)
+
+
+def adaptation_verdicts(transfer, forgetting, arrival, ours: str = "afp") -> list[str]:
+    """How `ours` stands against the adaptation's targets, one line each."""
+    mine = transfer[transfer.method == ours]
+    if mine.empty:
+        return []
+    rivals = transfer[transfer.method != ours]
+    below = [f"{r.family} {r.final_pct:.1f}%" for r in mine.itertuples() if r.final_pct < 90]
+    slower = [f"{r.family} ({_label(x.method)} {_to_90(x.episodes_to_90):.0f} vs "
+              f"{_to_90(r.episodes_to_90):.0f})"
+              for r in mine.itertuples()
+              for x in rivals[rivals.family == r.family].itertuples()
+              if _to_90(x.episodes_to_90) <= _to_90(r.episodes_to_90)]  # fmt: skip
+    behind = [f"{r.family} ({r.final_pct:.1f} vs {r.scratch_final_pct:.1f})"
+              for r in mine.itertuples() if r.final_pct < r.scratch_final_pct]  # fmt: skip
+    lost = forgetting[forgetting.method == ours]
+    over = [f"{r.scenario} after {r.family}: {r.forgetting:.1f} (to {r.hi:.1f})"
+            for r in lost.itertuples() if r.forgetting > 2 or r.hi > 2]  # fmt: skip
+    auc = arrival[arrival.method == ours]
+    low = [f"{r.family} {r.roc_auc:.3f}" for r in auc.itertuples() if r.roc_auc < 0.9]
+    label = _label(ours)
+
+    def verdict(claim: str, failures: list[str]) -> str:
+        return f"- {claim}: " + ("yes." if not failures else "no: " + "; ".join(failures) + ".")
+
+    return [
+        f"How {label} stands against the targets:", "",
+        verdict("safe in at least 90% of every family's episodes after the budget", below),
+        verdict("90% in fewer episodes than every other learner, on every family (—: never)",
+                slower),
+        verdict("at least as safe after the budget as itself learning from scratch", behind),
+        verdict("forgetting at most 2 points on every row (mean and the interval's top)", over),
+        verdict("ROC AUC of ε at arrival at least 0.9 on every family", low),
+    ]  # fmt: skip
+
+
+def adaptation_report(config: Config) -> str:
+    """The report of an adaptation run (`stages.adapt`): how fast each learner adapts to
+    each held-out family, against one from scratch, what it forgets, and AFP's ε."""
+    a, source = config.adapt, config.continued
+    curves = _adapt_table(config, "curves")
+    forgetting = _adapt_table(config, "forgetting")
+    arrival = _adapt_table(config, "arrival")
+    checkpoints = list(a.checkpoints)
+    steps = ["| family | method | start | " + " | ".join(f"{c}" for c in checkpoints) + " |",
+             "|" + "---|" * (3 + len(checkpoints))]
+    for (family, method, start), g in curves.groupby(["family", "method", "start"], sort=False):
+        by = g.set_index("checkpoint")
+        steps.append(f"| {family} | {_label(method)} | {start} | " + " | ".join(
+            _ci(by.safe_pct[c], by.lo[c], by.hi[c]) if c in by.index else "" for c in checkpoints)
+            + " |")  # fmt: skip
+    lost = ["| method | family | row | before | after | forgetting [points] | worst run |",
+            "|" + "---|" * 7]
+    for r in forgetting.itertuples():
+        lost.append(f"| {_label(r.method)} | {r.family} | {r.scenario} | {r.before_pct:.1f} | "
+                    f"{r.after_pct:.1f} | {_ci(r.forgetting, r.lo, r.hi)} | {r.worst:.1f} |")
+    eps = ["| family | ROC AUC of ε at arrival | worst run | mean ε: family | mean ε: trained "
+           "rows |", "|---|---|---|---|---|"]
+    for r in arrival.itertuples():
+        eps.append(f"| {r.family} | {_ci(r.roc_auc, r.lo, r.hi, 3)} | {r.worst:.3f} | "
+                   f"{r.epsilon_family:.3f} | {r.epsilon_trained:.3f} |")
+    return "\n".join([
+        f"# aif_sumo report — run `{config.run.name}`: adaptation", "",
+        f"The models `{source.path}` trained ({config.run.training_seeds} training runs), each "
+        f"learning on, separately, on each held-out family of `{config.run.scenarios_dir}` "
+        f"for {checkpoints[-1]} episodes of its training seeds; beside each, the same learner "
+        f"from scratch (AFP from its offline model, a tabular learner from an empty table) "
+        f"with the same episodes. At each checkpoint a frozen copy plays "
+        f"{a.episodes} {a.split} seeds of the family; after the last, "
+        f"{a.forgetting_episodes} {a.split} seeds of each row of its object count that "
+        f"`{source.path}` tested on, against the models as they were on the same seeds. "
+        "Only a safe overtake counts (SUMO's vType margins kept all the way).", "",
+        ADAPTATION, "", adaptation_table(config), "",
+        *adaptation_verdicts(_adapt_table(config, "transfer"), forgetting, arrival), "",
+        "Forward transfer is (AUC − AUC_scratch) / (1 − AUC_scratch), the AUC the area under "
+        "the safe-share curve over the budget (Continual World, Wołczyk et al. 2021): 1, "
+        "safe from the start; 0, no better than learning from scratch.", "",
+        "## Safe share at every checkpoint", "",
+        "Safe overtake % after each number of adaptation episodes (mean over runs, 95% "
+        "bootstrap interval).", "", *steps, "",
+        "![Adaptation curves](adapt/curves.png)", "",
+        "## Forgetting", "",
+        "The safe overtake % on each row the models were tested on, before adaptation and "
+        "after it; forgetting is before − after (positive: forgotten), run by run, with its "
+        "95% bootstrap interval over runs and the worst run.", "", *lost, "",
+        "## AFP's ε: noticing the new road", "",
+        "How well AFP's mean ε per episode tells a family's episodes on arrival (its trained "
+        "models, frozen) from those of the rows it trained on, as the ROC AUC (1: every new "
+        "episode above every known one), per run; and its ε over each adaptation.", "",
+        *eps, "", "![AFP's ε over adaptation](adapt/epsilon.png)", "",
+        "## How these numbers were made", "",
+        f"- command: `aif-sumo adapt --config {config.path}`, then `aif-sumo report` with it "
+        f"(`make adapt`), on the models of `{source.path}`",
+        f"- run seed: {config.run.seed}",
+        "- package versions: " + ", ".join(f"{k} {v}" for k, v in store.versions().items()),
+        "", "Config:", "", "```toml", _config_text(config), "```", "",
+    ])  # fmt: skip
 
 
 def training_sections(config: Config) -> list[str]:

@@ -9,6 +9,7 @@ from aif_sumo.agents.afp.agent import AFPAgent
 from aif_sumo.agents.afp.model import AFPModel
 from aif_sumo.agents.afp.params import AFPParams
 from aif_sumo.errors import InputError
+from aif_sumo.models.situation import offline_models
 from aif_sumo.stages import demos, offline, online
 
 from ..conftest import ROOT
@@ -143,7 +144,7 @@ def test_afp_learns_the_pass_the_expert_never_showed_within_a_small_budget(tmp_p
                         for seed in episode_seeds("validation", 20)]  # fmt: skip
         return outcomes.count("overtake") / len(outcomes)
 
-    untrained = online.offline_models(config)[1]
+    untrained = offline_models(config.run_dir)[1]
     params = dataclasses.replace(AFPParams.from_config(config, 1),
                                  action_precision=config.eval.afp_precision)  # fmt: skip
     before = safe_share(AFPAgent(AFPModel.from_situation(untrained, params.imitation_prior),

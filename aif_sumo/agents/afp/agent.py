@@ -45,7 +45,7 @@ from aif_sumo import observation
 from aif_sumo.agents import compass
 from aif_sumo.agents.afp import abnormality, comfort, free_energy, perception, preference
 from aif_sumo.agents.afp.imitation import Imitation
-from aif_sumo.agents.afp.incremental import Experience, learned_model
+from aif_sumo.agents.afp.incremental import Experience, incremental_learning, learned_model
 from aif_sumo.agents.afp.model import AFPModel
 from aif_sumo.agents.afp.novel import NovelSituations
 from aif_sumo.agents.afp.params import AFPParams
@@ -56,6 +56,7 @@ from aif_sumo.agents.compass import COMPASS
 from aif_sumo.config import Config
 from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
 from aif_sumo.models.nff import NullForceFilter
+from aif_sumo.models.situation import offline_models
 from aif_sumo.sim import VehicleState
 
 
@@ -150,6 +151,19 @@ class AFPAgent(Agent):
         params = replace(AFPParams.from_config(config, n_objects),
                          action_precision=config.eval.afp_precision)  # fmt: skip
         return cls(AFPModel.load(path), params, frozen=True)
+
+    @classmethod
+    def new(cls, config: Config, n_objects: int) -> AFPAgent:
+        """A fresh learner as [online] sets it, from the offline model of its run (of the run
+        it continues from, whose demonstrations it has: `[run] continue_from`)."""
+        params = AFPParams.from_config(config, n_objects)
+        situation = offline_models((config.continued or config).run_dir)[n_objects]
+        return cls(AFPModel.from_situation(situation, params.imitation_prior), params)
+
+    def save(self, path) -> None:
+        """Its model as its training has made it so far: incremental learning over what it
+        has met (`AFPModel.load` reads it; training goes on unchanged)."""
+        incremental_learning(self).save(path)
 
     @classmethod
     def continued(cls, path, config: Config, n_objects: int) -> AFPAgent:
