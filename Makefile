@@ -11,7 +11,7 @@ VALIDATE   := pipelines/validate.toml
 ADAPT      := pipelines/adapt.toml
 
 .PHONY: run test test-all bench lint networks demos offline online baselines eval report \
-	generalize validate adapt status clean
+	generalize validate adapt docs status clean
 
 # The virtual environment is rebuilt whenever pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -45,6 +45,11 @@ generalize: $(RL)
 adapt: $(RL)
 	$(BIN)/aif-sumo adapt --config $(ADAPT)
 	$(BIN)/aif-sumo report --config $(ADAPT)
+
+# README's and docs/'s results tables, written from results/, and docs/configuration.md from
+# the config's fields (`make test` fails when a committed page disagrees with them).
+docs: $(STAMP)
+	$(BIN)/python -m aif_sumo.docs
 
 # The code's validation table before any test row is made: AFP trained where it is out of
 # date (into the paper run, which `make run` then finds up to date), played on validation seeds.

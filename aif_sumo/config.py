@@ -37,13 +37,16 @@ def _range(lo=None, hi=None, *, choices=None, length=None, unset_ok=False):
 
 @dataclass(frozen=True)
 class RunConfig:
+    # results go to <results_dir>/<name>/
     name: str = field(default="smoke", metadata=_range())
+    # the run's one seed: every episode's generator derives from it and the episode's keys
     seed: int = field(default=0, metadata=_range(0, 2**31 - 1))
     # every learner is trained this many times, independently (seeds.training_seed), and
     # each run is tested on the same test paths: results are over seeds, not one run
     training_seeds: int = field(default=1, metadata=_range(1, 100))
     # a folder of scenarios, <name>/<name>.sumocfg each; "": the bundled ones
     scenarios_dir: str = field(default="", metadata=_range())
+    # where results are written (a path from the folder the command runs in)
     results_dir: str = field(default="results", metadata=_range())
     # a pipeline config whose trained models this run plays as they are (no training here:
     # `eval` and `report` only, e.g. on held-out roads); its training tables are this run's

@@ -1,0 +1,341 @@
+"""The figures of README.md and docs/, written from the committed results: no page states a
+results figure by hand.
+
+A page holds each results table in a generated block,
+
+    <!-- generated: table1 -->
+    ...
+    <!-- /generated -->
+
+which `python -m aif_sumo.docs` (`make docs`) rewrites from `results/` and
+`results/bench.json`; `docs/configuration.md` is written whole, from the config's own fields
+(their defaults, ranges and the comments above them in `aif_sumo/config.py`).
+`python -m aif_sumo.docs --check` changes nothing and fails, naming the page and block, when
+a committed page disagrees with what the results give (`tests/test_docs.py` runs it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import io
+import json
+import re
+import sys
+import tokenize
+from pathlib import Path
+
+import pandas as pd
+
+from aif_sumo import config as config_module
+from aif_sumo import methods, store
+from aif_sumo.config import Config, load_config
+from aif_sumo.stages import report
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIGURATION = "docs/configuration.md"
+BLOCK = re.compile(r"(<!-- generated: (?P<name>[a-z0-9_]+) -->\n)(?P<body>.*?)"
+                   r"(<!-- /generated -->)", re.S)  # fmt: skip
+# the runs whose results the blocks show, by their configs (paths from the repository)
+PAPER, GENERALIZE, VALIDATE, ADAPT = (f"pipelines/{n}.toml" for n in
+                                      ("paper", "generalize", "validate", "adapt"))  # fmt: skip
+
+
+def _config(path: str) -> Config:
+    """A pipeline config, its paths from the repository's folder (where this runs)."""
+    return load_config(path)
+
+
+def _label(method: str) -> str:
+    return methods.METHODS[method].label if method in methods.METHODS else method
+
+
+def _source(path: str) -> str:
+    return f"*From `{path}`'s results (`results/{_config(path).run.name}/`).*"
+
+
+def table1() -> str:
+    """Table 1: the safe overtake % per method and row (mean over training runs), the mean
+    over the rows and the worst run of any row."""
+    df = report.summary(_config(PAPER))
+    rows = list(dict.fromkeys(df.scenario))
+    head = "| method | " + " | ".join(rows) + " | mean | worst run |"
+    lines = [head, "|---" * (len(rows) + 3) + "|"]
+    for method in dict.fromkeys(df.method):
+        mine = df[df.method == method].set_index("scenario")
+        worst = mine.worst_pct.min()
+        lines.append(f"| {_label(method)} | "
+                     + " | ".join(f"{mine.overtake_pct[r]:.1f}" for r in rows)
+                     + f" | {mine.overtake_pct.mean():.1f} | "
+                     + ("—" if pd.isna(worst) else f"{worst:.1f}") + " |")  # fmt: skip
+    return "\n".join([_source(PAPER) + " Safe overtake % on the test seeds, the mean over "
+                      "training runs; worst run: the lowest of any row (— : not trained).", "",
+                      *lines])  # fmt: skip
+
+
+def generalization() -> str:
+    """The held-out suite: per method, the mean safe overtake % over its families, in how
+    many it reaches 90%, and its worst family."""
+    df = report.summary(_config(GENERALIZE))
+    n = df.scenario.nunique()
+    lines = ["| method | mean over the families | families at 90% or more | worst family |",
+             "|---|---|---|---|"]
+    for method in dict.fromkeys(df.method):
+        mine = df[df.method == method].set_index("scenario").overtake_pct
+        lines.append(f"| {_label(method)} | {mine.mean():.1f} | {(mine >= 90).sum()} "
+                     f"of {n} | {mine.idxmin()} {mine.min():.1f} |")  # fmt: skip
+    return "\n".join([_source(GENERALIZE) + " Safe overtake % on held-out roads no learner "
+                      "trained on, the mean over training runs.", "", *lines])
+
+
+def validation() -> str:
+    """The validation table: per method and row, the mean and the worst run."""
+    df = report.summary(_config(VALIDATE))
+    rows = list(dict.fromkeys(df.scenario))
+    lines = ["| method | " + " | ".join(rows) + " | mean |", "|---" * (len(rows) + 2) + "|"]
+    for method in dict.fromkeys(df.method):
+        mine = df[df.method == method].set_index("scenario")
+        lines.append(f"| {_label(method)} | " + " | ".join(
+            f"{mine.overtake_pct[r]:.1f} (worst {mine.worst_pct[r]:.0f})" for r in rows)
+            + f" | {mine.overtake_pct.mean():.2f} |")  # fmt: skip
+    return "\n".join([_source(VALIDATE) + " Safe overtake % on validation seeds, the mean "
+                      "over training runs and the worst run.", "", *lines])
+
+
+def adaptation() -> str:
+    config = _config(ADAPT)
+    return "\n".join([_source(ADAPT), "", report.adaptation_table(config)])
+
+
+def safety() -> str:
+    """How AFP's test episodes ended beyond a safe overtake, and the jerk of its safe ones
+    against SUMO's driver's."""
+    df = report.episodes(_config(PAPER))
+    lines = ["| method | near miss % | off road % | collision % | timeout % | 95th percentile "
+             "max \\|jerk\\| [m/s³] |", "|---|---|---|---|---|---|"]
+    for method in ("afp", "afp_no_preference", "qlearning_masked", "rule", "sumo"):
+        mine = df[df.method == method]
+        if mine.empty:
+            continue
+        share = {o: 100 * (mine.outcome == o).mean() for o in
+                 ("near_miss", "off_road", "collision", "timeout")}  # fmt: skip
+        safe = mine[mine.outcome == "overtake"].max_abs_jerk_mps3.dropna()
+        jerk = f"{safe.quantile(0.95):.1f}" if len(safe) else "—"
+        lines.append(f"| {_label(method)} | " + " | ".join(
+            f"{v:.2f}" for v in share.values()) + f" | {jerk} |")  # fmt: skip
+    return "\n".join([_source(PAPER) + " Over every test episode of the six rows.", "",
+                      *lines])
+
+
+def bench() -> str:
+    """The performance figures `make bench` measured, as ratios in one run."""
+    b = json.loads((ROOT / "results" / "bench.json").read_text())
+    rows = [
+        ("SUMO steps per second, libsumo", f"{b['backends']['libsumo_steps_per_s']:.0f}"),
+        ("traci's speed over libsumo's", f"{b['backends']['traci_over_libsumo']:.2f}"),
+        ("AFP's step over a bare SUMO step (speed)",
+         f"{b['afp_step_cost']['afp_over_bare']['median']:.2f}"),
+        ("training, 2 workers over 1 (episodes per second)",
+         f"{b['training_workers']['b_over_a']['median']:.2f}"),
+        ("eval, 2 workers over 1 (episodes per second)",
+         f"{b['eval_workers']['b_over_a']['median']:.2f}"),
+        ("a decision with the learned configurations over the expert's alone (time)",
+         f"{b['afp_growth_cost']['cost_learned_over_expert']['median']:.2f}"),
+    ]  # fmt: skip
+    machine = b["machine"]
+    return "\n".join([
+        f"*From `results/bench.json` (`make bench`; {machine['cpus']} cores, Python "
+        f"{machine['python']}, medians of paired runs).*", "",
+        "| measure | value |", "|---|---|", *(f"| {k} | {v} |" for k, v in rows),
+    ])  # fmt: skip
+
+
+BLOCKS = {f.__name__: f for f in (table1, generalization, validation, adaptation, safety,
+                                  bench)}  # fmt: skip
+
+
+# --- the configuration page --------------------------------------------------------------
+
+
+def _comments(source: str) -> dict[tuple[str, str], str]:
+    """(class, field) → what the config module's source says of the field: the comment
+    lines right above it and the one on its line. A field right below another, with no
+    comment of its own, is of that one's group (the comment above says both)."""
+    comments = {t.start[0]: t.string.lstrip("#").strip() for t in
+                tokenize.generate_tokens(io.StringIO(source).readline)
+                if t.type == tokenize.COMMENT}  # fmt: skip
+    out: dict[tuple[str, str], str] = {}
+    pending: list[str] = []
+    cls = head = None  # the class, and the first field of the group the last field is in
+    for i, line in enumerate(source.splitlines(), 1):
+        stripped = line.strip()
+        if line.startswith("class "):
+            cls, pending, head = line.split()[1].split("(")[0].rstrip(":"), [], None
+        elif stripped.startswith("#"):
+            pending.append(comments[i])
+            head = None
+        elif cls and (field := re.match(r"    (\w+): ", line)):
+            name = field[1]
+            said = " ".join([*pending, comments.get(i, "")]).strip()
+            if said:
+                head = name
+            out[(cls, name)] = said or (f"see `{head}`" if head else "")
+            pending = []
+        elif not stripped:
+            pending, head = [], None
+    return out
+
+
+def _range(meta: dict) -> str:
+    if meta.get("choices"):
+        return ", ".join(f"`{c}`" for c in meta["choices"])
+    lo, hi = meta.get("lo"), meta.get("hi")
+    if lo is None and hi is None:
+        return ""
+    text = f"[{lo}, {hi}]"
+    if meta.get("length"):
+        text = f"{meta['length']} values in " + text
+    return text + (", or [] (unset)" if meta.get("unset_ok") else "")
+
+
+def configuration() -> str:
+    """docs/configuration.md: every key of every table, with its default, range and meaning,
+    from the config's own fields."""
+    source = Path(config_module.__file__).read_text()
+    comments = _comments(source)
+    out = ["# Configuration", "",
+           "Every key of every table of a pipeline config (TOML), with its default, its allowed "
+           "values and what it means. Written by `python -m aif_sumo.docs` from "
+           "`aif_sumo/config.py` (its fields, their range metadata and the comments above "
+           "them): this page cannot disagree with the code. An unknown key, a wrong type or "
+           "an out-of-range value is refused with one line naming the file and the key "
+           "([errors](errors.md)).", ""]  # fmt: skip
+    for section in dataclasses.fields(Config):
+        if section.name == "path":
+            continue
+        cls = type(section.default)
+        out += [f"## [{section.name}]", "", "| key | default | allowed | meaning |",
+                "|---|---|---|---|"]
+        for f in dataclasses.fields(cls):
+            if f.name == "per_method":
+                meaning = ("a method's own settings, from its table "
+                           "`[baselines.<method>]` (any key above but `methods`)")
+                out.append(f"| `[baselines.<method>]` | | | {meaning} |")
+                continue
+            default = json.dumps(list(f.default) if isinstance(f.default, tuple) else f.default)
+            meaning = comments.get((cls.__name__, f.name), "")
+            meaning = meaning.replace("|", "\\|").replace("<", "\\<")
+            out.append(f"| `{f.name}` | `{default}` | {_range(f.metadata)} | {meaning} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def keys() -> set[str]:
+    """Every key the config has, as `[table] key`."""
+    return {f"[{s.name}] {f.name}" for s in dataclasses.fields(Config) if s.name != "path"
+            for f in dataclasses.fields(type(s.default)) if f.name != "per_method"}  # fmt: skip
+
+
+# --- pages -------------------------------------------------------------------------------
+
+
+def pages() -> list[Path]:
+    """README.md and every page under docs/."""
+    return [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def render(text: str, blocks: dict[str, str]) -> str:
+    """The page `text` with each generated block written as `blocks` has it (a block whose
+    results are not here is left as it is)."""
+
+    def fill(match: re.Match) -> str:
+        name = match["name"]
+        if name not in BLOCKS:
+            raise ValueError(f"unknown generated block {name!r} (expected one of: "
+                             f"{', '.join(BLOCKS)})")
+        if name not in blocks:
+            return match[0]
+        return f"{match[1]}\n{blocks[name]}\n\n{match[4]}"
+
+    return BLOCK.sub(fill, text)
+
+
+def _blocks() -> dict[str, str]:
+    """Every block whose results are here (a fresh clone has every committed run)."""
+    needs = {"table1": PAPER, "safety": PAPER, "generalization": GENERALIZE,
+             "validation": VALIDATE, "adaptation": ADAPT}  # fmt: skip
+    here = {name: (ROOT / "results" / _config(path).run.name).is_dir()
+            for name, path in needs.items()}  # fmt: skip
+    here["bench"] = (ROOT / "results" / "bench.json").is_file()
+    return {name: f() for name, f in BLOCKS.items() if here[name]}
+
+
+def stale(among: list[Path] | None = None) -> list[str]:
+    """What disagrees with the results and the code, page by page and block by block, among
+    the pages `among` (None: every one)."""
+    with contextlib.chdir(ROOT):
+        blocks = _blocks()
+        found = []
+        for page in pages() if among is None else among:
+            text, rel = page.read_text(), _name(page)
+            if rel == CONFIGURATION:
+                if text != configuration():
+                    found.append(f"{rel}: not what aif_sumo/config.py's fields give")
+                continue
+            for match in BLOCK.finditer(text):
+                name = match["name"]
+                if name in blocks and match["body"] != f"\n{blocks[name]}\n\n":
+                    found.append(f"{rel}: block {name!r} is not what the results give")
+        return found
+
+
+def _name(page: Path) -> str:
+    """A page as the repository names it (one elsewhere: its path)."""
+    try:
+        return page.resolve().relative_to(ROOT).as_posix()
+    except ValueError:
+        return str(page)
+
+
+def outside_blocks(text: str) -> str:
+    """A page's text but for its generated blocks: what was written by hand."""
+    return BLOCK.sub("", text)
+
+
+def write() -> list[Path]:
+    """Write every page's blocks from the results, and the configuration page; returns the
+    pages changed."""
+    with contextlib.chdir(ROOT):
+        blocks, changed = _blocks(), []
+        for page in pages():
+            if page.relative_to(ROOT).as_posix() == CONFIGURATION:
+                continue
+            text = page.read_text()
+            new = render(text, blocks)
+            if new != text:
+                store.write_text(page, new)
+                changed.append(page)
+        path = ROOT / CONFIGURATION
+        if not path.is_file() or path.read_text() != configuration():
+            store.write_text(path, configuration())
+            changed.append(path)
+        return changed
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m aif_sumo.docs", description=__doc__)
+    parser.add_argument("--check", action="store_true",
+                        help="change nothing; exit 1 naming every page that disagrees")
+    args = parser.parse_args(argv)
+    if args.check:
+        found = stale()
+        print("\n".join(found) or "docs: every page agrees with the results and the code")
+        return 1 if found else 0
+    for page in write():
+        print(f"docs: wrote {page.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
