@@ -34,7 +34,8 @@ def test_a_figure_edited_by_hand_is_found(tmp_path):
 
 def test_no_page_states_a_results_figure_by_hand():
     for page in docs.pages():
-        hand = docs.outside_blocks(page.read_text())
+        # a figure in a code span is what a command prints (an error message, say): an example
+        hand = re.sub(r"`[^`\n]*`", "", docs.outside_blocks(page.read_text()))
         assert not FIGURE.findall(hand), (page.name, FIGURE.findall(hand)[:5])
 
 
