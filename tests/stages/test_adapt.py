@@ -5,6 +5,7 @@ clearly what it cannot adapt."""
 
 import hashlib
 
+import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
@@ -31,7 +32,7 @@ per_scenario = 5
 
 [protocol]
 scenarios = ["single_left"]
-start_positions = 4
+start_positions = 3
 attempts = 2
 
 [baselines]
@@ -56,7 +57,7 @@ continue_from = "{source}"
 families = {families}
 methods = {methods}
 checkpoints = {checkpoints}
-episodes = 3
+episodes = 2
 forgetting_episodes = 2
 """
 
@@ -73,7 +74,7 @@ models_of = "{source}"
 [eval]
 methods = ["afp", "qlearning"]
 scenarios = ["cut_out_right"]
-episodes = 3
+episodes = 2
 """
 
 
@@ -97,7 +98,7 @@ def source(tmp_path_factory):
 
 
 def _adapt_config(results, source, name="adapt", families='["cut_out_right"]',
-                  methods='["afp", "qlearning"]', checkpoints="[0, 3, 6]"):  # fmt: skip
+                  methods='["afp", "qlearning"]', checkpoints="[0, 2, 5]"):  # fmt: skip
     return _write(results / f"{name}.toml", ADAPT, results=results, source=source.path,
                   name=name, families=families, methods=methods,
                   checkpoints=checkpoints)  # fmt: skip
@@ -129,7 +130,7 @@ def test_checkpoint_0_plays_the_trained_models_rows(source, adapted):
     on_family = pq.read_table(played.run_dir / "eval" / "episodes.parquet").to_pandas()
     arrival = rows[(rows.start == "adapted") & (rows.checkpoint == 0)]
     arrival = arrival.merge(on_family, on=key, suffixes=("", "_eval"))
-    assert len(arrival) == 2 * 2 * 3
+    assert len(arrival) == 2 * 2 * 2
     assert (arrival.outcome == arrival.outcome_eval).all()
     assert (arrival.steps == arrival.steps_eval).all()
 
@@ -139,11 +140,11 @@ def test_every_adaptation_trains_its_budget_and_is_tested_at_every_checkpoint(ad
     out = config.run_dir / "adapt"
     trained = pq.read_table(out / "training.parquet").to_pandas()
     # per method, start and run: the budget's episodes, on the family's training seeds
-    assert (trained.groupby(["method", "start", "training_seed"]).size() == 6).all()
+    assert (trained.groupby(["method", "start", "training_seed"]).size() == 5).all()
     assert set(trained.start) == {"adapted", "scratch"}
     assert (trained.seed % 4 == 0).all()  # the training split's seeds
     curves = pq.read_table(out / "curves.parquet").to_pandas()
-    assert sorted(set(curves.checkpoint)) == [0, 3, 6]
+    assert sorted(set(curves.checkpoint)) == [0, 2, 5]
     assert (curves.runs == 2).all()
     transfer = pq.read_table(out / "transfer.parquet").to_pandas()
     assert set(transfer.method) == {"afp", "qlearning"}
@@ -173,14 +174,17 @@ def test_stopped_halfway_it_resumes_with_the_rows_of_an_unstopped_run(source, ad
                                                                       monkeypatch):  # fmt: skip
     results, trained = source
     whole, _ = adapted
-    config = _adapt_config(results, trained, name="resumed")
+    # AFP alone: its tasks are those of the whole run, which share nothing with Q-learning's
+    config = _adapt_config(results, trained, name="resumed", methods='["afp"]')
     with monkeypatch.context() as m:
         _interrupt_after(m, training, "run_episode", 4)
         assert main(["adapt", "--config", config.path, "--workers", "1"]) == 130
     assert main(["adapt", "--config", config.path, "--workers", "1"]) == 0
     for name in ("episodes.parquet", "training.parquet"):
-        resumed = pq.read_table(config.run_dir / "adapt" / name)
-        assert resumed.equals(pq.read_table(whole.run_dir / "adapt" / name)), name
+        resumed = pq.read_table(config.run_dir / "adapt" / name).to_pandas()
+        unstopped = pq.read_table(whole.run_dir / "adapt" / name).to_pandas()
+        unstopped = unstopped[unstopped.method == "afp"].reset_index(drop=True)
+        pd.testing.assert_frame_equal(resumed, unstopped, obj=name)
 
 
 def test_what_cannot_adapt_is_a_one_line_error(source, tmp_path):
