@@ -67,7 +67,7 @@ status: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check aif_sumo tests bench
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=15
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''

@@ -34,8 +34,10 @@ def test_training_draws_only_training_seeds_for_every_training_run():
 # the modules that may draw test seeds: eval, the plan that lists eval's tasks, the
 # benchmark that replays eval's paths, and the held-out suite's report of the frozen models
 # (they choose nothing)
-SPLIT_OF_CONFIG = {"aif_sumo.plan"}  # eval's seeds: the split its config names
-MAY_TEST = {"aif_sumo.stages.evaluate", "aif_sumo.plan", "bench.afp", "bench.held_out"}
+# eval's seeds and the adaptation checkpoints': the split their config names
+SPLIT_OF_CONFIG = {"aif_sumo.plan", "aif_sumo.stages.adapt"}
+MAY_TEST = {"aif_sumo.stages.evaluate", "aif_sumo.stages.adapt", "aif_sumo.plan", "bench.afp",
+            "bench.held_out"}  # fmt: skip
 
 
 def _splits_drawn(path) -> set[str]:
@@ -52,7 +54,7 @@ def _splits_drawn(path) -> set[str]:
 def test_no_training_or_tuning_code_draws_a_test_seed():
     for path in MODULES:
         drawn = _splits_drawn(path)
-        if _name(path) in SPLIT_OF_CONFIG:  # [eval] split, "test" or "validation" (validated)
+        if _name(path) in SPLIT_OF_CONFIG:  # a split key: "test" or "validation" (validated)
             drawn = drawn - {"<not a literal>"} | {"test", "validation"}
         assert "<not a literal>" not in drawn, f"{_name(path)}: say which split it draws"
         if _name(path) not in MAY_TEST:
