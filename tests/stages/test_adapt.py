@@ -3,8 +3,6 @@ models' exact state (checkpoint 0 plays their rows), beside learners from scratc
 writes into the run it continues from, resumes after Ctrl-C with the same rows, and says
 clearly what it cannot adapt."""
 
-import hashlib
-
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
@@ -16,6 +14,7 @@ from aif_sumo.errors import InputError
 from aif_sumo.stages import adapt, baselines, demos, evaluate, offline, online
 
 from ..conftest import HELD_OUT, SCENARIOS
+from .test_continue import _digests
 from .test_faults import _interrupt_after
 
 SOURCE = """
@@ -81,11 +80,6 @@ episodes = 2
 def _write(path, text, **values):
     path.write_text(text.format(scenarios=SCENARIOS, held_out=HELD_OUT, **values))
     return load_config(path)
-
-
-def _digests(folder):
-    return {p: hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
