@@ -265,7 +265,8 @@ def _blocks() -> dict[str, str]:
     """Every block whose results are here (a fresh clone has every committed run)."""
     needs = {"table1": PAPER, "safety": PAPER, "generalization": GENERALIZE,
              "validation": VALIDATE, "adaptation": ADAPT}  # fmt: skip
-    here = {name: (ROOT / "results" / _config(path).run.name).is_dir()
+    # a run's report is written last, from its tables: with it, they are all there
+    here = {name: (ROOT / "results" / _config(path).run.name / "report.md").is_file()
             for name, path in needs.items()}  # fmt: skip
     here["bench"] = (ROOT / "results" / "bench.json").is_file()
     return {name: f() for name, f in BLOCKS.items() if here[name]}
