@@ -30,7 +30,7 @@ import pandas as pd
 
 from aif_sumo import config as config_module
 from aif_sumo import methods, store
-from aif_sumo.config import Config, load_config
+from aif_sumo.config import RL_LEARNERS, Config, load_config
 from aif_sumo.stages import report
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,7 +48,11 @@ def _config(path: str) -> Config:
 
 
 def _label(method: str) -> str:
-    return methods.METHODS[method].label if method in methods.METHODS else method
+    """A method's name in the tables; DQN's and PPO's too where the rl extra, which
+    registers them, is not installed (`make test`): the pages read the same either way."""
+    if method in methods.METHODS:
+        return methods.METHODS[method].label
+    return method.upper() if method in RL_LEARNERS else method
 
 
 def _source(path: str) -> str:
