@@ -227,10 +227,15 @@ def configuration() -> str:
                            "`[baselines.<method>]` (any key above but `methods`)")
                 out.append(f"| `[baselines.<method>]` | | | {meaning} |")
                 continue
-            default = json.dumps(list(f.default) if isinstance(f.default, tuple) else f.default)
+            default = f.default
+            rl = isinstance(default, tuple) and f.name == "methods" and "qlearning" in default
+            if rl:  # the rl extra adds DQN and PPO: the page reads the same either way
+                default = tuple(m for m in default if m not in RL_LEARNERS)
+            default = json.dumps(list(default) if isinstance(default, tuple) else default)
+            default = f"`{default}`" + (", and `dqn`, `ppo` with the rl extra" if rl else "")
             meaning = comments.get((cls.__name__, f.name), "")
             meaning = meaning.replace("|", "\\|").replace("<", "\\<")
-            out.append(f"| `{f.name}` | `{default}` | {_range(f.metadata)} | {meaning} |")
+            out.append(f"| `{f.name}` | {default} | {_range(f.metadata)} | {meaning} |")
         out.append("")
     return "\n".join(out)
 
