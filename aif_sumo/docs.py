@@ -30,7 +30,7 @@ import pandas as pd
 
 from aif_sumo import config as config_module
 from aif_sumo import methods, store
-from aif_sumo.config import RL_LEARNERS, Config, load_config
+from aif_sumo.config import RL_LEARNERS, BaselinesConfig, Config, EvalConfig, load_config
 from aif_sumo.stages import report
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -228,7 +228,7 @@ def configuration() -> str:
                 out.append(f"| `[baselines.<method>]` | | | {meaning} |")
                 continue
             default = f.default
-            rl = isinstance(default, tuple) and f.name == "methods" and "qlearning" in default
+            rl = f.name == "methods" and cls in (BaselinesConfig, EvalConfig)
             if rl:  # the rl extra adds DQN and PPO: the page reads the same either way
                 default = tuple(m for m in default if m not in RL_LEARNERS)
             default = json.dumps(list(default) if isinstance(default, tuple) else default)
