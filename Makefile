@@ -8,6 +8,7 @@ RL     := $(VENV)/.installed-rl
 
 GENERALIZE := pipelines/generalize.toml
 VALIDATE   := pipelines/validate.toml
+VALIDATE_SENSING := pipelines/validate_sensing.toml
 ADAPT      := pipelines/adapt.toml
 
 .PHONY: run test test-all bench lint networks demos offline online baselines eval report \
@@ -52,13 +53,16 @@ docs: $(STAMP)
 	$(BIN)/python -m aif_sumo.docs
 
 # The code's validation table before any test row is made: AFP trained where it is out of
-# date (into the paper run, which `make run` then finds up to date), played on validation seeds.
+# date (into the paper run, which `make run` then finds up to date), played on validation seeds,
+# with the training sensor and with a worse one.
 validate: $(STAMP)
 	$(BIN)/aif-sumo demos --config $(CONFIG)
 	$(BIN)/aif-sumo offline --config $(CONFIG)
 	$(BIN)/aif-sumo online --config $(CONFIG)
 	$(BIN)/aif-sumo eval --config $(VALIDATE)
 	$(BIN)/aif-sumo report --config $(VALIDATE)
+	$(BIN)/aif-sumo eval --config $(VALIDATE_SENSING)
+	$(BIN)/aif-sumo report --config $(VALIDATE_SENSING)
 
 # What `make run` would run, task by task, and why (it runs nothing).
 status: $(STAMP)

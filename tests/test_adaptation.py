@@ -1,11 +1,14 @@
 """The measures of adaptation on tables whose answers are known by hand: the AUC of a
 curve, forward transfer against learning from scratch, forgetting and ε's ROC AUC."""
 
+import math
+
 import numpy as np
 import pandas as pd
 import pytest
 
 from aif_sumo import adaptation
+from aif_sumo.stages.report import adaptation_verdicts
 
 CHECKPOINTS = [0, 50, 100]
 
@@ -62,3 +65,23 @@ def test_epsilon_that_rises_on_every_new_episode_tells_them_apart_perfectly():
     assert adaptation.arrival(high, np.random.default_rng(0)).roc_auc.iloc[0] == 1.0
     same = _episodes(safe, lambda start, scenario, seed: 0.5)
     assert adaptation.arrival(same, np.random.default_rng(0)).roc_auc.iloc[0] == 0.5
+
+
+def test_a_learner_is_slower_only_than_a_rival_that_gets_to_90():
+    def transfer(afp_to_90, rival_to_90):
+        return pd.DataFrame({"method": ["afp", "qlearning"], "family": ["f", "f"],
+                             "final_pct": [95.0, 95.0], "scratch_final_pct": [50.0, 50.0],
+                             "episodes_to_90": [afp_to_90, rival_to_90]})  # fmt: skip
+
+    forgetting = pd.DataFrame({"method": ["afp"], "scenario": ["s"], "family": ["f"],
+                               "forgetting": [0.0], "hi": [0.0]})  # fmt: skip
+    arrival = pd.DataFrame({"method": ["afp"], "family": ["f"], "roc_auc": [1.0]})
+
+    def faster(afp_to_90, rival_to_90) -> str:
+        lines = adaptation_verdicts(transfer(afp_to_90, rival_to_90), forgetting, arrival)
+        return next(line for line in lines if "fewer episodes" in line)
+
+    assert faster(math.nan, math.nan).endswith("yes.")  # neither gets there
+    assert faster(25.0, math.nan).endswith("yes.")
+    assert "no:" in faster(math.nan, 100.0)
+    assert "no:" in faster(50.0, 25.0) and "no:" in faster(25.0, 25.0)

@@ -6,8 +6,8 @@ training scenarios (training seeds only), and tries each `attempts` times. Every
 rows go to its agent's journals as it ends (`online/.parts-<inputs>/`, with the agents'
 checkpoints: a stopped stage resumes there), and are gathered into `steps.parquet` and
 `episodes.parquet` when the stage finishes. Then incremental learning turns the novel
-situations into new configurations, and the learned models are saved as
-`online/afp_single.json` / `afp_multi.json` (`AFPModel.load`), with the figures.
+situations into new configurations, and each training run's learned models are saved as
+`online/seed-<k>/afp_single.json` / `afp_multi.json` (`AFPModel.load`), with the figures.
 """
 
 from __future__ import annotations

@@ -446,7 +446,8 @@ def adaptation_verdicts(transfer, forgetting, arrival, ours: str = "afp") -> lis
               f"{_to_90(r.episodes_to_90):.0f})"
               for r in mine.itertuples()
               for x in rivals[rivals.family == r.family].itertuples()
-              if _to_90(x.episodes_to_90) <= _to_90(r.episodes_to_90)]  # fmt: skip
+              if math.isfinite(_to_90(x.episodes_to_90))  # a rival that never gets there
+              and _to_90(x.episodes_to_90) <= _to_90(r.episodes_to_90)]  # fmt: skip
     behind = [f"{r.family} ({r.final_pct:.1f} vs {r.scratch_final_pct:.1f})"
               for r in mine.itertuples() if r.final_pct < r.scratch_final_pct]  # fmt: skip
     lost = forgetting[forgetting.method == ours]

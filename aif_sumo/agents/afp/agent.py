@@ -79,6 +79,7 @@ class Inference:
 
     me: VehicleState  # the learner as the sensors last delivered it
     z_tilde: np.ndarray
+    closing: np.ndarray  # (n, 2) each object's velocity relative to the learner's, as delivered
     belief: Belief
     row: int
     explore: bool
@@ -214,6 +215,7 @@ class AFPAgent(Agent):
         self._unseen = 0  # steps since the sensors last delivered
         self._filtering = False  # the particle filter has its first estimate of the episode
         self._me: VehicleState | None = None  # the learner as the sensors last delivered it
+        self._closing: np.ndarray | None = None  # and the objects' relative velocities
         self.now: Inference | None = None  # None: nothing to act on yet (hold)
         self._bodies: tuple | None = None  # the cars' sizes and margins (`preference.risk`)
         self._accel_s = 0.0  # the last step's acceleration along the road (`comfort`)
@@ -226,6 +228,8 @@ class AFPAgent(Agent):
             self.now = self.predict()
             return
         self._me = me = states[self.learner]
+        self._closing = np.array([(states[o].speed_s - me.speed_s, states[o].speed_d - me.speed_d)
+                                  for o in self.objects])  # fmt: skip
         first = self.nff is None
         if first:
             self._bodies = preference.bodies(me, [states[o] for o in self.objects])
@@ -236,7 +240,7 @@ class AFPAgent(Agent):
             return
         belief = self.infer_states(z, z_tilde)
         row, explore = self.infer_policy(belief, z_tilde)
-        self.now = Inference(me, z_tilde, belief, row, explore, observed=True)
+        self.now = Inference(me, z_tilde, self._closing, belief, row, explore, observed=True)
 
     def predict(self) -> Inference | None:
         """A step the sensors delivered nothing: the filters predict and the agent acts on
@@ -252,9 +256,11 @@ class AFPAgent(Agent):
         active = int(fs.configuration[np.argmax(fs.log_weight)])
         alpha = abnormality.alpha(1.0, self.configs.typicality(z_tilde)[active])
         belief = Belief(active, alpha, 1.0 - alpha, 0.0)
-        row, explore = self.infer_policy(belief, z_tilde)
-        # its speed and lane as last delivered, the room as the particles predict it
-        return Inference(self._me, z_tilde, belief, row, explore, observed=False)
+        # no new D^+: one made here would have no observation to learn a configuration from
+        row, explore = self.infer_policy(belief, z_tilde, grow=False)
+        # its speed, lane and the objects' velocities as last delivered, the room as the
+        # particles predict it
+        return Inference(self._me, z_tilde, self._closing, belief, row, explore, observed=False)
 
     def perceive(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
         """(z, z̃): the objects' positions relative to the learner and its room to the road's
@@ -289,12 +295,14 @@ class AFPAgent(Agent):
         alpha = abnormality.alpha(cos, typical[active])
         return Belief(active, alpha, 1.0 - alpha, F)
 
-    def infer_policy(self, belief: Belief, z_tilde: np.ndarray) -> tuple[int, bool]:
+    def infer_policy(self, belief: Belief, z_tilde: np.ndarray,
+                     grow: bool = True) -> tuple[int, bool]:  # fmt: skip
         """(row, explore): Eq. 6's test. A normal situation is acted on from the active
-        configuration's row; an abnormal one (ε ≥ ρ) from the row of its D^+."""
+        configuration's row; an abnormal one (ε ≥ ρ) from the row of its D^+ (a new one only
+        if `grow` and learning)."""
         explore = belief.epsilon >= self.params.rho
         if explore:  # the pair (D^+, a^+) goes into the Q-table
-            return self._novel_row(z_tilde, belief.active), True
+            return self._novel_row(z_tilde, belief.active, grow and not self.frozen), True
         return belief.active, False
 
     def decide(self) -> tuple[float, float]:
@@ -335,10 +343,14 @@ class AFPAgent(Agent):
         return self.velocity(a, now.me.speed_s, room, now.z_tilde, now.me.lane_width_m)
 
     def _risk(self, velocity: tuple[float, float], now: Inference) -> int:
-        """The predicted broken steps of holding `velocity` (`preference.risk`)."""
+        """The predicted broken steps of holding `velocity` (`preference.risk`): the objects
+        where its filters put them, moving as the sensors delivered their velocities."""
         me = now.me
         steps = round(self.params.preference_horizon_s / self.model.dt_s)
-        return preference.risk(now.z_tilde, np.array([me.speed_s, me.speed_d]),
+        z = now.z_tilde.copy()
+        for i, closing in enumerate(now.closing):
+            z[OBJECT_DIMS * i + 2 : OBJECT_DIMS * i + 4] = closing
+        return preference.risk(z, np.array([me.speed_s, me.speed_d]),
                                np.asarray(velocity, dtype=float), *self._bodies,
                                observation.REFERENCE_LANE_M / me.lane_width_m,
                                self.model.dt_s, steps)  # fmt: skip
@@ -370,10 +382,10 @@ class AFPAgent(Agent):
         a = preference.choose(log_p, cost)
         return a, velocities[a]
 
-    def _novel_row(self, z_tilde: np.ndarray, active: int) -> int:
-        """The Q-table row of the D^+ the observation falls in (new while learning, the
-        nearest learned one when frozen), or the active configuration's if there is none."""
-        j, new = self.novel.assign(z_tilde, grow=not self.frozen)
+    def _novel_row(self, z_tilde: np.ndarray, active: int, grow: bool) -> int:
+        """The Q-table row of the D^+ the observation falls in (new if `grow`, else the
+        nearest one met), or the active configuration's if there is none."""
+        j, new = self.novel.assign(z_tilde, grow=grow)
         if j is None:
             return active
         if new:

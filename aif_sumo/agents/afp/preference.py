@@ -4,8 +4,10 @@ Our extension beyond the paper, whose agent prefers nothing but the outcome's F.
 inference acts to bring about the observations it prefers; this agent prefers to see its
 vType's margins kept (SUMO's `minGapLat` to a car alongside, `minGap` to a car in line,
 `safety`) and its body on the road. For a candidate action it predicts what it would see
-over the next steps with its own generative model: the objects at the velocities its NFFs
-estimate (z̃), itself at the action's velocity, the room to the edges moving with it. The
+over the next steps: the objects where its filters put them (z̃) and moving at the velocities
+its sensors deliver, itself at the action's velocity, the room to the edges moving with it
+(velocities its NFFs estimated from positions swung by metres per second on a sensor noisier
+than the one it learned with, and the preference then steered it into the cars). The
 risk of the action is how many of those steps break a preference (a preferred observation
 has probability 1, any other 0, so the risk is the count of predicted dispreferred steps);
 `choose` weighs it (and the preference for smooth controls, `comfort`) against the

@@ -116,6 +116,52 @@ def test_a_lost_observation_is_a_prediction_step_that_learns_nothing(smoke):
     assert agent.records[2].free_energy == 0.0  # the filter's first estimate
 
 
+def test_a_lost_step_in_a_novel_situation_makes_no_new_novel_situation(smoke):
+    # a D^+ made on a lost step would have no observation to learn a configuration from
+    config, situation = smoke
+    params = AFPParams.from_config(config, 1)
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
+    agent.begin("ego", ["obj0"], np.random.default_rng(0))
+    drive = learning(agent)
+    for k in range(8):  # passing on the right, never demonstrated: every step explores
+        states = {"ego": _vehicle("ego", "learner", 100 + 2.6 * k, 1.6, 13.0),
+                  "obj0": _vehicle("obj0", "object", 98 + 1.4 * k, 4.8, 7.0)}  # fmt: skip
+        before = len(agent.novel)
+        drive(None if k in (4, 5, 6) else states)
+        if k in (4, 5, 6):
+            assert len(agent.novel) == before and agent.records[-1].mode == "explore"
+    _finish(agent, "timeout")
+    agent.learn_configurations()
+    assert len(agent.novel) > 0 and np.isfinite(agent.model.mean).all()
+
+
+def _alongside(jitter_m: float, closing_mps: float) -> list[dict]:
+    """An object alongside in the next lane at the learner's speed, seen at positions off by
+    ±jitter_m across the road in turn, its delivered lateral speed `closing_mps` towards it."""
+    return [{"ego": _vehicle("ego", "learner", 100 + 2.6 * k, 1.6, 13.0),
+             "obj0": _vehicle("obj0", "object", 100 + 2.6 * k, 4.8 + jitter_m * (-1) ** k,
+                              13.0, -closing_mps)} for k in range(6)]  # fmt: skip
+
+
+@pytest.mark.parametrize(("jitter_m", "closing_mps", "broken"), [(0.3, 0.0, False),
+                                                                 (0.0, 2.0, True)])  # fmt: skip
+def test_the_preference_moves_the_objects_as_their_velocities_are_delivered(
+    smoke, jitter_m, closing_mps, broken
+):
+    # noisy positions are not read as motion (a sensor noisier than the one the agent learned
+    # with made its estimated velocities swing by metres per second), and a car moving in is
+    # seen moving even where its positions have not shown it yet
+    config, situation = smoke
+    params = AFPParams.from_config(config, 1)
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params, frozen=True)
+    agent.begin("ego", ["obj0"], np.random.default_rng(0))
+    for states in _alongside(jitter_m, closing_mps):
+        agent.observe(states)
+        if agent.now is not None:
+            holding = (agent.now.me.speed_s, 0.0)
+            assert (agent._risk(holding, agent.now) > 0) == broken
+
+
 def test_a_frozen_agent_makes_no_update(smoke):
     config, situation = smoke
     params = AFPParams.from_config(config, 1)
