@@ -38,8 +38,8 @@ CONFIGURATION = "docs/configuration.md"
 BLOCK = re.compile(r"(<!-- generated: (?P<name>[a-z0-9_]+) -->\n)(?P<body>.*?)"
                    r"(<!-- /generated -->)", re.S)  # fmt: skip
 # the runs whose results the blocks show, by their configs (paths from the repository)
-PAPER, GENERALIZE, VALIDATE, ADAPT = (f"pipelines/{n}.toml" for n in
-                                      ("paper", "generalize", "validate", "adapt"))  # fmt: skip
+PAPER, GENERALIZE, VALIDATE, VALIDATE_SENSING, ADAPT = (
+    f"pipelines/{n}.toml" for n in ("paper", "generalize", "validate", "validate_sensing", "adapt"))
 
 
 def _config(path: str) -> Config:
@@ -95,7 +95,19 @@ def generalization() -> str:
 
 def validation() -> str:
     """The validation table: per method and row, the mean and the worst run."""
-    df = report.summary(_config(VALIDATE))
+    return _validation(VALIDATE, "")
+
+
+def validation_sensing() -> str:
+    """The validation table with a worse sensor than training's."""
+    sensor = _config(VALIDATE_SENSING).eval
+    noise = " and ".join(f"{r**0.5:g}" for r in dict.fromkeys(sensor.sensor_R_m2))
+    return _validation(VALIDATE_SENSING, f", with a sensor of {noise} m noise that loses "
+                       f"{100 * sensor.sensor_drop:g}% of its steps")  # fmt: skip
+
+
+def _validation(path: str, sensor: str) -> str:
+    df = report.summary(_config(path))
     rows = list(dict.fromkeys(df.scenario))
     lines = ["| method | " + " | ".join(rows) + " | mean |", "|---" * (len(rows) + 2) + "|"]
     for method in dict.fromkeys(df.method):
@@ -103,8 +115,8 @@ def validation() -> str:
         lines.append(f"| {_label(method)} | " + " | ".join(
             f"{mine.overtake_pct[r]:.1f} (worst {mine.worst_pct[r]:.0f})" for r in rows)
             + f" | {mine.overtake_pct.mean():.2f} |")  # fmt: skip
-    return "\n".join([_source(VALIDATE) + " Safe overtake % on validation seeds, the mean "
-                      "over training runs and the worst run.", "", *lines])
+    return "\n".join([_source(path) + f" Safe overtake % on validation seeds{sensor}, the "
+                      "mean over training runs and the worst run.", "", *lines])
 
 
 def adaptation() -> str:
@@ -155,8 +167,8 @@ def bench() -> str:
     ])  # fmt: skip
 
 
-BLOCKS = {f.__name__: f for f in (table1, generalization, validation, adaptation, safety,
-                                  bench)}  # fmt: skip
+BLOCKS = {f.__name__: f for f in (table1, generalization, validation, validation_sensing,
+                                  adaptation, safety, bench)}  # fmt: skip
 
 
 # --- the configuration page --------------------------------------------------------------
@@ -273,7 +285,8 @@ def render(text: str, blocks: dict[str, str]) -> str:
 def _blocks() -> dict[str, str]:
     """Every block whose results are here (a fresh clone has every committed run)."""
     needs = {"table1": PAPER, "safety": PAPER, "generalization": GENERALIZE,
-             "validation": VALIDATE, "adaptation": ADAPT}  # fmt: skip
+             "validation": VALIDATE, "validation_sensing": VALIDATE_SENSING,
+             "adaptation": ADAPT}  # fmt: skip
     # a run's report is written last, from its tables: with it, they are all there
     here = {name: (ROOT / "results" / _config(path).run.name / "report.md").is_file()
             for name, path in needs.items()}  # fmt: skip
