@@ -79,7 +79,9 @@ class Inference:
 
     me: VehicleState  # the learner as the sensors last delivered it
     z_tilde: np.ndarray
-    closing: np.ndarray  # (n, 2) each object's velocity relative to the learner's, as delivered
+    # z̃ with the objects moving at the velocities the sensors last delivered: what the
+    # preference predicts from (`preference.moving_as_delivered`)
+    seen: np.ndarray
     belief: Belief
     row: int
     explore: bool
@@ -228,8 +230,7 @@ class AFPAgent(Agent):
             self.now = self.predict()
             return
         self._me = me = states[self.learner]
-        self._closing = np.array([(states[o].speed_s - me.speed_s, states[o].speed_d - me.speed_d)
-                                  for o in self.objects])  # fmt: skip
+        self._closing = preference.relative_velocities(me, [states[o] for o in self.objects])
         first = self.nff is None
         if first:
             self._bodies = preference.bodies(me, [states[o] for o in self.objects])
@@ -240,7 +241,8 @@ class AFPAgent(Agent):
             return
         belief = self.infer_states(z, z_tilde)
         row, explore = self.infer_policy(belief, z_tilde)
-        self.now = Inference(me, z_tilde, self._closing, belief, row, explore, observed=True)
+        seen = preference.moving_as_delivered(z_tilde, self._closing)
+        self.now = Inference(me, z_tilde, seen, belief, row, explore, observed=True)
 
     def predict(self) -> Inference | None:
         """A step the sensors delivered nothing: the filters predict and the agent acts on
@@ -260,7 +262,8 @@ class AFPAgent(Agent):
         row, explore = self.infer_policy(belief, z_tilde, grow=False)
         # its speed, lane and the objects' velocities as last delivered, the room as the
         # particles predict it
-        return Inference(self._me, z_tilde, self._closing, belief, row, explore, observed=False)
+        seen = preference.moving_as_delivered(z_tilde, self._closing)
+        return Inference(self._me, z_tilde, seen, belief, row, explore, observed=False)
 
     def perceive(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
         """(z, z̃): the objects' positions relative to the learner and its room to the road's
@@ -347,10 +350,7 @@ class AFPAgent(Agent):
         where its filters put them, moving as the sensors delivered their velocities."""
         me = now.me
         steps = round(self.params.preference_horizon_s / self.model.dt_s)
-        z = now.z_tilde.copy()
-        for i, closing in enumerate(now.closing):
-            z[OBJECT_DIMS * i + 2 : OBJECT_DIMS * i + 4] = closing
-        return preference.risk(z, np.array([me.speed_s, me.speed_d]),
+        return preference.risk(now.seen, np.array([me.speed_s, me.speed_d]),
                                np.asarray(velocity, dtype=float), *self._bodies,
                                observation.REFERENCE_LANE_M / me.lane_width_m,
                                self.model.dt_s, steps)  # fmt: skip

@@ -32,13 +32,29 @@ def bodies(me: VehicleState, objects: list[VehicleState]) -> tuple:
             np.array([o.min_gap_m for o in objects]), me.min_gap_lat_m, me.width / 2)  # fmt: skip
 
 
+def relative_velocities(me: VehicleState, objects: list[VehicleState]) -> np.ndarray:
+    """(n, 2): each object's velocity relative to the learner's (along, across) [m/s], as
+    delivered."""
+    return np.array([(o.speed_s - me.speed_s, o.speed_d - me.speed_d) for o in objects],
+                    dtype=float).reshape(len(objects), 2)  # fmt: skip
+
+
+def moving_as_delivered(z_tilde: np.ndarray, closing: np.ndarray) -> np.ndarray:
+    """What `risk` predicts from: z̃ with the objects' relative velocities `closing` (n, 2)
+    in place of the estimated ones."""
+    z = z_tilde.copy()
+    n = len(closing)
+    z[: OBJECT_DIMS * n].reshape(n, OBJECT_DIMS)[:, 2:4] = closing
+    return z
+
+
 def risks(me: VehicleState, objects: list[VehicleState], velocities, dt_s: float,
           steps: int) -> np.ndarray:  # fmt: skip
     """`risk` of each of `velocities`, predicted from the states themselves (positions and
     speeds as delivered, not an agent's estimates): (len(velocities),)."""
-    seen = [(o.s - me.s, o.d - me.d, o.speed_s - me.speed_s, o.speed_d - me.speed_d)
-            for o in objects]  # fmt: skip
-    z = np.array([*(x for o in seen for x in o), *observation.room_of(me)])
+    at = np.array([(o.s - me.s, o.d - me.d) for o in objects]).reshape(len(objects), 2)
+    seen = np.hstack([at, relative_velocities(me, objects)]).ravel()
+    z = np.concatenate([seen, observation.room_of(me)])
     own, b = np.array([me.speed_s, me.speed_d]), bodies(me, objects)
     scale = observation.REFERENCE_LANE_M / me.lane_width_m
     return np.array([risk(z, own, np.asarray(v, dtype=float), *b, scale, dt_s, steps)
