@@ -221,6 +221,58 @@ def safety_boxes(episodes, labels: dict[str, str], path: Path) -> None:
     _save(fig, path)
 
 
+def safe_share_heatmap(summary_df, labels: dict[str, str], learners: set[str],
+                       path: Path) -> None:  # fmt: skip
+    """The report's figure at a glance: the safe-overtake % of every method (columns) in
+    every scenario (rows), coloured from red (0) to green (100), each cell with its 95%
+    interval under it; the best learner of each row framed (all of the best where several
+    tie). The methods not in `learners` (the rule, SUMO's driver: the floor and ceiling) are
+    never framed.
+
+    summary_df: the report's summary (method, scenario, overtake_pct, overtake_lo,
+    overtake_hi)."""
+    method_names = list(dict.fromkeys(summary_df.method))
+    scenario_names = list(dict.fromkeys(summary_df.scenario))
+    cell = summary_df.set_index(["scenario", "method"])
+    pct = np.full((len(scenario_names), len(method_names)), np.nan)
+    for i, scenario in enumerate(scenario_names):
+        for j, method in enumerate(method_names):
+            if (scenario, method) in cell.index:
+                pct[i, j] = cell.loc[(scenario, method), "overtake_pct"]
+    fig, ax = plt.subplots(figsize=(1.25 * len(method_names) + 2.5,
+                                    0.5 * len(scenario_names) + 1.6))  # fmt: skip
+    ax.imshow(np.ma.masked_invalid(pct), cmap="RdYlGn", vmin=0, vmax=100, aspect="auto")
+    learned = np.array([m in learners for m in method_names])
+    for i, scenario in enumerate(scenario_names):
+        theirs = pct[i][learned]
+        best = np.nanmax(theirs) if np.isfinite(theirs).any() else np.nan
+        for j, method in enumerate(method_names):
+            if np.isnan(pct[i, j]):
+                ax.text(j, i, "—", ha="center", va="center", fontsize=8)
+                continue
+            r = cell.loc[(scenario, method)]
+            framed = learned[j] and pct[i, j] == best
+            ink = "white" if not 15 <= pct[i, j] <= 85 else "black"  # the map's dark ends
+            ax.text(j, i - 0.1, f"{r.overtake_pct:.1f}", ha="center", va="center", fontsize=9,
+                    weight="bold" if framed else "normal", color=ink)  # fmt: skip
+            ax.text(j, i + 0.25, f"{r.overtake_lo:.0f}–{r.overtake_hi:.0f}", ha="center",
+                    va="center", fontsize=6.5, color=ink)  # fmt: skip
+            if framed:
+                ax.add_patch(plt.Rectangle((j - 0.48, i - 0.48), 0.96, 0.96, fill=False,
+                                           lw=1.8, ec="k"))  # fmt: skip
+    for j in range(1, len(method_names)):  # a gap between the learners and the references
+        if learned[j - 1] != learned[j]:
+            ax.axvline(j - 0.5, color="white", lw=4)
+    ax.set_xticks(range(len(method_names)), [labels.get(m, m) for m in method_names],
+                  rotation=30, ha="right")  # fmt: skip
+    ax.set_yticks(range(len(scenario_names)), scenario_names)
+    ax.tick_params(length=0)
+    ax.set_title("Safe overtakes [%], the mean over training runs (95% interval under it; "
+                 "the best of each row framed)", fontsize=10)  # fmt: skip
+    fig.tight_layout()
+    _save(fig, path)
+
+
 def learning_curves(curve_df, labels: dict[str, str], path: Path) -> None:
     """Success over training, one panel per agent (single, multi): x the agent's training
     episodes (the end of each block), y the overtakes [%], one line per method (the mean over

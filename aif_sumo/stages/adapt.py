@@ -86,9 +86,10 @@ def run(config: Config, executor: Executor = IN_PROCESS,
         raise InputError(f"{config.path}: [adapt] families is unset: expected the held-out "
                          "families to adapt on (pipelines/adapt.toml)")
     planned = STAGE.tasks(config)  # checks the config: families, methods, the source run
-    for t in planned:  # a missing or foreign source model fails here, before any work
-        if t.params["start"] != "scratch":
-            _source(config, t.params["method"], t.params["n_objects"], t.params["k"])
+    # a missing or foreign source model fails here, before any work: each loaded once
+    for model in sorted({(t.params["method"], t.params["n_objects"], t.params["k"])
+                         for t in planned if t.params["start"] != "scratch"}):  # fmt: skip
+        _check_source(config, *model)
     fingerprint = STAGE.fingerprint(config)
     meta = STAGE.meta(config, fingerprint)
     parts = STAGE.work_folder(config, fingerprint)
@@ -144,11 +145,15 @@ def _rows(source: Config, n_objects: int):
 
 
 def _source(config: Config, method: str, n_objects: int, k: int) -> Path:
-    """The model file of the run continued from that the learner starts from (loaded once
-    here: a missing or foreign one is an InputError naming it)."""
-    path = methods.get(method).model_path(config.continued, n_objects, k)
+    """The model file of the run continued from that the learner starts from."""
+    return methods.get(method).model_path(config.continued, n_objects, k)
+
+
+def _check_source(config: Config, method: str, n_objects: int, k: int) -> None:
+    """Load the model file `_source` names: a missing or foreign one is an InputError
+    naming it."""
+    path = _source(config, method, n_objects, k)
     methods.get(method).agent.load(path, config.for_method(method), n_objects)
-    return path
 
 
 def _task(config: Config, name: str, params: dict, parts: str) -> None:

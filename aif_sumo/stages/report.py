@@ -139,11 +139,47 @@ def outcome_mix_table(config: Config, method: str = "afp") -> str:
     return "\n".join(lines)
 
 
+def _differences(config: Config):
+    return _eval_table(config, "differences.parquet", ["against", "scenario", "difference_pct",
+                                                       "lo", "hi", "significant"])  # fmt: skip
+
+
+def at_a_glance(config: Config, df) -> list[str]:
+    """What leads the report: the safe share of every method in every scenario as a heatmap
+    (results/<run>/figures/safe_share.png), the best trained method of each row framed, and
+    the significant differences between AFP and the other trained methods, a row per
+    scenario that has one."""
+    from aif_sumo import figures  # matplotlib: slow to import, so only where it draws
+
+    labels = {m: _label(m) for m in dict.fromkeys(df.method)}
+    learners = {m for m in labels if m in methods.METHODS and methods.METHODS[m].trained}
+    figures.safe_share_heatmap(df, labels, learners, config.run_dir / HEATMAP)
+    diff = _differences(config)
+    diff = diff[diff.significant]
+    lines = [f"![Safe overtakes [%] of every method in every scenario]({HEATMAP})", ""]
+    if diff.empty:
+        return lines + ["AFP differs significantly from no other trained method in any "
+                        "scenario (95% bootstrap interval of the difference over training "
+                        "runs).", ""]  # fmt: skip
+    lines += ["Where AFP and another trained method differ significantly (the difference of "
+              "their mean safe-overtake % in points, its 95% bootstrap interval over training "
+              "runs excluding 0; every comparison is under \"AFP against each trained "
+              "method\"):", "", "| scenario | AFP ahead of | AFP behind |", "|---|---|---|"]
+    for scenario, g in diff.groupby("scenario", sort=False):
+        def side(rows) -> str:
+            return "; ".join(f"{_label(r.against)} {r.difference_pct:+.1f} "
+                             f"({r.lo:+.1f} to {r.hi:+.1f})" for r in rows.itertuples()) or "—"
+        lines.append(f"| {scenario} | {side(g[g.lo > 0])} | {side(g[g.hi < 0])} |")
+    return lines + [""]
+
+
+HEATMAP = "figures/safe_share.png"
+
+
 def differences_table(config: Config) -> str:
     """AFP's mean safe-overtake % minus each other trained method's, with the 95% bootstrap
     interval of the difference over both methods' training runs."""
-    df = _eval_table(config, "differences.parquet", ["against", "scenario", "difference_pct",
-                                                     "lo", "hi", "significant"])  # fmt: skip
+    df = _differences(config)
     if df.empty:
         return "No other method has several training runs to compare with."
     lines = ["| scenario | against | AFP − it [points] | 95% interval | |", "|---|---|---|---|---|"]
@@ -365,6 +401,8 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
         "a car alongside, minGap in line); breaking one is a near miss, touching a collision. "
         f"{heading(config)}; {config.run.training_seeds} training "
         "run(s) per learned method.", "",
+        *at_a_glance(config, df),
+        "## The full table", "",
         table, "", *verdicts(df), "",
         "## How hard the scenarios are", "", *difficulty(df), "",
         "## All outcomes", "", outcomes_table(df), "",

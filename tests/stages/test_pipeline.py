@@ -39,6 +39,24 @@ def test_the_report_draws_afp_dynamics_and_the_auc_of_epsilon(pipeline):
     assert "| single | " in section and "ROC AUC" in section
 
 
+def test_the_report_leads_with_the_heatmap_and_the_significant_differences(pipeline):
+    md = (pipeline.run_dir / "report.md").read_text()
+    glance, full = md.split("## The full table")
+    assert "](figures/safe_share.png)" in glance
+    assert (pipeline.run_dir / "figures" / "safe_share.png").is_file()
+    diff = pq.read_table(pipeline.run_dir / "eval" / "differences.parquet").to_pandas()
+    rows = [line for line in glance.splitlines() if line.startswith("| ")][2:]  # past the head
+    significant = diff[diff.significant]
+    assert sorted(line.split(" | ")[0][2:] for line in rows) == sorted(set(significant.scenario))
+    for r in significant.itertuples():
+        row = next(line for line in rows if line.startswith(f"| {r.scenario} |"))
+        ahead, behind = row.split(" | ")[1:3]
+        assert methods.get(r.against).label in (ahead if r.lo > 0 else behind)
+    if significant.empty:
+        assert "differs significantly from no other trained method" in glance
+    assert "| scenario | AFP (ours) |" in full  # the full table follows
+
+
 def test_the_summary_is_derived_from_the_episode_rows(pipeline):
     out = pipeline.run_dir / "eval"
     episodes = pq.read_table(out / "episodes.parquet").to_pandas()
