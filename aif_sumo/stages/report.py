@@ -147,8 +147,9 @@ def _differences(config: Config):
 def at_a_glance(config: Config, df) -> list[str]:
     """What leads the report: the safe share of every method in every scenario as a heatmap
     (results/<run>/figures/safe_share.png), the best trained method of each row framed, and
-    the significant differences between AFP and the other trained methods, a row per
-    scenario that has one."""
+    the significant differences between AFP and the other trained methods as one compact
+    table: a row per scenario that has one, a column per method, AFP's lead in points (a
+    lag in bold), the cell empty where the difference is not significant."""
     from aif_sumo import figures  # matplotlib: slow to import, so only where it draws
 
     labels = {m: _label(m) for m in dict.fromkeys(df.method)}
@@ -161,15 +162,20 @@ def at_a_glance(config: Config, df) -> list[str]:
         return lines + ["AFP differs significantly from no other trained method in any "
                         "scenario (95% bootstrap interval of the difference over training "
                         "runs).", ""]  # fmt: skip
-    lines += ["Where AFP and another trained method differ significantly (the difference of "
-              "their mean safe-overtake % in points, its 95% bootstrap interval over training "
-              "runs excluding 0; every comparison is under \"AFP against each trained "
-              "method\"):", "", "| scenario | AFP ahead of | AFP behind |", "|---|---|---|"]
-    for scenario, g in diff.groupby("scenario", sort=False):
-        def side(rows) -> str:
-            return "; ".join(f"{_label(r.against)} {r.difference_pct:+.1f} "
-                             f"({r.lo:+.1f} to {r.hi:+.1f})" for r in rows.itertuples()) or "—"
-        lines.append(f"| {scenario} | {side(g[g.lo > 0])} | {side(g[g.hi < 0])} |")
+    against = [m for m in labels if m in set(diff.against)]
+    ahead, behind = int((diff.lo > 0).sum()), int((diff.hi < 0).sum())
+    lines += [f"AFP is significantly ahead in {ahead} comparisons with another trained method "
+              f"and behind in {behind} (the difference of their mean safe-overtake % in "
+              "points, where its 95% bootstrap interval over training runs excludes 0; behind "
+              "in bold; every comparison with its interval is under \"AFP against each "
+              "trained method\"):", "",
+              "| scenario | " + " | ".join(labels[m] for m in against) + " |",
+              "|---|" + "---|" * len(against)]  # fmt: skip
+    for scenario in (s for s in dict.fromkeys(df.scenario) if s in set(diff.scenario)):
+        cell = {r.against: (f"{r.difference_pct:+.1f}" if r.lo > 0 else
+                            f"**{r.difference_pct:+.1f}**")
+                for r in diff[diff.scenario == scenario].itertuples()}  # fmt: skip
+        lines.append(f"| {scenario} | " + " | ".join(cell.get(m, "") for m in against) + " |")
     return lines + [""]
 
 

@@ -45,15 +45,19 @@ def test_the_report_leads_with_the_heatmap_and_the_significant_differences(pipel
     assert "](figures/safe_share.png)" in glance
     assert (pipeline.run_dir / "figures" / "safe_share.png").is_file()
     diff = pq.read_table(pipeline.run_dir / "eval" / "differences.parquet").to_pandas()
-    rows = [line for line in glance.splitlines() if line.startswith("| ")][2:]  # past the head
     significant = diff[diff.significant]
-    assert sorted(line.split(" | ")[0][2:] for line in rows) == sorted(set(significant.scenario))
-    for r in significant.itertuples():
-        row = next(line for line in rows if line.startswith(f"| {r.scenario} |"))
-        ahead, behind = row.split(" | ")[1:3]
-        assert methods.get(r.against).label in (ahead if r.lo > 0 else behind)
+    table = [line for line in glance.splitlines() if line.startswith("| ")]
     if significant.empty:
-        assert "differs significantly from no other trained method" in glance
+        assert not table and "differs significantly from no other trained method" in glance
+    else:  # a row per scenario with a difference, a column per method, a lag in bold
+        columns = table[0].strip("| ").split(" | ")[1:]
+        rows = {line.split(" | ")[0][2:]: line.strip("| ").split(" | ")[1:] for line in table[1:]}
+        assert sorted(rows) == sorted(set(significant.scenario))
+        for r in significant.itertuples():
+            cell = rows[r.scenario][columns.index(methods.get(r.against).label)]
+            assert cell == (f"{r.difference_pct:+.1f}" if r.lo > 0 else
+                            f"**{r.difference_pct:+.1f}**")  # fmt: skip
+        assert sum(c != "" for cells in rows.values() for c in cells) == len(significant)
     assert "| scenario | AFP (ours) |" in full  # the full table follows
 
 
