@@ -50,8 +50,12 @@ def test_the_report_leads_with_the_heatmap_and_the_significant_differences(pipel
     if significant.empty:
         assert not table and "differs significantly from no other trained method" in glance
     else:  # a row per scenario with a difference, a column per method, a lag in bold
-        columns = table[0].strip("| ").split(" | ")[1:]
-        rows = {line.split(" | ")[0][2:]: line.strip("| ").split(" | ")[1:] for line in table[1:]}
+        def cells(line: str) -> list[str]:  # empty cells kept, wherever they are
+            return [c.strip() for c in line.split("|")[1:-1]]
+
+        columns = cells(table[0])[1:]
+        rows = {cells(line)[0]: cells(line)[1:] for line in table[1:]}
+        assert all(len(row) == len(columns) for row in rows.values())
         assert sorted(rows) == sorted(set(significant.scenario))
         for r in significant.itertuples():
             cell = rows[r.scenario][columns.index(methods.get(r.against).label)]
