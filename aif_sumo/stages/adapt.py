@@ -70,10 +70,15 @@ class AdaptSummary:
         return [
             *(f"adapt: {r['method']:>16} {r['family']:<22} {r['final_pct']:6.2f}% safe after "
               f"{r['budget']} episodes (from scratch {r['scratch_final_pct']:.2f}%), "
-              f"forward transfer {r['forward_transfer']:+.2f}"
+              f"forward transfer {_signed(r['forward_transfer'])}"
               for r in self.transfer.to_pylist()),
             f"adapt: written to {self.path}",
         ]  # fmt: skip
+
+
+def _signed(x: float | None) -> str:
+    """A forward transfer, or why there is none (neither run's curve rose above its start)."""
+    return "undefined" if x is None or x != x else f"{x:+.2f}"
 
 
 def run(config: Config, executor: Executor = IN_PROCESS,

@@ -197,3 +197,15 @@ def test_what_cannot_adapt_is_a_one_line_error(source, tmp_path):
         _adapt_config(results, trained, "late", checkpoints="[5, 10]")
     with pytest.raises(InputError, match="families is unset"):
         adapt.run(trained)
+
+
+def test_the_summary_says_when_a_forward_transfer_is_undefined():
+    import pyarrow as pa
+
+    row = dict(method="afp", family="sensing_left", final_pct=99.2, budget=250,
+               scratch_final_pct=98.0)  # fmt: skip
+    table = pa.Table.from_pylist([{**row, "forward_transfer": None},
+                                  {**row, "forward_transfer": 1.5}])  # fmt: skip
+    lines = adapt.AdaptSummary(table, "out").lines()
+    assert lines[0].endswith("forward transfer undefined")
+    assert lines[1].endswith("forward transfer +1.50")

@@ -82,6 +82,7 @@ class Inference:
     # z̃ with the objects moving at the velocities the sensors last delivered: what the
     # preference predicts from (`preference.moving_as_delivered`)
     seen: np.ndarray
+    stops: np.ndarray  # how far across the learner's move can go each way (`lane_stops`)
     belief: Belief
     row: int
     explore: bool
@@ -242,7 +243,8 @@ class AFPAgent(Agent):
         belief = self.infer_states(z, z_tilde)
         row, explore = self.infer_policy(belief, z_tilde)
         seen = preference.moving_as_delivered(z_tilde, self._closing)
-        self.now = Inference(me, z_tilde, seen, belief, row, explore, observed=True)
+        self.now = Inference(me, z_tilde, seen, preference.lane_stops(me), belief, row, explore,
+                             observed=True)  # fmt: skip
 
     def predict(self) -> Inference | None:
         """A step the sensors delivered nothing: the filters predict and the agent acts on
@@ -263,7 +265,8 @@ class AFPAgent(Agent):
         # its speed, lane and the objects' velocities as last delivered, the room as the
         # particles predict it
         seen = preference.moving_as_delivered(z_tilde, self._closing)
-        return Inference(self._me, z_tilde, seen, belief, row, explore, observed=False)
+        return Inference(self._me, z_tilde, seen, preference.lane_stops(self._me), belief, row,
+                         explore, observed=False)  # fmt: skip
 
     def perceive(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
         """(z, z̃): the objects' positions relative to the learner and its room to the road's
@@ -351,7 +354,7 @@ class AFPAgent(Agent):
         me = now.me
         steps = round(self.params.preference_horizon_s / self.model.dt_s)
         return preference.risk(now.seen, np.array([me.speed_s, me.speed_d]),
-                               np.asarray(velocity, dtype=float), *self._bodies,
+                               np.asarray(velocity, dtype=float), *self._bodies, now.stops,
                                observation.REFERENCE_LANE_M / me.lane_width_m,
                                self.model.dt_s, steps)  # fmt: skip
 

@@ -5,7 +5,10 @@ inference acts to bring about the observations it prefers; this agent prefers to
 vType's margins kept (SUMO's `minGapLat` to a car alongside, `minGap` to a car in line,
 `safety`) and its body on the road. For a candidate action it predicts what it would see
 over the next steps: the objects where its filters put them (z̃) and moving at the velocities
-its sensors deliver, itself at the action's velocity, the room to the edges moving with it
+its sensors deliver, itself at the action's velocity until it is on the next lane's centre
+that way (where a driver's lateral move ends: held on, it kept the car 1.5 m plus its half
+width from any edge, parked it half a metre off its lane's centre, and every pass from there
+broke `minGapLat`), the room to the edges moving with it
 (velocities its NFFs estimated from positions swung by metres per second on a sensor noisier
 than the one it learned with, and the preference then steered it into the cars). The
 risk of the action is how many of those steps break a preference (a preferred observation
@@ -30,6 +33,19 @@ def bodies(me: VehicleState, objects: list[VehicleState]) -> tuple:
     return (np.array([(me.length + o.length) / 2 for o in objects]),
             np.array([(me.width + o.width) / 2 for o in objects]), me.min_gap_m,
             np.array([o.min_gap_m for o in objects]), me.min_gap_lat_m, me.width / 2)  # fmt: skip
+
+
+ON_CENTRE_M = 0.05  # nearer its lane's centre than this, a car is on it
+
+
+def lane_stops(me: VehicleState) -> np.ndarray:
+    """(right, left): how far the learner moves across before it is on the next lane's centre
+    that way [m] (the road's lanes as wide as its own); inf where no centre lies that way,
+    the road's edge then bounding the move."""
+    centres = (np.arange(max(1, round(me.road_width_m / me.lane_width_m))) + 0.5) * me.lane_width_m
+    right = me.d - centres[centres < me.d - ON_CENTRE_M]
+    left = centres[centres > me.d + ON_CENTRE_M] - me.d
+    return np.array([right.min(initial=np.inf), left.min(initial=np.inf)])
 
 
 def relative_velocities(me: VehicleState, objects: list[VehicleState]) -> np.ndarray:
@@ -57,15 +73,17 @@ def risks(me: VehicleState, objects: list[VehicleState], velocities, dt_s: float
     z = np.concatenate([seen, observation.room_of(me)])
     own, b = np.array([me.speed_s, me.speed_d]), bodies(me, objects)
     scale = observation.REFERENCE_LANE_M / me.lane_width_m
-    return np.array([risk(z, own, np.asarray(v, dtype=float), *b, scale, dt_s, steps)
+    stops = lane_stops(me)
+    return np.array([risk(z, own, np.asarray(v, dtype=float), *b, stops, scale, dt_s, steps)
                      for v in velocities])  # fmt: skip
 
 
 @njit(cache=True)
 def risk(z_tilde, own, velocity, half_length, half_width, gap_ahead, gap_behind, gap_lat,
-         edge_m, room_scale, dt_s, steps):  # fmt: skip
+         edge_m, stops, room_scale, dt_s, steps):  # fmt: skip
     """How many of the next `steps` steps of `dt_s` break a preference if the learner holds
-    `velocity` (speed_s, speed_d) [m/s] from now, its current velocity being `own`.
+    `velocity` (speed_s, speed_d) [m/s] from now, its current velocity being `own`, its move
+    across ending `stops` (right, left) [m] from where it is (`lane_stops`).
 
     z_tilde: (OBJECT_DIMS n + 2,) per object (Δs, Δd, relative speed along, across), then the
     room to the right and left edges [reference-lane m]; half_length, half_width: (n,) the
@@ -77,12 +95,13 @@ def risk(z_tilde, own, velocity, half_length, half_width, gap_ahead, gap_behind,
     broken = 0
     for k in range(1, steps + 1):
         t = k * dt_s
+        across = min(max(velocity[1] * t, -stops[0]), stops[1])
         bad = False
         for i in range(n):
             b = OBJECT_DIMS * i
             # the object's own velocity is its relative one plus ours; held, as ours is
             ds = z_tilde[b] + (z_tilde[b + 2] + own[0] - velocity[0]) * t
-            dd = z_tilde[b + 1] + (z_tilde[b + 3] + own[1] - velocity[1]) * t
+            dd = z_tilde[b + 1] + (z_tilde[b + 3] + own[1]) * t - across
             if abs(ds) < half_length[i]:  # alongside: the lateral gap
                 if abs(dd) - half_width[i] < gap_lat:
                     bad = True
@@ -90,8 +109,8 @@ def risk(z_tilde, own, velocity, half_length, half_width, gap_ahead, gap_behind,
                 gap = abs(ds) - half_length[i]
                 if gap < (gap_ahead if ds > 0 else gap_behind[i]):
                     bad = True
-        right = z_tilde[e] + velocity[1] * t * room_scale
-        left = z_tilde[e + 1] - velocity[1] * t * room_scale
+        right = z_tilde[e] + across * room_scale
+        left = z_tilde[e + 1] - across * room_scale
         if min(right, left) < edge_m * room_scale:
             bad = True
         broken += bad

@@ -3,15 +3,18 @@
 import numpy as np
 
 from aif_sumo.agents.afp import preference
+from aif_sumo.sim import VehicleState
 
 DT_S, STEPS = 0.2, 5  # a second ahead
 CAR = dict(half_length=np.array([4.5]), half_width=np.array([1.8]), gap_ahead=2.5,
-           gap_behind=np.array([2.5]), gap_lat=0.6, edge_m=0.9, room_scale=1.0)  # fmt: skip
+                      gap_behind=np.array([2.5]), gap_lat=0.6, edge_m=0.9)  # fmt: skip
+FREE = (np.inf, np.inf)  # no lane centre stops the move across
 
 
-def _risk(z_tilde, own, velocity):
+def _risk(z_tilde, own, velocity, stops=FREE):
     return preference.risk(np.array(z_tilde, float), np.array(own, float),
-                           np.array(velocity, float), *CAR.values(), DT_S, STEPS)  # fmt: skip
+                           np.array(velocity, float), *CAR.values(), np.array(stops, float),
+                           1.0, DT_S, STEPS)  # fmt: skip
 
 
 def test_closing_in_line_breaks_min_gap_once_the_gap_falls_below_it():
@@ -35,6 +38,33 @@ def test_the_body_must_stay_on_the_road():
     far = [-30.0, 0.0, 0.0, 0.0, 1.0, 4.8]  # the object well behind; 1 m of room on the right
     assert _risk(far, (10.0, 0.0), (10.0, 0.0)) == 0
     assert _risk(far, (10.0, 0.0), (10.0, -1.0)) == 5  # the half width over the edge at once
+
+
+def test_a_move_across_ends_on_the_next_lane_centre():
+    # 1.1 m of room on the left: 0.2 m from the half width; moving left at 1 m/s breaks from
+    # 0.4 s on if the move is held, never if it ends on the lane's centre 0.15 m away
+    near_edge = [-30.0, 0.0, 0.0, 0.0, 4.8, 1.1]
+    assert _risk(near_edge, (10.0, 0.0), (10.0, 1.0)) == 4
+    assert _risk(near_edge, (10.0, 0.0), (10.0, 1.0), stops=(np.inf, 0.15)) == 0
+    # a car alongside in the next lane: a move that ends on its own lane's centre keeps the
+    # lateral gap (0.8 m), one held on does not
+    beside = [0.0, 2.6, 0.0, 0.0, 4.8, 4.8]
+    assert _risk(beside, (10.0, 0.0), (10.0, 0.5), stops=(np.inf, 3.6)) == 4
+    assert _risk(beside, (10.0, 0.0), (10.0, 0.5), stops=(np.inf, 0.1)) == 0
+
+
+def _state(d, road_width_m=7.2, lane_width_m=3.6):
+    return VehicleState("ego", "learner", 0.0, 0.0, 0.0, d, 10.0, 0.0, 0, 4.5, 1.8,
+                        road_width_m, lane_width_m)  # fmt: skip
+
+
+def test_the_stops_are_the_next_lane_centres_each_way():
+    assert np.allclose(preference.lane_stops(_state(1.8)), (np.inf, 3.6))  # on the right lane's
+    assert np.allclose(preference.lane_stops(_state(5.4)), (3.6, np.inf))  # on the left lane's
+    # half a metre right of the right lane's centre: its own centre to the left, none right
+    assert np.allclose(preference.lane_stops(_state(1.3)), (np.inf, 0.5))
+    assert np.allclose(preference.lane_stops(_state(3.0)), (1.2, 2.4))  # between the lanes
+    assert np.allclose(preference.lane_stops(_state(1.82)), (np.inf, 3.58))  # on it, nearly
 
 
 def test_the_choice_is_the_rows_unless_a_break_is_predicted():
