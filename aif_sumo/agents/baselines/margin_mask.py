@@ -4,9 +4,9 @@ A reviewer's question of the AFP agent's preference over observations (`afp.pref
 does the check alone do the work? This learner is Q-learning (the tabular baseline of the
 highest mean over Table 1's rows) that never takes a compass action the same check predicts
 would break a margin: the states as delivered, every car held at its velocity and the learner
-at the action's until it is on the next lane's centre, over [baselines] `margin_horizon_s` (the AFP agent's horizon). Among the
-actions left it learns and acts as Q-learning does; when every action is predicted to break
-one, it may take those of the fewest broken steps.
+at the action's until it is on the next lane's centre, over [baselines] `margin_horizon_s`
+(the AFP agent's horizon). Among the actions left it learns and acts as Q-learning does;
+when every action is predicted to break one, it may take those of the fewest broken steps.
 """
 
 from __future__ import annotations
