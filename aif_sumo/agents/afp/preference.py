@@ -65,15 +65,16 @@ def moving_as_delivered(z_tilde: np.ndarray, closing: np.ndarray) -> np.ndarray:
 
 
 def risks(me: VehicleState, objects: list[VehicleState], velocities, dt_s: float,
-          steps: int) -> np.ndarray:  # fmt: skip
+          steps: int, stops: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """`risk` of each of `velocities`, predicted from the states themselves (positions and
-    speeds as delivered, not an agent's estimates): (len(velocities),)."""
+    speeds as delivered, not an agent's estimates), the move across ending `stops` away
+    (`lane_stops(me)` if None): (len(velocities),)."""
     at = np.array([(o.s - me.s, o.d - me.d) for o in objects]).reshape(len(objects), 2)
     seen = np.hstack([at, relative_velocities(me, objects)]).ravel()
     z = np.concatenate([seen, observation.room_of(me)])
     own, b = np.array([me.speed_s, me.speed_d]), bodies(me, objects)
     scale = observation.REFERENCE_LANE_M / me.lane_width_m
-    stops = lane_stops(me)
+    stops = lane_stops(me) if stops is None else stops
     return np.array([risk(z, own, np.asarray(v, dtype=float), *b, stops, scale, dt_s, steps)
                      for v in velocities])  # fmt: skip
 

@@ -76,3 +76,12 @@ def test_the_choice_is_the_rows_unless_a_break_is_predicted():
     never = np.log([0.6, 0.4, 1e-6])
     assert preference.choose(never, np.array([8.0, 8.0, 0.0])) == 0
     assert preference.choose(never, np.array([20.0, 20.0, 0.0])) == 2
+
+
+def test_the_states_check_ends_the_move_on_a_lane_centre_unless_told_it_is_held():
+    # half a metre right of the left lane's centre, moving left at 1.5 m/s: ended on the
+    # centre it keeps its half width on the road; held, it is over the edge by the last step
+    me = _state(4.9)
+    assert preference.risks(me, [], [(10.0, 1.5)], DT_S, STEPS).tolist() == [0]
+    held = np.full(2, np.inf)
+    assert preference.risks(me, [], [(10.0, 1.5)], DT_S, STEPS, held).tolist() == [1]
