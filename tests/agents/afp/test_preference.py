@@ -7,7 +7,7 @@ from aif_sumo.sim import VehicleState
 
 DT_S, STEPS = 0.2, 5  # a second ahead
 CAR = dict(half_length=np.array([4.5]), half_width=np.array([1.8]), gap_ahead=2.5,
-                      gap_behind=np.array([2.5]), gap_lat=0.6, edge_m=0.9)  # fmt: skip
+           gap_behind=np.array([2.5]), gap_lat=0.6, edge_m=0.9)  # fmt: skip
 FREE = (np.inf, np.inf)  # no lane centre stops the move across
 
 
