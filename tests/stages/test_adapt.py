@@ -4,6 +4,7 @@ writes into the run it continues from, resumes after Ctrl-C with the same rows, 
 clearly what it cannot adapt."""
 
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -200,8 +201,6 @@ def test_what_cannot_adapt_is_a_one_line_error(source, tmp_path):
 
 
 def test_the_summary_says_when_a_forward_transfer_is_undefined():
-    import pyarrow as pa
-
     row = dict(method="afp", family="sensing_left", final_pct=99.2, budget=250,
                scratch_final_pct=98.0)  # fmt: skip
     table = pa.Table.from_pylist([{**row, "forward_transfer": None},
