@@ -85,7 +85,7 @@ lint: $(STAMP)
 
 # Rebuild the bundled and the held-out networks from their plain node and edge files.
 networks: $(STAMP)
-	cd aif_sumo/scenarios/networks && for c in *.netccfg; do ../../../$(BIN)/netconvert -c $$c; done
+	cd sumo_scenarios/paper/networks && for c in *.netccfg; do ../../../$(BIN)/netconvert -c $$c; done
 	cd sumo_scenarios/held_out/networks && for c in *.netccfg; do ../../../$(BIN)/netconvert -c $$c; done
 
 demos offline online baselines eval report: $(RL)

@@ -134,8 +134,12 @@ class Scenario:
 
 def bundled() -> Path:
     """The folder of the scenarios this package ships (the six families and their
-    networks): package data, on disk wherever the package is installed."""
-    return Path(str(importlib.resources.files("aif_sumo") / "scenarios"))
+    networks): the wheel's package data wherever it is installed, else the checkout's
+    `sumo_scenarios/paper`, from which the wheel maps them (pyproject.toml)."""
+    installed = importlib.resources.files("aif_sumo") / "scenarios"
+    if installed.is_dir():
+        return Path(str(installed))
+    return Path(__file__).resolve().parent.parent / "sumo_scenarios" / "paper"
 
 
 def scenarios_dir(folder: str | Path) -> Path:

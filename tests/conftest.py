@@ -3,7 +3,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = ROOT / "aif_sumo" / "scenarios"
+SCENARIOS = ROOT / "sumo_scenarios" / "paper"
 DATA = Path(__file__).resolve().parent / "data"
 HELD_OUT = ROOT / "sumo_scenarios" / "held_out"  # the held-out suite: nobody trains on it
 

@@ -19,7 +19,7 @@ from aif_sumo.seeds import episode_rng
 from aif_sumo.sim import Simulation
 from aif_sumo.sim.adapter import sumo_binary
 
-from .conftest import DATA, ROOT
+from .conftest import DATA, ROOT, SCENARIOS
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +101,7 @@ def test_what_cannot_work_is_refused_and_nothing_is_written(net, tmp_path, capsy
 
 
 def test_a_two_lane_road_cannot_be_passed_on_either_side(tmp_path, capsys):
-    two_lane = ROOT / "aif_sumo" / "scenarios" / "networks" / "two_lane.net.xml"
+    two_lane = SCENARIOS / "networks" / "two_lane.net.xml"
     assert _new(two_lane, tmp_path / "bad", route="road", side="both") == 2
     assert "has 2 lanes; passing on both needs 3" in capsys.readouterr().err
 

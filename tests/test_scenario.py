@@ -1,17 +1,18 @@
 import re
 import shutil
 import subprocess
+import tomllib
 from pathlib import Path
 
 import pytest
 
 from aif_sumo.config import FAMILIES
 from aif_sumo.errors import InputError
-from aif_sumo.scenario import find_scenario, load_scenario
+from aif_sumo.scenario import bundled, find_scenario, load_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
 from aif_sumo.sim import sumo_binary
 
-from .conftest import DATA, HELD_OUT, SCENARIOS
+from .conftest import DATA, HELD_OUT, ROOT, SCENARIOS
 
 SHIPPED = sorted([*SCENARIOS.glob("*/*.sumocfg"), *DATA.glob("*/*.sumocfg"),
                   *HELD_OUT.glob("*/*.sumocfg")])  # fmt: skip
@@ -42,6 +43,20 @@ def test_shipped_xml_validates_against_sumo_schemas(sumocfg):
 
 def test_every_family_is_bundled():
     assert sorted(p.stem for p in SCENARIOS.glob("*/*.sumocfg")) == sorted(FAMILIES)
+
+
+def test_the_paper_families_sit_beside_the_held_out_suite():
+    assert bundled() == SCENARIOS == HELD_OUT.parent / "paper"
+
+
+def test_the_wheel_lists_every_package_of_the_source_tree():
+    # the scenarios' mapped package rules out setuptools' find, so a new subpackage must be
+    # added to pyproject.toml by hand; this is where forgetting it shows
+    setup = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    inits = ROOT.glob("aif_sumo/**/__init__.py")
+    found = [".".join(p.parent.relative_to(ROOT).parts) for p in inits]
+    assert sorted(setup["packages"]) == sorted([*found, "aif_sumo.scenarios"])
+    assert setup["package-dir"] == {"aif_sumo.scenarios": "sumo_scenarios/paper"}
 
 
 NETWORKS = [SCENARIOS / "networks", HELD_OUT / "networks"]

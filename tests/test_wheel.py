@@ -2,6 +2,7 @@
 checkout, it writes a scenario on the bundled network and runs every stage on the bundled
 scenarios from an empty folder, with a config that names no scenarios folder."""
 
+import os
 import subprocess
 import sys
 import venv
@@ -34,7 +35,9 @@ episodes = 2
 
 
 def _run(*args, cwd) -> str:
-    done = subprocess.run(args, cwd=cwd, capture_output=True, text=True)
+    # without PYTHONPATH, which could hand the installed environment the checkout's package
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    done = subprocess.run(args, cwd=cwd, capture_output=True, text=True, env=env)
     assert done.returncode == 0, f"{' '.join(map(str, args))}:\n{done.stdout}\n{done.stderr}"
     return done.stdout
 
