@@ -219,6 +219,7 @@ class AFPAgent(Agent):
         self._filtering = False  # the particle filter has its first estimate of the episode
         self._me: VehicleState | None = None  # the learner as the sensors last delivered it
         self._closing: np.ndarray | None = None  # and the objects' relative velocities
+        self._stops: np.ndarray | None = None  # and its `preference.lane_stops`
         self.now: Inference | None = None  # None: nothing to act on yet (hold)
         self._bodies: tuple | None = None  # the cars' sizes and margins (`preference.risk`)
         self._accel_s = 0.0  # the last step's acceleration along the road (`comfort`)
@@ -232,6 +233,7 @@ class AFPAgent(Agent):
             return
         self._me = me = states[self.learner]
         self._closing = preference.relative_velocities(me, [states[o] for o in self.objects])
+        self._stops = preference.lane_stops(me)
         first = self.nff is None
         if first:
             self._bodies = preference.bodies(me, [states[o] for o in self.objects])
@@ -243,8 +245,7 @@ class AFPAgent(Agent):
         belief = self.infer_states(z, z_tilde)
         row, explore = self.infer_policy(belief, z_tilde)
         seen = preference.moving_as_delivered(z_tilde, self._closing)
-        self.now = Inference(me, z_tilde, seen, preference.lane_stops(me), belief, row, explore,
-                             observed=True)  # fmt: skip
+        self.now = Inference(me, z_tilde, seen, self._stops, belief, row, explore, observed=True)
 
     def predict(self) -> Inference | None:
         """A step the sensors delivered nothing: the filters predict and the agent acts on
@@ -265,8 +266,8 @@ class AFPAgent(Agent):
         # its speed, lane and the objects' velocities as last delivered, the room as the
         # particles predict it
         seen = preference.moving_as_delivered(z_tilde, self._closing)
-        return Inference(self._me, z_tilde, seen, preference.lane_stops(self._me), belief, row,
-                         explore, observed=False)  # fmt: skip
+        return Inference(self._me, z_tilde, seen, self._stops, belief, row, explore,
+                         observed=False)  # fmt: skip
 
     def perceive(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
         """(z, z̃): the objects' positions relative to the learner and its room to the road's

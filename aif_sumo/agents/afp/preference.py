@@ -42,7 +42,8 @@ def lane_stops(me: VehicleState) -> np.ndarray:
     """(right, left): how far the learner moves across before it is on the next lane's centre
     that way [m] (the road's lanes as wide as its own); inf where no centre lies that way,
     the road's edge then bounding the move."""
-    centres = (np.arange(max(1, round(me.road_width_m / me.lane_width_m))) + 0.5) * me.lane_width_m
+    lanes = max(1, round(me.road_width_m / me.lane_width_m))
+    centres = (np.arange(lanes) + 0.5) * me.lane_width_m
     right = me.d - centres[centres < me.d - ON_CENTRE_M]
     left = centres[centres > me.d + ON_CENTRE_M] - me.d
     return np.array([right.min(initial=np.inf), left.min(initial=np.inf)])
@@ -65,16 +66,15 @@ def moving_as_delivered(z_tilde: np.ndarray, closing: np.ndarray) -> np.ndarray:
 
 
 def risks(me: VehicleState, objects: list[VehicleState], velocities, dt_s: float,
-          steps: int, stops: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+          steps: int, stops: np.ndarray) -> np.ndarray:  # fmt: skip
     """`risk` of each of `velocities`, predicted from the states themselves (positions and
-    speeds as delivered, not an agent's estimates), the move across ending `stops` away
-    (`lane_stops(me)` if None): (len(velocities),)."""
+    speeds as delivered, not an agent's estimates), the move across ending `stops` (right,
+    left) [m] away (`lane_stops`, or never before the road's edge): (len(velocities),)."""
     at = np.array([(o.s - me.s, o.d - me.d) for o in objects]).reshape(len(objects), 2)
     seen = np.hstack([at, relative_velocities(me, objects)]).ravel()
     z = np.concatenate([seen, observation.room_of(me)])
     own, b = np.array([me.speed_s, me.speed_d]), bodies(me, objects)
     scale = observation.REFERENCE_LANE_M / me.lane_width_m
-    stops = lane_stops(me) if stops is None else stops
     return np.array([risk(z, own, np.asarray(v, dtype=float), *b, stops, scale, dt_s, steps)
                      for v in velocities])  # fmt: skip
 

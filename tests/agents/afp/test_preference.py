@@ -82,6 +82,7 @@ def test_the_states_check_ends_the_move_on_a_lane_centre_unless_told_it_is_held(
     # half a metre right of the left lane's centre, moving left at 1.5 m/s: ended on the
     # centre it keeps its half width on the road; held, it is over the edge by the last step
     me = _state(4.9)
-    assert preference.risks(me, [], [(10.0, 1.5)], DT_S, STEPS).tolist() == [0]
+    stops = preference.lane_stops(me)
+    assert preference.risks(me, [], [(10.0, 1.5)], DT_S, STEPS, stops).tolist() == [0]
     held = np.full(2, np.inf)
     assert preference.risks(me, [], [(10.0, 1.5)], DT_S, STEPS, held).tolist() == [1]
