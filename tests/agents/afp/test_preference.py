@@ -84,5 +84,4 @@ def test_the_states_check_ends_the_move_on_a_lane_centre_unless_told_it_is_held(
     me = _state(4.9)
     stops = preference.lane_stops(me)
     assert preference.risks(me, [], [(10.0, 1.5)], DT_S, STEPS, stops).tolist() == [0]
-    held = np.full(2, np.inf)
-    assert preference.risks(me, [], [(10.0, 1.5)], DT_S, STEPS, held).tolist() == [1]
+    assert preference.risks(me, [], [(10.0, 1.5)], DT_S, STEPS, FREE).tolist() == [1]
