@@ -31,13 +31,11 @@ def test_training_draws_only_training_seeds_for_every_training_run():
     assert len({seeds.training_seed(0, k) for k in range(5)}) == 5  # independent runs
 
 
-# the modules that may draw test seeds: eval, the plan that lists eval's tasks, the
-# benchmark that replays eval's paths, and the held-out suite's report of the frozen models
-# (they choose nothing)
+# the modules that may draw test seeds: eval, the plan that lists eval's tasks and the
+# benchmark that replays eval's paths (they choose nothing)
 # eval's seeds and the adaptation checkpoints': the split their config names
 SPLIT_OF_CONFIG = {"aif_sumo.plan", "aif_sumo.stages.adapt"}
-MAY_TEST = {"aif_sumo.stages.evaluate", "aif_sumo.stages.adapt", "aif_sumo.plan", "bench.afp",
-            "bench.held_out"}  # fmt: skip
+MAY_TEST = {"aif_sumo.stages.evaluate", "aif_sumo.stages.adapt", "aif_sumo.plan", "bench.afp"}
 
 
 def _splits_drawn(path) -> set[str]:
