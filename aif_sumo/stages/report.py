@@ -394,8 +394,9 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
     played = ("" if trained_here else
               f"The models trained by `{config.run.models_of}` ({config.models_dir}), as they "
               f"are, on " + ("their own scenarios' validation seeds. " if validating else
-                             f"scenarios none of them trained, was tuned or was demonstrated "
-                             f"on (`{config.run.scenarios_dir}`). "))  # fmt: skip
+                             f"scenarios none of them trained or was demonstrated on "
+                             f"(`{config.run.scenarios_dir}`; only their validation seeds "
+                             "have checked choices of design). "))  # fmt: skip
     seeds = ("validation seeds, the split every setting is chosen on (training draws from "
              "neither it nor the test)" if validating else "test seeds that neither training "
              "nor the choice of any setting draws from")  # fmt: skip
