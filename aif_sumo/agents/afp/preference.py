@@ -8,9 +8,11 @@ over the next steps: the objects where its filters put them (z̃) and moving at 
 its sensors deliver, itself at the action's velocity until it is on the next lane's centre
 that way (where a driver's lateral move ends: held on, it kept the car 1.5 m plus its half
 width from any edge, parked it half a metre off its lane's centre, and every pass from there
-broke `minGapLat`), the room to the edges moving with it
-(velocities its NFFs estimated from positions swung by metres per second on a sensor noisier
-than the one it learned with, and the preference then steered it into the cars). The
+broke `minGapLat`) and for one step at least (a command holds for the step: ended on a
+centre a few centimetres off, the move let it cut back in beside the car it had just
+passed), the room to the edges moving with it (velocities its NFFs estimated from positions
+swung by metres per second on a sensor noisier than the one it learned with, and the
+preference then steered it into the cars). The
 risk of the action is how many of those steps break a preference (a preferred observation
 has probability 1, any other 0, so the risk is the count of predicted dispreferred steps);
 `choose` weighs it (and the preference for smooth controls, `comfort`) against the
@@ -96,7 +98,9 @@ def risk(z_tilde, own, velocity, half_length, half_width, gap_ahead, gap_behind,
     broken = 0
     for k in range(1, steps + 1):
         t = k * dt_s
-        across = min(max(velocity[1] * t, -stops[0]), stops[1])
+        # the command holds for a whole step: the move ends on a centre no sooner than that
+        step = abs(velocity[1]) * dt_s
+        across = min(max(velocity[1] * t, -max(stops[0], step)), max(stops[1], step))
         bad = False
         for i in range(n):
             b = OBJECT_DIMS * i

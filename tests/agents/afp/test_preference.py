@@ -53,6 +53,15 @@ def test_a_move_across_ends_on_the_next_lane_centre():
     assert _risk(beside, (10.0, 0.0), (10.0, 0.5), stops=(np.inf, 0.1)) == 0
 
 
+def test_a_move_across_lasts_a_whole_step_however_near_the_centre():
+    # 0.07 m right of its lane's centre, a car alongside 2.6 m to the left (0.8 m of gap):
+    # a command holds for the step, so moving left at 1.5 m/s goes 0.3 m across, past the
+    # centre, and the gap is 0.5 m from the first step on
+    beside = [0.0, 2.6, 0.0, 0.0, 4.8, 4.8]
+    assert _risk(beside, (10.0, 0.0), (10.0, 1.5), stops=(np.inf, 0.07)) == STEPS
+    assert _risk(beside, (10.0, 0.0), (10.0, 0.3), stops=(np.inf, 0.07)) == 0  # 0.06 m
+
+
 def _state(d, road_width_m=7.2, lane_width_m=3.6):
     return VehicleState("ego", "learner", 0.0, 0.0, 0.0, d, 10.0, 0.0, 0, 4.5, 1.8,
                         road_width_m, lane_width_m)  # fmt: skip
