@@ -95,12 +95,13 @@ def risk(z_tilde, own, velocity, half_length, half_width, gap_ahead, gap_behind,
     edge_m: the learner's half width [m]; room_scale: reference-lane m per road m."""
     n = len(half_length)
     e = OBJECT_DIMS * n
+    # the command holds for a whole step: the move ends on a centre no sooner than that
+    step = abs(velocity[1]) * dt_s
+    right_stop, left_stop = max(stops[0], step), max(stops[1], step)
     broken = 0
     for k in range(1, steps + 1):
         t = k * dt_s
-        # the command holds for a whole step: the move ends on a centre no sooner than that
-        step = abs(velocity[1]) * dt_s
-        across = min(max(velocity[1] * t, -max(stops[0], step)), max(stops[1], step))
+        across = min(max(velocity[1] * t, -right_stop), left_stop)
         bad = False
         for i in range(n):
             b = OBJECT_DIMS * i
