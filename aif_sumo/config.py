@@ -166,7 +166,8 @@ class OnlineConfig:
     # does; each speed step beyond weighs comfort_weight (0: no such preference)
     comfort_weight: float = field(default=0.0, metadata=_range(0.0, 1e3))
     # an expert action's target speed is kept within this many compass speed steps of the
-    # learner's speed (0: as far as the expert's acceleration and the closing gain take it)
+    # learner's speed, and speeds up by no more than that beyond holding the last step's
+    # acceleration (0: as far as the expert's acceleration and the closing gain take it)
     imitation_speed_steps: float = field(default=0.0, metadata=_range(0.0, 100.0))
     # one component taken out, to measure what it is worth (python -m bench.tune
     # online.ablation ...): "none", or "uniform_rows" (no imitation prior: every row starts

@@ -192,12 +192,14 @@ class AFPAgent(Agent):
 
     def velocity(self, a: int, speed_mps: float, room: tuple[float, float],
                  z_tilde: np.ndarray | None = None,
-                 lane_width_m: float = observation.REFERENCE_LANE_M):  # fmt: skip
+                 lane_width_m: float = observation.REFERENCE_LANE_M,
+                 last_accel_s: float = 0.0):  # fmt: skip
         """The target road-frame velocity (speed_s, speed_d) [m/s] of action a at the current
-        speed and room to the road's edges: the expert's (`Imitation.velocity`) or a compass
-        direction."""
+        speed and room to the road's edges, the last step's acceleration along the road
+        `last_accel_s`: the expert's (`Imitation.velocity`) or a compass direction."""
         if a < self.model.n_offline:
-            return self.imitation.velocity(a, speed_mps, room, z_tilde, lane_width_m)
+            return self.imitation.velocity(a, speed_mps, room, z_tilde, lane_width_m,
+                                           last_accel_s)
         p = self.params
         return compass.velocity(
             a - self.model.n_offline, speed_mps, p.speed_step_mps, p.lateral_mps
@@ -347,7 +349,8 @@ class AFPAgent(Agent):
 
     def _velocity(self, a: int, now: Inference) -> tuple[float, float]:
         room = tuple(now.z_tilde[OBJECT_DIMS * self.model.n_objects :])
-        return self.velocity(a, now.me.speed_s, room, now.z_tilde, now.me.lane_width_m)
+        return self.velocity(a, now.me.speed_s, room, now.z_tilde, now.me.lane_width_m,
+                             self._accel_s)
 
     def _risk(self, velocity: tuple[float, float], now: Inference) -> int:
         """The predicted broken steps of holding `velocity` (`preference.risk`): the objects

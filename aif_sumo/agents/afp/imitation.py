@@ -36,11 +36,13 @@ class Imitation:
 
     def velocity(self, a: int, speed_mps: float, room: tuple[float, float],
                  z_tilde: np.ndarray | None = None,
-                 lane_width_m: float = observation.REFERENCE_LANE_M):  # fmt: skip
+                 lane_width_m: float = observation.REFERENCE_LANE_M,
+                 last_accel_s: float = 0.0):  # fmt: skip
         """The target road-frame velocity (speed_s, speed_d) [m/s] of the expert's action in
         configuration a at the current speed and room to the road's edges
         (`observation.room`, on lanes `lane_width_m` wide), closing on the object nearest
-        ahead (in z̃) at the expert's relative speed to it there."""
+        ahead (in z̃) at the expert's relative speed to it there, the last step's
+        acceleration along the road having been `last_accel_s` [m/s²]."""
         p = self.params
         accel_s, speed_d = self.actions[a]
         (right, left), (to_right, to_left) = self.room[a], room
@@ -61,9 +63,13 @@ class Imitation:
             # (more negative) slows us down
             rel = z_tilde[OBJECT_DIMS * ahead + 2]
             speed += p.closing_gain_per_s * self.dt_s * (rel - self.closing[a, ahead])
-        if p.imitation_speed_steps:  # no further from its own speed than compass steps go
+        if p.imitation_speed_steps:
+            # no further from its own speed than compass steps go, and speeding up no faster
+            # than the speed the last step's acceleration held on would give allows: as
+            # smooth as `comfort` prefers (a brake is never put off)
             reach = p.imitation_speed_steps * p.speed_step_mps
-            speed = min(max(speed, speed_mps - reach), speed_mps + reach)
+            on = speed_mps + last_accel_s * self.dt_s
+            speed = min(max(speed, speed_mps - reach), min(speed_mps, on) + reach)
         return max(speed, 0.0), speed_d
 
 

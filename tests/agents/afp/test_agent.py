@@ -337,6 +337,26 @@ def test_an_expert_action_stays_within_its_speed_steps_of_the_learners_speed(smo
                for m in range(free.model.n_offline))  # fmt: skip
 
 
+@pytest.mark.parametrize(("closing_mps", "last_steps", "kept_steps"), [
+    (+12.0, -1.0, 0.0),  # pulling away, a step after slowing down: it holds its speed first
+    (+12.0, 0.0, +1.0),  # from holding its speed: a whole step faster
+    (-12.0, +1.0, -1.0),  # closing fast, a step after speeding up: the brake is not put off
+])  # fmt: skip
+def test_an_expert_action_speeds_up_no_sharper_than_smooth_controls_allow(
+    smoke, closing_mps, last_steps, kept_steps
+):
+    config, situation = smoke
+    params = replace(AFPParams.from_config(config, 1), closing_gain_per_s=2.0,
+                     imitation_speed_steps=1.0)  # fmt: skip
+    agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
+    room = tuple(agent.model.mean[0, 4:])
+    z_tilde = np.array([8.0, 0.0, closing_mps, 0.0, *room])
+    last_accel = last_steps * params.speed_step_mps / agent.model.dt_s
+    for m in range(agent.model.n_offline):
+        speed, _ = agent.velocity(m, 15.0, room, z_tilde, last_accel_s=last_accel)
+        assert speed == pytest.approx(15.0 + kept_steps * params.speed_step_mps)
+
+
 def test_experience_pickles_as_arrays_and_comes_back_the_same():
     rng = np.random.default_rng(0)
     e = Experience()
