@@ -1,14 +1,24 @@
-"""The `aif-sumo` command: parse, load the config, run a stage, report in one line."""
+"""The `aif-sumo` command: parse, load the config, run a stage, report in one line.
+
+Whatever ends a command ends it in one line on stderr, never a traceback: bad input (exit 2)
+and a failure of SUMO or of the workers (1) in their own words (`aif_sumo.errors`), Ctrl-C,
+SIGTERM and SIGHUP as an interruption (128 + the signal), and anything nobody foresaw as
+what failed, with its traceback written to a log file under the run (1).
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
+import tempfile
 import time
+import traceback
 from pathlib import Path
 
-from aif_sumo import store
+from aif_sumo import interrupts, lock, store
 from aif_sumo.config import load_config
 from aif_sumo.errors import InputError, SimulationError, WorkerError
 from aif_sumo.executor import Executor, default_workers
@@ -35,6 +45,15 @@ def _stage(args) -> int:
                          f"plays those models; run `aif-sumo {stage.name}` with that config")
     store.check_writable(config.run_dir)
     executor = Executor(args.executor, args.workers, args.address)
+    args.run_dir = config.run_dir
+    with lock.held(config.run_dir, stage.name) as gone:
+        if gone:
+            print(f"aif-sumo: {config.run_dir}: took over the lock left by {gone}, whose "
+                  "process is gone", file=sys.stderr)
+        return _run_stage(args, stage, config, executor)
+
+
+def _run_stage(args, stage, config, executor: Executor) -> int:
     stale = stage.status(config)
     if not stale:
         print(f"{stage.name}: up to date ({stage.manifest_path(config)}); nothing to do")
@@ -98,6 +117,8 @@ def _runs_with(stage, config):
 def _status(args) -> int:
     """What `make run` would run with this config, stage by stage, and why."""
     config = load_config(args.config)
+    if who := lock.holder(config.run_dir):  # read, not taken: status waits for no one
+        print(f"{config.run_dir}: in use by {who}")
     for name, stage in STAGES.items():
         if name != "report" and (name == "adapt") != bool(config.adapt.families):
             continue  # an adaptation run has adapt and report; any other run all but adapt
@@ -139,6 +160,7 @@ def _replay(args) -> int:
     if not run.is_dir() and (Path("results") / run).is_dir():  # a run's name
         run = Path("results") / run
     config = replay.run_config(run)
+    args.run_dir = config.run_dir
     row = replay.recorded(config, args.method, args.scenario, args.seed, args.training_seed)
     gif = Path(args.gif) if args.gif else None
     episode = replay.replay(config, args.method, args.scenario, args.seed, args.gui, gif,
@@ -195,6 +217,7 @@ COMMANDS = {"status": _status, "scenario": _scenario, "replay": _replay}
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     command = COMMANDS.get(args.stage, _stage)
+    interrupts.like_ctrl_c()
     try:
         return command(args)
     except InputError as e:
@@ -207,8 +230,31 @@ def main(argv: list[str] | None = None) -> int:
         print(f"aif-sumo: error: {e}; run the stage again to finish it", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("aif-sumo: interrupted", file=sys.stderr)
-        return 130
+        signum = interrupts.received()
+        print(f"aif-sumo: interrupted ({signal.Signals(signum).name}); finished episodes are "
+              "kept: run it again to go on", file=sys.stderr)  # fmt: skip
+        return 128 + signum
+    except Exception as e:  # nobody foresaw it: one line here, the whole story in the log
+        log = _crash_log(getattr(args, "run_dir", None), args.stage)
+        what = (str(e).strip().splitlines() or [""])[0][:200]
+        print(f"aif-sumo: {args.stage} failed: {type(e).__name__}"
+              f"{': ' + what if what else ''} (traceback in {log})", file=sys.stderr)  # fmt: skip
+        return 1
+
+
+def _crash_log(run_dir: Path | None, command: str) -> Path:
+    """Write the traceback being handled to `<run>/logs/<command>-<time>-<pid>.log` (the
+    temporary folder when there is no run, or it cannot be written)."""
+    name = f"{command}-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.log"
+    text = f"aif-sumo {' '.join(sys.argv[1:])}\n\n{traceback.format_exc()}"
+    for folder in ([Path(run_dir) / "logs"] if run_dir else []) + [Path(tempfile.gettempdir())]:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            (folder / name).write_text(text)
+            return folder / name
+        except OSError:
+            continue
+    return Path("(nowhere: no folder could be written)")
 
 
 if __name__ == "__main__":

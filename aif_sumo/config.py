@@ -333,6 +333,10 @@ def load_config(path: str | Path) -> Config:
         raw = tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise InputError(f"{path}: config file not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: a folder, expected a TOML config file") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text file, expected a TOML config file") from None
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"{path}: not valid TOML ({e})") from None
     sections = {f.name: type(f.default) for f in dataclasses.fields(Config) if f.name != "path"}

@@ -76,8 +76,8 @@ def _pool_map(fn: Callable, tasks: Sequence[tuple], done: Callable, workers: int
                     deaths = 0
                     done(results[futures[future]])
             except KeyboardInterrupt:
-                # Ctrl-C reached this process (and maybe not the workers): each worker ends
-                # its episode, writes it and stops; queued tasks never start
+                # Ctrl-C, SIGTERM or SIGHUP reached this process (and maybe not the workers):
+                # each worker ends its episode, writes it and stops; queued tasks never start
                 for process in list(pool._processes.values()):
                     with contextlib.suppress(OSError):
                         os.kill(process.pid, signal.SIGINT)
@@ -143,10 +143,17 @@ def _ray_map(fn: Callable, tasks: Sequence[tuple], done: Callable, address: str 
     index = {ref: i for i, ref in enumerate(refs)}
     results = [None] * len(refs)
     pending = list(refs)
-    while pending:
-        ready, pending = ray.wait(pending, num_returns=1)
-        results[index[ready[0]]] = ray.get(ready[0])
-        done(results[index[ready[0]]])
+    try:
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            results[index[ready[0]]] = ray.get(ready[0])
+            done(results[index[ready[0]]])
+    except KeyboardInterrupt:
+        # Ctrl-C or SIGTERM here: a running task is interrupted as Ctrl-C would (it ends its
+        # episode, journaled, and stops), a queued one never starts
+        for ref in pending:
+            ray.cancel(ref)
+        raise
     return results
 
 

@@ -70,3 +70,61 @@ def test_report_before_eval_names_the_stage_to_run(tmp_path):
     run = _cli("report", "--config", str(_empty_run(tmp_path)))
     assert run.returncode == 2 and "run `aif-sumo eval` first" in run.stderr
     assert not (tmp_path / "results").exists()
+
+
+def test_an_error_nobody_foresaw_is_one_line_exit_1_and_a_log(tmp_path, monkeypatch, capsys):
+    from aif_sumo.cli import main
+    from aif_sumo.stages import demos
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("something deep down\nand its second line")
+
+    monkeypatch.setattr(demos, "run", broken)
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(f"[run]\nname = 'cli'\nresults_dir = '{tmp_path}'\n")
+    assert main(["demos", "--config", str(cfg), "--workers", "1"]) == 1
+    err = capsys.readouterr().err
+    [line] = err.strip().splitlines()
+    assert line.startswith("aif-sumo: demos failed: RuntimeError: something deep down (")
+    [log] = (tmp_path / "cli" / "logs").glob("demos-*.log")
+    assert str(log) in line
+    assert "Traceback" in log.read_text() and "in broken" in log.read_text()
+
+
+def _inputs(tmp_path):
+    """Inputs, good and bad, for every command: (name, argv)."""
+    (tmp_path / "folder.toml").mkdir()
+    (tmp_path / "binary.toml").write_bytes(bytes(range(256)))
+    (tmp_path / "types.toml").write_text("[run]\nname = 3\nseed = 'x'\n[eval]\nmethods = 5\n")
+    (tmp_path / "garbage.net.xml").write_text("<net><edge id='e'><lane></net>")
+    (tmp_path / "empty.net.xml").write_text("")
+    configs = ["folder.toml", "binary.toml", "types.toml", "missing.toml"]
+    rows = [(f"{stage} {c}", [stage, "--config", str(tmp_path / c)]
+             + (["--workers", "1"] if stage != "status" else []))
+            for stage in ("demos", "offline", "online", "baselines", "eval", "adapt", "report",
+                          "status")
+            for c in configs]  # fmt: skip
+    for net in ("garbage.net.xml", "empty.net.xml", "missing.net.xml"):
+        rows.append((f"scenario {net}", ["scenario", "new", "--net", str(tmp_path / net),
+                                          "--route", "e", "--out", str(tmp_path / "out")]))
+    rows += [
+        ("scenario bad route", ["scenario", "new", "--net", str(ROOT / "sumo_scenarios" / "paper"
+                                / "networks" / "two_lane.net.xml"), "--route", ",,nope",
+                                "--objects", "7", "--out", str(tmp_path / "out2")]),
+        ("replay missing run", ["replay", "--run", str(tmp_path / "nope"), "--method", "afp",
+                                "--scenario", "single_left", "--seed", "1"]),
+        ("replay a file as run", ["replay", "--run", str(tmp_path / "binary.toml"), "--method",
+                                  "afp", "--scenario", "x", "--seed", "-3"]),
+    ]  # fmt: skip
+    return rows
+
+
+def test_no_input_to_any_command_ends_in_a_traceback(tmp_path, capsys):
+    # each of these is foreseen: its own line and exit 2 (the test above: the unforeseen)
+    from aif_sumo.cli import main
+
+    for name, argv in _inputs(tmp_path):
+        status = main(argv)
+        err = capsys.readouterr().err
+        assert status == 2 and "Traceback" not in err, (name, err)
+        assert len(err.strip().splitlines()) == 1, (name, err)

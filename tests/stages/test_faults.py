@@ -180,3 +180,34 @@ def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_pat
     episodes = pq.read_table(out / "episodes.parquet", columns=["training_seed", "episode"])
     runs = episodes.to_pandas().groupby("training_seed").episode
     assert runs.apply(sorted).tolist() == [list(range(200))] * 2  # every episode exactly once
+
+
+@pytest.mark.parametrize("stop", [
+    signal.SIGTERM, pytest.param(signal.SIGHUP, marks=pytest.mark.slow)  # the same path
+], ids=["SIGTERM", "SIGHUP"])
+def test_sigterm_or_sighup_to_a_stage_with_two_workers_is_ctrl_c(pipeline, tmp_path, stop):
+    # what `timeout`, a batch scheduler or a container's stop sends: to the parent alone
+    results = tmp_path / "results"
+    shutil.copytree(pipeline.run_dir, results / pipeline.run.name)
+    out = results / pipeline.run.name / "online"
+    shutil.rmtree(out)
+    config = smoke_config_file(tmp_path, results)
+    config.write_text(config.read_text().replace("start_positions = 12", "start_positions = 100"))
+    cmd = [sys.executable, "-m", "aif_sumo.cli", "online", "--config", str(config), "--workers", "2"]
+    run = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           text=True, start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while _journaled(out).num_rows < 20 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    run.send_signal(stop)
+    _, stderr = run.communicate(timeout=120)
+    assert run.returncode == 128 + stop, stderr
+    assert stderr.strip().splitlines()[-1].startswith(f"aif-sumo: interrupted ({stop.name})")
+    time.sleep(5)
+    assert procs.session(run.pid) == []  # its workers ended with it
+    assert _journaled(out).num_rows >= 20
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    episodes = pq.read_table(out / "episodes.parquet", columns=["training_seed", "episode"])
+    runs = episodes.to_pandas().groupby("training_seed").episode
+    assert runs.apply(sorted).tolist() == [list(range(200))] * 2  # every episode exactly once
