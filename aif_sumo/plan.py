@@ -3,7 +3,9 @@
 A task (a learner's training run, a method's test episodes in one scenario, ...) is up to
 date on its own. What it reads is named and hashed input by input: the config keys it uses,
 the scenario files it plays, the code it runs (the package modules it imports, followed
-through the imports) and the keys of the tasks whose outputs it reads. Its key is the hash
+through the imports, each read as its syntax tree: a comment, a docstring or a change of
+layout moves no key, any change of what it does does) and the keys of the tasks whose outputs
+it reads. Its key is the hash
 of those. Keys chain, as a build system keys its actions: a key never depends on the bytes
 another task wrote, so results made on another machine, whose floating-point last bits may
 differ, are up to date here all the same.
@@ -79,7 +81,7 @@ def config_input(config: Config, table: str, keys: tuple[str, ...] | None = None
 
 def code_input(*modules: str) -> dict[str, str]:
     """The code of `modules` and everything of this package they import, file by file."""
-    return {f"code {rel}": _file_digest(_ROOT / rel) for rel in closure(*modules)}
+    return {f"code {rel}": _code_digest(_ROOT / rel) for rel in closure(*modules)}
 
 
 def scenario_input(s: scenario.Scenario) -> dict[str, str]:
@@ -173,6 +175,31 @@ def _imports_of(module: str, mtime_ns: int, size: int) -> tuple[str, ...]:
 def _file_digest_cached(path: Path, mtime_ns: int, size: int) -> str:
     with open(path, "rb") as f:
         return hashlib.file_digest(f, "sha256").hexdigest()[:16]
+
+
+def code_digest(source: str) -> str:
+    """The digest of a module's behaviour: its syntax tree without docstrings (comments and
+    layout are not in the tree). The tree is Python's own, so it may differ between Python
+    versions (3.11 is the one `results/` was made with)."""
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
+                and body and isinstance(body[0], ast.Expr)
+                and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):  # fmt: skip
+            node.body = body[1:] or [ast.Pass()]
+    return _hash(ast.dump(tree, include_attributes=False))
+
+
+@functools.cache
+def _code_digest_cached(path: Path, mtime_ns: int, size: int) -> str:
+    return code_digest(path.read_text())
+
+
+def _code_digest(path: Path) -> str:
+    st = path.stat()
+    return _code_digest_cached(path, st.st_mtime_ns, st.st_size)
 
 
 def _file_digest(path: Path) -> str:

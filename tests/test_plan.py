@@ -92,3 +92,25 @@ def test_a_ray_outside_the_tested_range_is_a_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", types.SimpleNamespace(__version__="2.30.0"))
     with pytest.raises(InputError, match=r"Ray 2\.30\.0 is not one this project is tested with"):
         Executor("ray").map(print, [(1,), (2,)])
+
+
+AGENT = ROOT / "aif_sumo" / "agents" / "afp" / "agent.py"
+
+
+def test_a_docstring_comment_or_layout_edit_moves_no_code_digest():
+    source = AGENT.read_text()
+    doc = source.split('"""')[1]
+    edits = [
+        source.replace(doc, doc + "\nA sentence added to the module's docstring.\n", 1),
+        source.replace("\n", "  # a comment at the end of every line\n").replace(
+            '"""  # a comment at the end of every line\n', '"""\n'),  # fmt: skip
+        "\n\n" + source.replace("    ", "        "),  # every block indented further
+    ]
+    assert all(plan.code_digest(e) == plan.code_digest(source) for e in edits)
+
+
+@pytest.mark.parametrize("edit", [("+ 1", "+ 2"), ("== 0", "!= 0"), ("def ", "def _")])
+def test_any_change_of_behaviour_moves_the_code_digest(edit):
+    source = "def f(x):\n    '''Doc.'''\n    return (x + 1) if x == 0 else x\n"
+    changed = source.replace(*edit)
+    assert changed != source and plan.code_digest(changed) != plan.code_digest(source)
