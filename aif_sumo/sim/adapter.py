@@ -298,6 +298,8 @@ class Simulation:
         """Move each object whose lane change is due into its lane: a cut-in, which avoids
         an immediate collision and nothing more (SUMO's laneChangeMode 0b01_0000_0000: it
         does not wait for the gap a careful driver would leave)."""
+        if not self._lane_changes:  # most steps: no call into SUMO at all
+            return
         elapsed = self.api.simulation.getTime() - self._start_s
         for vid, (when, lane) in list(self._lane_changes.items()):
             if elapsed >= when and vid not in self._arrived:
