@@ -146,7 +146,7 @@ def _tabular(cls: type[TabularAgent], settings: tuple[str, ...] = ()) -> dict:
     return {
         "agent": cls,
         "trained_by": "baselines",
-        "model_file": f"{cls.method}_{{difficulty}}.json",
+        "model_file": f"{cls.method}_{{difficulty}}.npz",
         "code": (cls.__module__,),
         "settings": TABULAR + settings,
     }
@@ -154,7 +154,7 @@ def _tabular(cls: type[TabularAgent], settings: tuple[str, ...] = ()) -> dict:
 
 # The paper's Table 1: overtake % per row (its collision % is 100 minus it).
 register(Method(
-    "afp", "AFP (ours)", AFPAgent, trained_by="online", model_file="afp_{difficulty}.json",
+    "afp", "AFP (ours)", AFPAgent, trained_by="online", model_file="afp_{difficulty}.npz",
     code=("aif_sumo.agents.afp.agent",),
     paper={"single_left": 97.42, "single_right": 96.81, "single_both": 94.86,
            "multi_left": 95.26, "multi_right": 93.13, "multi_both": 92.05},
@@ -162,7 +162,7 @@ register(Method(
 # AFP's own models, tested with its preference over observations switched off
 register(Method(
     "afp_no_preference", "AFP, no preference at test", AFPWithoutPreference,
-    trained_by="online", model_file="afp_{difficulty}.json", plays="afp",
+    trained_by="online", model_file="afp_{difficulty}.npz", plays="afp",
     code=("aif_sumo.agents.afp.agent",),
 ))
 register(Method(
@@ -186,7 +186,7 @@ register(Method(
 register(Method("qlearning_masked", "Q-learning + margin mask",
                 **_tabular(MarginMaskedQLearning, ("margin_horizon_s",))))
 register(Method(
-    "bc", "BC", BehaviourCloning, trained_by="baselines", model_file="bc_{difficulty}.json",
+    "bc", "BC", BehaviourCloning, trained_by="baselines", model_file="bc_{difficulty}.npz",
     in_sumo=False, code=(BehaviourCloning.__module__,),
     settings=("bc_hidden", "bc_l2", "bc_learning_rate", "bc_epochs"),
 ))  # fmt: skip

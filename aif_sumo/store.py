@@ -10,19 +10,27 @@ import json
 import os
 import shutil
 import tempfile
+import zipfile
+import zlib
 from collections import Counter
 from collections.abc import Iterator
 from importlib import metadata
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from aif_sumo.errors import InputError
 
-# a row group of a gathered file, what `gather` holds at a time: at most this many rows, or
-# this many episodes (a batch of one eval row weighs kilobytes, whatever its size in rows)
+# a row group of a gathered file, what `gather` holds at a time: about this many rows, its
+# episodes' batches packed into one table every this many (a batch of one eval row weighs
+# kilobytes, whatever its size in rows)
 GATHER_ROWS, GATHER_EPISODES = 65_536, 500
+# zstd's level 9 costs no measurable time over its default 1 and takes 2% off; a float
+# column's bytes split by significance compress by a further 10-15% (its values do not
+# repeat, so dictionary encoding, the default, is for the others)
+ZSTD_LEVEL = 9
 _PACKAGES = ("aif_sumo", "eclipse-sumo", "libsumo", "numpy", "pyarrow")
 
 
@@ -88,30 +96,87 @@ def write_bytes(path: Path, data: bytes) -> None:
 
 
 def write_model(path: Path | str, schema: str, version: int, data: dict) -> None:
-    """A learned model as JSON (never pickle), stamped with its schema and version."""
-    path = Path(path)
-    arrays = {k: v.tolist() if hasattr(v, "tolist") else v for k, v in data.items()}
-    write_text(path, json.dumps({"schema": schema, "schema_version": version, **arrays}))
+    """A learned model as a compressed npz (never pickle), stamped with its schema and
+    version (entries `schema`, `schema_version`). Each numpy array of `data`, at any depth of
+    its dicts and lists, is an entry of its own named by its path (`weights/0`), dtype and
+    shape kept; the rest of `data` (numbers, strings, lists, dicts) is one JSON entry, `meta`,
+    with null where an array was. Dict keys are strings without "/"; `schema`,
+    `schema_version` and `meta` are taken."""
+    arrays: dict[str, np.ndarray] = {}
+
+    def skeleton(value, at: str):
+        def inner(key, v):
+            return skeleton(v, f"{at}/{key}" if at else key)
+
+        if isinstance(value, np.ndarray):
+            arrays[at] = value
+            return None
+        if isinstance(value, dict):
+            return {k: inner(k, v) for k, v in value.items()}
+        if isinstance(value, list | tuple):
+            return [inner(str(i), v) for i, v in enumerate(value)]
+        return value
+
+    meta = json.dumps(skeleton(data, ""))
+    entries = {"schema": np.array(schema), "schema_version": np.array(version),
+               "meta": np.array(meta), **arrays}  # fmt: skip
+    tmp = atomic_path(Path(path))
+    try:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+            for name, array in entries.items():
+                # np.savez's format, but dated 1980: the same model is the same bytes (savez
+                # stamps the time), so a run that makes it again adds nothing to git
+                info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                with z.open(info, "w", force_zip64=True) as f:
+                    np.lib.format.write_array(f, array, allow_pickle=False)
+        commit(tmp, Path(path))
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def read_model(path: Path | str, schema: str, version: int, stage: str) -> dict:
-    """The data of a model file written by `write_model`; a missing or foreign file or
-    another schema version is an InputError naming the file and the stage that writes it."""
+    """The data of a model file written by `write_model`, its arrays as written; a missing
+    or foreign file (not an npz, or not of `schema`) or another schema version is an
+    InputError naming the file and the stage that writes it."""
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        with open(path, "rb") as f:
+            zipped = f.read(4) == b"PK\x03\x04"  # else np.load reads a .npy, or a pickle
+        if zipped:
+            with np.load(path, allow_pickle=False) as npz:
+                entries = {name: npz[name] for name in npz.files}
     except FileNotFoundError:
         raise InputError(f"{path}: model file not found; run `aif-sumo {stage}` first") from None
-    except (UnicodeDecodeError, json.JSONDecodeError):
-        raise InputError(f"{path}: not an aif_sumo {schema} file (not JSON)") from None
-    if not isinstance(data, dict) or data.get("schema") != schema:
+    # a truncated or damaged zip fails in zipfile, zlib or numpy's header, as one of these
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error):
+        zipped = False
+    if not zipped:
+        raise InputError(f"{path}: not an aif_sumo {schema} file (not an npz)")
+    if "meta" not in entries or _scalar(entries.pop("schema", None)) != schema:
         raise InputError(f"{path}: not an aif_sumo {schema} file")
-    if data.get("schema_version") != version:
+    seen = _scalar(entries.pop("schema_version", None))
+    if seen != version:
         raise InputError(
-            f"{path}: {schema} schema version {data.get('schema_version')!r}, expected "
-            f"{version}; rerun `aif-sumo {stage}`"
+            f"{path}: {schema} schema version {seen!r}, expected {version}; "
+            f"rerun `aif-sumo {stage}`"
         )
+    try:
+        data = json.loads(entries.pop("meta").item())
+        for name, array in entries.items():  # each array into its null in `meta`
+            *parents, last = name.split("/")
+            at = data
+            for key in parents:
+                at = at[int(key)] if isinstance(at, list) else at[key]
+            at[int(last) if isinstance(at, list) else last] = array
+    except (AttributeError, KeyError, IndexError, TypeError, ValueError):
+        raise InputError(f"{path}: not an aif_sumo {schema} file") from None
     return data
+
+
+def _scalar(entry: np.ndarray | None):
+    """The value of a 0-d entry; None for a missing or wider one."""
+    return entry.item() if entry is not None and entry.ndim == 0 else None
 
 
 def _with_meta(schema: pa.Schema, meta: dict[str, object]) -> pa.Schema:
@@ -121,12 +186,20 @@ def _with_meta(schema: pa.Schema, meta: dict[str, object]) -> pa.Schema:
     })  # fmt: skip
 
 
+def _encoding(schema: pa.Schema) -> dict:
+    """How every Parquet file is encoded: zstd, floats split by byte, the rest dictionaries."""
+    floats = [f.name for f in schema if pa.types.is_floating(f.type)]
+    return {"compression": "zstd", "compression_level": ZSTD_LEVEL,
+            "use_byte_stream_split": floats or False,
+            "use_dictionary": [f.name for f in schema if f.name not in floats]}  # fmt: skip
+
+
 def write_table(path: Path, table: pa.Table, meta: dict[str, object]) -> None:
     """Write `table` to `path` (zstd) with `meta` as JSON key/value metadata, atomically."""
     table = table.replace_schema_metadata(_with_meta(table.schema, meta).metadata)
     tmp = atomic_path(path)
     try:
-        pq.write_table(table, tmp, compression="zstd")
+        pq.write_table(table, tmp, **_encoding(table.schema))
         commit(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
@@ -230,9 +303,8 @@ def gather(folder: Path | str, task: str, path: Path, schema: pa.Schema,
     place: SUMO may fail before its first step).
 
     Two passes over the journals: the first finds each episode's last batch, the second
-    copies them out a row group of at most about `GATHER_ROWS` rows or `GATHER_EPISODES`
-    episodes at a time, so memory stays that of one row group (and `kept`) however many
-    episodes there are."""
+    copies them out a row group of about `GATHER_ROWS` rows at a time, so memory stays that
+    of one row group (and `kept`) however many episodes there are."""
     segments = _segments(Path(folder), task)
     last: dict[tuple, tuple] = _episodes(kept, key)  # episode key → (segment, batch)
     for s, segment in enumerate(segments):
@@ -244,8 +316,9 @@ def gather(folder: Path | str, task: str, path: Path, schema: pa.Schema,
     readers: dict[int, _Reader] = {}
     tmp = atomic_path(path)
     try:
-        with pq.ParquetWriter(tmp, _with_meta(schema, meta), compression="zstd") as writer:
-            group: list[pa.RecordBatch] = []
+        with pq.ParquetWriter(tmp, _with_meta(schema, meta), **_encoding(schema)) as writer:
+            group: list[pa.RecordBatch] = []  # the episodes read since the last packing
+            packed: list[pa.Table] = []  # the row group so far
             rows = 0
             for s, i in wanted:
                 if s is None:  # a kept episode: its rows are `i`, a slice of `kept`
@@ -259,11 +332,16 @@ def gather(folder: Path | str, task: str, path: Path, schema: pa.Schema,
                     left[s] -= 1
                     if not left[s]:
                         readers.pop(s).close()
-                if rows >= GATHER_ROWS or len(group) >= GATHER_EPISODES:
-                    writer.write_table(pa.Table.from_batches(group, schema).combine_chunks())
-                    group, rows = [], 0
-            if group:
-                writer.write_table(pa.Table.from_batches(group, schema).combine_chunks())
+                if len(group) >= GATHER_EPISODES:
+                    packed.append(pa.Table.from_batches(group, schema).combine_chunks())
+                    group = []
+                if rows >= GATHER_ROWS:
+                    packed.append(pa.Table.from_batches(group, schema))
+                    writer.write_table(pa.concat_tables(packed).combine_chunks())
+                    group, packed, rows = [], [], 0
+            if group or packed:
+                packed.append(pa.Table.from_batches(group, schema))
+                writer.write_table(pa.concat_tables(packed).combine_chunks())
         commit(tmp, path)
     finally:
         for reader in readers.values():

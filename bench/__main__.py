@@ -16,7 +16,7 @@ from aif_sumo import store
 from bench import afp, floor, reset, scale
 
 RUN = Path("results") / "paper"
-LEARNED = RUN / "online" / "seed-0" / "afp_single.json"  # training run 0
+LEARNED = RUN / "online" / "seed-0" / "afp_single.npz"  # training run 0
 
 
 def _spread(d: dict, fmt: str = ".2f") -> str:

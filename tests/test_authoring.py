@@ -67,7 +67,7 @@ def test_a_trained_agent_completes_episodes_there(net, tmp_path, side):
     out = tmp_path / f"curvy_{side}"
     assert _new(net, out, side=side) == 0
     scenario = load_scenario(out / f"curvy_{side}.sumocfg")
-    model = AFPModel.load(ROOT / "results" / "paper" / "online" / "seed-0" / "afp_single.json")
+    model = AFPModel.load(ROOT / "results" / "paper" / "online" / "seed-0" / "afp_single.npz")
     agent = AFPAgent(model, AFPParams.from_config(Config(), 1), frozen=True)
     with Simulation(scenario) as sim:
         for seed in range(3):

@@ -1,7 +1,6 @@
 """The README's bad-input table, one test per row: one line on stderr naming the file, key or
 value and what was expected, exit status 2, and no output left behind."""
 
-import json
 import re
 import shutil
 from pathlib import Path
@@ -108,9 +107,8 @@ def _foreign_demos(tmp_path):
 
 
 def _old_model(tmp_path):
-    path = tmp_path / "results" / "bad" / "offline" / "model_single_left.json"
-    path.parent.mkdir(parents=True)
-    path.write_text(json.dumps({"schema": "situation_model", "schema_version": 0}))
+    path = tmp_path / "results" / "bad" / "offline" / "model_single_left.npz"
+    store.write_model(path, "situation_model", 0, {})
 
 
 # (stage, scenario edit, config lines, files made beforehand, what stderr must say)
@@ -268,7 +266,7 @@ ROWS = {
     ),
     "model of another schema version": (
         "online", None, "", _old_model,
-        r"model_single_left.json: situation_model schema version 0, expected 2; "
+        r"model_single_left.npz: situation_model schema version 0, expected 3; "
         r"rerun `aif-sumo offline`",
     ),
 }  # fmt: skip

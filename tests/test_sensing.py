@@ -48,7 +48,7 @@ def test_the_sensor_adds_its_noise_and_loses_its_share_of_steps_but_never_the_fi
 
 
 def _digests(folder):
-    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.rglob("*.json")}
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.rglob("*.npz")}
 
 
 @pytest.fixture(scope="module")

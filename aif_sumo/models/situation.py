@@ -6,7 +6,7 @@
 - The transition matrix TM[i, j] = P(D_{k+1} = j | D_k = i) counts consecutive pairs (Eq. 4).
 - Eq. 3: X̃_k = A X̃_{k−1} + B μ_V(s_k) + w_k, with A = [[I, 0], [0, 0]], B = [[I dt], [I]].
 
-`SituationModel` gathers them with the First-Person model and is stored as JSON with a
+`SituationModel` gathers them with the First-Person model and is stored as an npz with a
 schema version: `SituationModel.load(path)` is the one way to read it back.
 """
 
@@ -23,7 +23,7 @@ from aif_sumo.models.first_person import FirstPersonModel
 from aif_sumo.models.gng import GNGU, GNGUParams
 
 SCHEMA = "situation_model"
-SCHEMA_VERSION = 2  # 2: the first person's edges are its room (observation.room)
+SCHEMA_VERSION = 3  # 2: the first person's edges are its room (observation.room); 3: an npz
 
 GS_NAMES = ("s", "d", "speed_s", "speed_d")
 # What the vocabularies are clustered over. Absolute s carries no meaning (every episode
@@ -163,14 +163,12 @@ class SituationModel:
             "scenario": self.scenario,
             "dt_s": self.dt_s,
             "R_m2": list(self.R_m2),
-            "vocabularies": {
-                a: _arrays(dataclasses.asdict(v)) for a, v in self.vocabularies.items()
-            },
+            "vocabularies": {a: dataclasses.asdict(v) for a, v in self.vocabularies.items()},
             "configurations": self.configurations,
             "transition_counts": self.transition_counts,
             "TM": self.TM,
-            "dynamics_cov": {a: c.tolist() for a, c in self.dynamics_cov.items()},
-            "first_person": _arrays(dataclasses.asdict(self.first_person)),
+            "dynamics_cov": self.dynamics_cov,
+            "first_person": dataclasses.asdict(self.first_person),
         })  # fmt: skip
 
     @classmethod
@@ -184,21 +182,13 @@ class SituationModel:
             scenario=data["scenario"],
             dt_s=data["dt_s"],
             R_m2=tuple(data["R_m2"]),
-            vocabularies={a: Vocabulary(agent=v["agent"], mean=np.array(v["mean"]),
-                                        cov=np.array(v["cov"]), count=np.array(v["count"]))
-                          for a, v in data["vocabularies"].items()},
-            configurations=np.array(data["configurations"], dtype=np.int64),
-            transition_counts=np.array(data["transition_counts"], dtype=np.int64),
-            TM=np.array(data["TM"]),
-            dynamics_cov={a: np.array(c) for a, c in data["dynamics_cov"].items()},
-            first_person=FirstPersonModel(
-                **{k: np.array(v) for k, v in data["first_person"].items()}
-            ),
+            vocabularies={a: Vocabulary(**v) for a, v in data["vocabularies"].items()},
+            configurations=data["configurations"],
+            transition_counts=data["transition_counts"],
+            TM=data["TM"],
+            dynamics_cov=data["dynamics_cov"],
+            first_person=FirstPersonModel(**data["first_person"]),
         )  # fmt: skip
-
-
-def _arrays(d: dict) -> dict:
-    return {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in d.items()}
 
 
 @dataclass(frozen=True)
@@ -284,9 +274,9 @@ def offline_models(run_dir: Path) -> dict[int, SituationModel]:
     """The offline stage's model for each object count in the run folder `run_dir` (the
     first demonstrated scenario with it)."""
     out = Path(run_dir) / "offline"
-    paths = sorted(out.glob("model_*.json"))
+    paths = sorted(out.glob("model_*.npz"))
     if not paths:
-        raise InputError(f"{out}: no offline model (model_*.json); run `aif-sumo offline` first")
+        raise InputError(f"{out}: no offline model (model_*.npz); run `aif-sumo offline` first")
     models: dict[int, SituationModel] = {}
     for path in paths:
         model = SituationModel.load(path)

@@ -1,7 +1,7 @@
 """offline: expert demonstrations → the situation and First-Person models, per scenario.
 
 Writes under results/<run>/offline/: clusters, configurations, transitions and labels as
-Parquet (a `scenario` column in each), `model_<scenario>.json` (load it with
+Parquet (a `scenario` column in each), `model_<scenario>.npz` (load it with
 `SituationModel.load`), and the paper's Fig. 2 as PNG (its Fig. 4a, the TM of each object
 count's model, is drawn by the online stage beside Fig. 4b).
 """
@@ -96,7 +96,7 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> OfflineS
             derive_rng(config.run.seed, "offline", name),
         )
         models[name] = model
-        model.save(out / f"model_{name}.json")
+        model.save(out / f"model_{name}.npz")
         tables["clusters"].append(_clusters(model))
         tables["configurations"].append(_configurations(model))
         tables["transitions"].append(_transitions(model))

@@ -3,6 +3,7 @@ import json
 import numpy as np
 import pytest
 
+from aif_sumo import store
 from aif_sumo.errors import InputError
 from aif_sumo.models.situation import (
     SituationModel,
@@ -61,9 +62,9 @@ def test_foreign_file_and_other_schema_version_are_refused(tmp_path):
     binary.write_bytes(b"\x93NUMPY\x00\xff")
     with pytest.raises(InputError, match="not an aif_sumo situation_model file"):
         SituationModel.load(binary)
-    old = tmp_path / "old.json"
-    old.write_text(json.dumps({"schema": "situation_model", "schema_version": 0}))
-    with pytest.raises(InputError, match="schema version 0, expected 2; rerun `aif-sumo offline`"):
+    old = tmp_path / "old.npz"
+    store.write_model(old, "situation_model", 0, {})
+    with pytest.raises(InputError, match="schema version 0, expected 3; rerun `aif-sumo offline`"):
         SituationModel.load(old)
     with pytest.raises(InputError, match="run `aif-sumo offline` first"):
-        SituationModel.load(tmp_path / "missing.json")
+        SituationModel.load(tmp_path / "missing.npz")

@@ -145,7 +145,7 @@ def test_what_cannot_be_continued_is_a_one_line_error(source, tmp_path):
     untrained = _write(tmp_path / "untrained.toml", SOURCE.replace('"source"', '"untrained"'),
                        results=tmp_path)  # fmt: skip
     config = _continued(tmp_path, load_config(untrained))
-    with pytest.raises(InputError, match="afp_single.json: model file not found"):
+    with pytest.raises(InputError, match="afp_single.npz: model file not found"):
         online.run(config)
 
 

@@ -49,10 +49,17 @@ def test_outputs_and_model_file_round_trip(smoke):
     for name, model in summary.models.items():
         assert (out / f"fig2_{name}.png").stat().st_size > 10_000
         assert not (out / f"fig4a_{name}.png").exists()  # online draws Fig. 4a, beside 4b
-        loaded = SituationModel.load(out / f"model_{name}.json")
-        assert np.array_equal(loaded.TM, model.TM)
-        assert np.array_equal(loaded.first_person.rel_cov, model.first_person.rel_cov)
-        assert np.array_equal(loaded.vocabularies["expert"].mean, model.vocabularies["expert"].mean)
+        loaded = SituationModel.load(out / f"model_{name}.npz")
+        assert _same(dataclasses.asdict(loaded), dataclasses.asdict(model))
+
+
+def _same(a, b) -> bool:
+    """Equal exactly, each array with its dtype."""
+    if isinstance(a, np.ndarray):
+        return a.dtype == b.dtype and np.array_equal(a, b)
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    return a == b
 
 
 def test_labels_cover_every_demo_step(smoke):
@@ -86,7 +93,7 @@ def test_same_seed_gives_identical_files(smoke, tmp_path):
     again = _config(tmp_path)
     demos.run(again)
     offline.run(again)
-    for name in [*FILES, "model_single_left.json", "model_multi_left.json"]:
+    for name in [*FILES, "model_single_left.npz", "model_multi_left.npz"]:
         a, b = config.run_dir / "offline" / name, again.run_dir / "offline" / name
         if name.endswith(".parquet"):
             assert pq.read_table(a).equals(pq.read_table(b)), name

@@ -19,8 +19,9 @@ from aif_sumo.agents.compass import COMPASS
 from aif_sumo.models.situation import SituationModel
 
 SCHEMA = "afp_model"
-# 2: configurations past n_offline are learned D^+ (not GNG-U clusters); 3: edges are room
-SCHEMA_VERSION = 3
+# 2: configurations past n_offline are learned D^+ (not GNG-U clusters); 3: edges are room;
+# 4: an npz, not JSON
+SCHEMA_VERSION = 4
 
 
 @dataclass
@@ -114,9 +115,9 @@ class AFPModel:
         scalars = {"n_objects", "dt_s", "n_offline"}
         M = len(data["mean"])
         counts = np.zeros((M, M))
-        for i, j, n in data.pop("transitions"):
-            counts[int(i), int(j)] = n
+        i, j, n = data.pop("transitions").T
+        counts[i.astype(int), j.astype(int)] = n
         return cls(counts=counts, **{
-            k: (data[k] if k in scalars else tuple(data[k]) if k == "R_m2" else np.array(data[k]))
+            k: (data[k] if k in scalars else tuple(data[k]) if k == "R_m2" else data[k])
             for k in cls.__dataclass_fields__ if k != "counts"
         })  # fmt: skip

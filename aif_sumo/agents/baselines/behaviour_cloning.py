@@ -10,7 +10,7 @@ The classifier is scikit-learn's multi-layer perceptron on standardised observat
 the settings [baselines] `bc_*` give it (`mlp_settings`: two ReLU layers of `bc_hidden`
 units, L2 penalty `bc_l2`, Adam's step `bc_learning_rate`, at most `bc_epochs` passes),
 fitted with the training run's own seed. The model file holds the scaler and the network's
-weights as JSON. Acting applies them with numpy: the same argmax as `MLPClassifier.predict`,
+weights (an npz). Acting applies them with numpy: the same argmax as `MLPClassifier.predict`,
 which costs about a millisecond a call (its input checks and thread pools), more than ten
 SUMO steps; a test asserts they agree.
 """
@@ -30,7 +30,7 @@ from aif_sumo.agents import compass
 from aif_sumo.agents.base import LastDelivered
 from aif_sumo.config import BaselinesConfig, Config
 
-SCHEMA_VERSION = 2  # 2: the observation ends with the room to the edges
+SCHEMA_VERSION = 3  # 2: the observation ends with the room to the edges; 3: an npz, not JSON
 
 
 def mlp_settings(b: BaselinesConfig) -> dict:
@@ -105,8 +105,7 @@ class BehaviourCloning(LastDelivered):
         store.write_model(path, self.method, SCHEMA_VERSION, {
             "n_objects": self.n_objects, "speed_step_mps": self.speed_step_mps,
             "lateral_mps": self.lateral_mps, "mean": self.mean, "scale": self.scale,
-            "weights": [w.tolist() for w in self.weights],
-            "biases": [b.tolist() for b in self.biases], "classes": self.classes,
+            "weights": self.weights, "biases": self.biases, "classes": self.classes,
         })  # fmt: skip
 
     @classmethod

@@ -151,7 +151,10 @@ def train(config: Config, method: str, n_objects: int, k: int, parts, schema, na
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_name(f".{path.stem}.partial.zip")  # written whole, then renamed
     model.aif_observation = OBSERVATION_VERSION
-    model.save(partial, include=["aif_observation"])
+    # not DQN's ε schedule: pickled, it is the closure above and the whole ProtocolEnv with
+    # it, and loading puts SB3's own schedule in its place anyway (`train` then sets ours).
+    # The optimizer's state stays: a run with continue_from learns on with it
+    model.save(partial, include=["aif_observation"], exclude=["exploration_schedule"])
     partial.replace(path)
 
 

@@ -32,8 +32,8 @@ SUBLANE_M = 0.8
 ROOM_BINS = int(observation.ROOM_LANES * observation.REFERENCE_LANE_M / SUBLANE_M) + 1
 SPEED_EDGES = (6.0, 9.0, 12.0)
 # 2: params hold IRL's and SL's settings too; 3: IRL's gamma, tolerance; 4: the state holds
-# the room on both sides, not the sublane
-SCHEMA_VERSION = 4
+# the room on both sides, not the sublane; 5: an npz, not JSON
+SCHEMA_VERSION = 5
 
 
 def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]:
@@ -193,7 +193,7 @@ class TabularAgent(LastDelivered):
         keys = sorted(self.Q)
         store.write_model(path, self.method, SCHEMA_VERSION, {
             "n_objects": self.n_objects, "params": self.params.__dict__,
-            "states": [list(k) for k in keys], "q": np.array([self.Q[k] for k in keys]),
+            "states": np.array(keys, dtype=np.int64), "q": np.array([self.Q[k] for k in keys]),
         })  # fmt: skip
 
     @classmethod
@@ -201,8 +201,5 @@ class TabularAgent(LastDelivered):
         """The saved agent, frozen (it holds its own settings)."""
         data = store.read_model(path, cls.method, SCHEMA_VERSION, stage="baselines")
         agent = cls(data["n_objects"], TabularParams(**data["params"]), frozen=True)
-        agent.Q = {
-            tuple(k): np.array(q, dtype=float)
-            for k, q in zip(data["states"], data["q"], strict=True)
-        }
+        agent.Q = dict(zip(map(tuple, data["states"].tolist()), data["q"], strict=True))
         return agent

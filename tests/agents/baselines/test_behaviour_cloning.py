@@ -61,8 +61,14 @@ def test_a_training_run_is_its_seed(demonstrations):
 
 def test_a_saved_clone_loads_with_the_same_choices_and_drives(demonstrations, tmp_path):
     bc = _clone(demonstrations, n_objects=2)
-    bc.save(tmp_path / "bc.json")
-    loaded = BehaviourCloning.load(tmp_path / "bc.json")
+    bc.save(tmp_path / "bc.npz")
+    loaded = BehaviourCloning.load(tmp_path / "bc.npz")
+    pairs = [(loaded.mean, bc.mean), (loaded.scale, bc.scale), (loaded.classes, bc.classes),
+             *zip(loaded.weights + loaded.biases, bc.weights + bc.biases, strict=True)]  # fmt: skip
+    for a, b in pairs:
+        assert a.dtype == b.dtype and np.array_equal(a, b)  # exactly, float64 kept
+    assert (loaded.n_objects, loaded.speed_step_mps, loaded.lateral_mps) == \
+        (bc.n_objects, bc.speed_step_mps, bc.lateral_mps)  # fmt: skip
     X, _ = fitting_set(demonstrations, 2)
     assert np.array_equal(loaded.choose(X), bc.choose(X))
     with Simulation(find_scenario("", "multi_left")) as sim:

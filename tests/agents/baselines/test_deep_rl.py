@@ -3,10 +3,12 @@ journal and model, a frozen test episode, the same rows from the same seed, and 
 workers that run torch after the parent has."""
 
 import dataclasses
+import json
 import os
 import signal
 import subprocess
 import sys
+import zipfile
 
 import pyarrow.parquet as pq
 import pytest
@@ -45,6 +47,10 @@ def test_a_deep_rl_learner_trains_on_the_protocol_and_plays_frozen(tmp_path, met
     assert list(df.scenario) == ["single_left"] * 2 + ["single_right"] * 2 + \
         ["single_left"] * 2 + ["single_right"] * 2  # fmt: skip
     assert rows[0].equals(rows[1])  # one seed, the same rows (NaN where SB3 keeps no record)
+    with zipfile.ZipFile(methods.get(method).model_path(config, 1, 0)) as saved:
+        # the optimizer's state, which continue_from learns on with; not DQN's ε schedule
+        assert "policy.optimizer.pth" in saved.namelist()
+        assert "exploration_schedule" not in json.loads(saved.read("data"))
     agent = methods.get(method).frozen(config, 1, 0)
     scenario = baselines.find_scenario(config.run.scenarios_dir, "single_left")
     with Simulation(scenario) as sim:

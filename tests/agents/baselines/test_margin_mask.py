@@ -2,10 +2,10 @@
 margin or leave the road, and it masks nothing in open road."""
 
 import dataclasses
-import json
 
 import numpy as np
 
+from aif_sumo import store
 from aif_sumo.agents import compass
 from aif_sumo.agents.baselines.margin_mask import MarginMaskedQLearning
 from aif_sumo.config import Config
@@ -40,12 +40,13 @@ def test_the_edge_and_a_car_alongside_are_masked():
 
 def test_a_model_file_made_before_the_mask_loads_without_it(tmp_path):
     from aif_sumo.agents.baselines.qlearning import QLearning
-    from aif_sumo.agents.baselines.tabular import TabularParams
+    from aif_sumo.agents.baselines.tabular import SCHEMA_VERSION, TabularParams
 
     agent = QLearning(1, TabularParams.from_config(Config()))
-    agent.save(tmp_path / "q.json")
-    data = json.loads((tmp_path / "q.json").read_text())
+    path = tmp_path / "q.npz"
+    agent.save(path)
+    data = store.read_model(path, "qlearning", SCHEMA_VERSION, "baselines")
     del data["params"]["margin_horizon_s"]
-    (tmp_path / "q.json").write_text(json.dumps(data))
-    assert QLearning.load(tmp_path / "q.json").params.margin_horizon_s == 0.0
+    store.write_model(path, "qlearning", SCHEMA_VERSION, data)
+    assert QLearning.load(path).params.margin_horizon_s == 0.0
     assert dataclasses.fields(TabularParams)[-1].name == "margin_horizon_s"

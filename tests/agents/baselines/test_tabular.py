@@ -1,5 +1,4 @@
 import dataclasses
-import json
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -53,10 +52,15 @@ def test_maxent_irl_recovers_the_experts_choice():
 def test_a_saved_baseline_loads_frozen_with_the_same_table(tmp_path):
     irl, chain = _chain_irl()
     irl.fit()
-    irl.save(tmp_path / "irl.json")
-    loaded = MaxEntIRL.load(tmp_path / "irl.json")
-    assert loaded.frozen and set(loaded.Q) == set(irl.Q)
-    assert all(np.allclose(loaded.Q[s], irl.Q[s]) for s in chain)
+    irl.save(tmp_path / "irl.npz")
+    loaded = MaxEntIRL.load(tmp_path / "irl.npz")
+    assert loaded.frozen and set(loaded.Q) == set(irl.Q) and loaded.params == irl.params
+    assert all(type(x) is int for s in loaded.Q for x in s)  # the keys discretise makes
+    assert all(loaded.Q[s].dtype == np.float64 and np.array_equal(loaded.Q[s], irl.Q[s])
+               for s in irl.Q)  # fmt: skip
+    empty = MaxEntIRL(1, irl.params)  # a table that learned nothing
+    empty.save(tmp_path / "empty.npz")
+    assert MaxEntIRL.load(tmp_path / "empty.npz").Q == {}
 
 
 @pytest.mark.parametrize("method", [  # Q-learning in the default suite: learning works
@@ -118,6 +122,6 @@ def test_a_baseline_trains_with_its_own_settings(tmp_path):
         ),
     )  # fmt: skip
     baselines.run(config)
-    saved = {m: json.loads(methods.get(m).model_path(config, 1, 0).read_text())["params"]["alpha"]
+    saved = {m: methods.get(m).agent.load(methods.get(m).model_path(config, 1, 0)).params.alpha
              for m in ("qlearning", "self_learning")}  # fmt: skip
     assert saved == {"qlearning": 0.3, "self_learning": 0.7}
