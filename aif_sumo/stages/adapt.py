@@ -51,13 +51,14 @@ TEST_SCHEMA = pa.schema([
     *_NAME, ("checkpoint", pa.int64()), ("scenario", pa.string()), ("seed", pa.int64()),
     ("objects", pa.int64()), ("outcome", pa.string()), ("broken_margin", pa.string()),
     ("steps", pa.int64()),
-    # AFP's mean ε over the episode's decisions (null: another method)
-    ("epsilon", pa.float64()),
+    # AFP's mean ε over the episode's decisions (null: another method), float32: its 7
+    # significant digits are more than the AUC and means over episodes need, at half the bytes
+    ("epsilon", pa.float32()),
 ])  # fmt: skip
 TRAINING_KEY = ["method", "start", "training_seed", "family", "episode"]
 TRAINING_SCHEMA = pa.schema([
     *_NAME, ("episode", pa.int64()), ("seed", pa.int64()), ("outcome", pa.string()),
-    ("steps", pa.int64()), ("epsilon", pa.float64()),
+    ("steps", pa.int64()), ("epsilon", pa.float32()),
 ])  # fmt: skip
 
 

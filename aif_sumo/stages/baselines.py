@@ -5,9 +5,10 @@ Each method trains one agent per object count and training run. Those trained in
 over the same start positions × attempts as the online stage (`training.start_positions`)
 and write `baselines/<method>/episodes.parquet` (one row per training episode, written as it
 ends and gathered at the end); every method writes
-`baselines/seed-<k>/<method>_<single|multi>.json`. A method trained here is one registered in
-`aif_sumo.methods` with `trained_by="baselines"`. IRL first watches SUMO's driver on every
-training scenario (`[baselines] irl_demos` each); BC reads the demos stage's demonstrations.
+`baselines/seed-<k>/<method>_<single|multi>.npz` (`.zip` for DQN and PPO). A method
+trained here is one registered in `aif_sumo.methods` with `trained_by="baselines"`. IRL
+first watches SUMO's driver on every training scenario (`[baselines] irl_demos` each); BC
+reads the demos stage's demonstrations.
 """
 
 from __future__ import annotations
@@ -36,12 +37,13 @@ from aif_sumo.sim import Simulation
 from aif_sumo.stages import STAGES
 
 STAGE = STAGES["baselines"]
+# the training log's measures as float32: 7 significant digits, half float64's bytes
 EPISODE_SCHEMA = pa.schema([
     ("method", pa.string()), ("training_seed", pa.int64()), ("scenario", pa.string()),
     ("agent", pa.string()), ("episode", pa.int64()), ("start_position", pa.int64()),
     ("attempt", pa.int64()), ("seed", pa.int64()), ("outcome", pa.string()),
-    ("steps", pa.int64()), ("actions", pa.int64()), ("exploration_share", pa.float64()),
-    ("epsilon", pa.float64()), ("duration_s", pa.float64()),
+    ("steps", pa.int64()), ("actions", pa.int64()), ("exploration_share", pa.float32()),
+    ("epsilon", pa.float32()), ("duration_s", pa.float32()),
 ])  # fmt: skip
 # what names an episode: the protocol numbers the episodes of all a training run's agents
 KEY = ["training_seed", "episode"]

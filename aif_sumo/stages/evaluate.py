@@ -40,17 +40,19 @@ from aif_sumo.stats import bootstrap_difference, bootstrap_mean, wilson
 STAGE = STAGES["eval"]
 SUMMARY_KEYS = ["method", "training_seed", "scenario", "outcome"]
 KEY = ["method", "training_seed", "scenario", "seed"]  # the columns that name an episode
+# the measures as float32: its 7 significant digits are more than the report prints and the
+# statistics over episodes need, at half float64's bytes in the committed file
+_F32 = pa.float32()
 EPISODE_SCHEMA = pa.schema([
     # training_seed: which training run of the method played (null: a method not trained)
     ("method", pa.string()), ("training_seed", pa.int64()), ("scenario", pa.string()),
     ("seed", pa.int64()), ("outcome", pa.string()), ("broken_margin", pa.string()),
-    ("steps", pa.int64()), ("time_to_overtake_s", pa.float64()), ("min_gap_m", pa.float64()),
+    ("steps", pa.int64()), ("time_to_overtake_s", _F32), ("min_gap_m", _F32),
     ("actions", pa.int64()), ("collision_type", pa.string()), ("error", pa.string()),
     # safety and comfort (aif_sumo.metrics; null: no value, e.g. never alongside an object)
-    ("min_lateral_clearance_m", pa.float64()), ("min_gap_in_line_m", pa.float64()),
-    ("min_ttc_s", pa.float64()), ("max_abs_lateral_accel_mps2", pa.float64()),
-    ("max_abs_jerk_mps3", pa.float64()), ("lane_changes", pa.int64()),
-    ("ends_in_lane", pa.bool_()),
+    ("min_lateral_clearance_m", _F32), ("min_gap_in_line_m", _F32), ("min_ttc_s", _F32),
+    ("max_abs_lateral_accel_mps2", _F32), ("max_abs_jerk_mps3", _F32),
+    ("lane_changes", pa.int64()), ("ends_in_lane", pa.bool_()),
 ])  # fmt: skip
 
 

@@ -1,12 +1,11 @@
-"""report: results/<run>/report.md and a self-contained report.html (images embedded) from
-the stored outputs of the earlier stages — Table 1 beside the paper's, the paper's figures,
-and how the numbers were made (config, seed, package versions, command)."""
+"""report: results/<run>/report.md and report.html (its images the run folder's PNGs, by
+relative path) from the stored outputs of the earlier stages — Table 1 beside the paper's,
+the paper's figures, and how the numbers were made (config, seed, package versions,
+command)."""
 
 from __future__ import annotations
 
-import base64
 import math
-import mimetypes
 from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
@@ -321,13 +320,13 @@ def afp_dynamics(config: Config) -> list[str]:
     episodes as numbers), and the ROC AUC of ε before and after incremental learning."""
     from aif_sumo import dynamics, figures  # matplotlib: slow to import, so only where it draws
 
-    if not (config.run_dir / "online" / "steps.parquet").is_file():
+    if not (config.run_dir / "online" / "episodes.parquet").is_file():
         return ["No online training log in this run."]
     rng = derive_rng(config.run.seed, "report", "dynamics")
-    episodes, steps = dynamics.training_steps(config.run_dir)
-    curves = dynamics.over_seeds(dynamics.per_block(episodes, steps), rng)
+    episodes = dynamics.training_episodes(config.run_dir)
+    curves = dynamics.over_seeds(dynamics.per_block(episodes), rng)
     figures.afp_dynamics(curves, dynamics.MEASURES, config.run_dir / DYNAMICS_FIGURE)
-    ends = dynamics.over_seeds(dynamics.first_and_last(episodes, steps), rng)
+    ends = dynamics.over_seeds(dynamics.first_and_last(episodes), rng)
 
     def cell(family: str, measure: str, window: int) -> str:
         rows = ends[(ends.scenario == family) & (ends.measure == measure) & (ends.block == window)]
@@ -341,11 +340,11 @@ def afp_dynamics(config: Config) -> list[str]:
     for family in sorted(set(ends.scenario)):
         cells = [f"{cell(family, m, 0)} → {cell(family, m, 1)}" for m in dynamics.MEASURES]
         lines.append(f"| {family} | " + " | ".join(cells) + " |")
-    before = config.online.incremental_every or int(steps.order.max()) + 1
+    before = config.online.incremental_every or int(episodes.order.max()) + 1
     tables = {
         f"first {before} episodes (before any learned configuration)":
-            dynamics.epsilon_auc(steps, first=before),
-        "last 250 episodes": dynamics.epsilon_auc(steps, last=250),
+            dynamics.epsilon_auc(episodes, first=before),
+        "last 250 episodes": dynamics.epsilon_auc(episodes, last=250),
     }  # fmt: skip
     auc = ["| agent | " + " | ".join(tables) + " |", "|---" * (len(tables) + 1) + "|"]
     for agent in ("single", "multi"):
@@ -366,9 +365,9 @@ def afp_dynamics(config: Config) -> list[str]:
         "the actions of its safe overtakes, each the mean over the training runs with a 95% "
         "bootstrap interval over them.", "",
         f"![AFP over training]({DYNAMICS_FIGURE})", "", *lines, "",
-        "Whether ε means something: the ROC AUC of ε at telling the steps of a family the "
-        f"expert never showed ({', '.join(unshown.values())}) from those of its own "
-        f"({', '.join(shown.values())}), over training steps; 1 separates them perfectly, "
+        "Whether ε means something: the ROC AUC of an episode's mean ε at telling the "
+        f"episodes of a family the expert never showed ({', '.join(unshown.values())}) from "
+        f"those of its own ({', '.join(shown.values())}); 1 separates them perfectly, "
         "0.5 not at all. Once the agent has learned the unshown situations they are meant to "
         "look normal, so the AUC late in training measures how much of them it learned, not a "
         "fault. Mean over the training runs with a 95% bootstrap interval.", "",
@@ -705,14 +704,17 @@ def _paper(method: str, scenario: str) -> float | None:
 
 
 def to_html(md: str, base: Path) -> str:
-    """The markdown (CommonMark and tables) as one HTML page with every image inlined, so it
-    opens offline: an image's src, a path relative to `base`, becomes a data: URI."""
+    """The markdown (CommonMark and tables) as one HTML page to be written into `base`: an
+    image's src stays the path relative to `base` that the markdown has, so the page shows
+    the PNGs beside it in the run folder and git holds no second copy of them. A src with a
+    scheme (https:, data:) is left as it is; one naming no file inside `base` is an error,
+    so a page is never written with a broken image."""
     parser = MarkdownIt("commonmark", {"html": False}).enable("table")
     tokens = parser.parse(md)
     for token in tokens:
         for child in token.children or []:
             if child.type == "image":
-                child.attrSet("src", _inline(str(child.attrGet("src")), base))
+                _check_image(str(child.attrGet("src")), base)
     body = parser.renderer.render(tokens, parser.options, {})
     style = ("body{font-family:sans-serif;max-width:70em;margin:auto;padding:1em}"
              "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:.2em .5em}"
@@ -721,11 +723,12 @@ def to_html(md: str, base: Path) -> str:
             f"<style>{style}</style></head><body>{body}</body></html>\n")  # fmt: skip
 
 
-def _inline(src: str, base: Path) -> str:
-    """An image's src as a data: URI of the file it names under `base` (a src with a scheme,
-    such as data: or https:, is left as it is)."""
+def _check_image(src: str, base: Path) -> None:
+    """Raise FileNotFoundError unless `src` has a scheme or names a file inside `base` (not
+    above it nor absolute: the page moves with its run folder)."""
     if urlsplit(src).scheme:
-        return src
-    path = base / unquote(src)  # markdown-it percent-encodes the link
-    mime = mimetypes.guess_type(path.name)[0] or "image/png"
-    return f"data:{mime};base64,{base64.b64encode(path.read_bytes()).decode()}"
+        return
+    path = (base / unquote(src)).resolve()  # markdown-it percent-encodes the link
+    if not (path.is_file() and path.is_relative_to(base.resolve())):
+        raise FileNotFoundError(f"{base / unquote(src)}: an image of the report, not a file "
+                                f"inside {base}")

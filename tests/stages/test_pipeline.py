@@ -18,6 +18,8 @@ from aif_sumo.executor import Executor
 from aif_sumo.rollout import OUTCOMES
 from aif_sumo.stages import baselines, demos, evaluate, offline, online, report
 
+from .test_report_html import images_beside
+
 
 def test_the_report_names_every_method_and_scenario(pipeline):
     md = (pipeline.run_dir / "report.md").read_text()
@@ -26,8 +28,11 @@ def test_the_report_names_every_method_and_scenario(pipeline):
         assert methods.get(method).label in md
     for scenario in pipeline.eval.scenarios:
         assert f"| {scenario} |" in md
-    assert "data:image/png;base64," in html and "<table>" in html
-    assert 'src="offline/' not in html  # images are inlined, the page stands alone
+    assert "<table>" in html and "base64" not in html
+    # every image the run folder's own PNG, by relative path: it opens where it lies
+    sources = images_beside(html, pipeline.run_dir)
+    assert "figures/safe_share.png" in sources and "offline/fig2_single_left.png" in sources
+    assert len(sources) == md.count("![")
 
 
 def test_the_report_draws_afp_dynamics_and_the_auc_of_epsilon(pipeline):

@@ -1,8 +1,11 @@
-"""report.to_html: the report's markdown as one page that opens offline."""
+"""report.to_html: the report's markdown as one page showing the PNGs beside it."""
 
-import base64
+import html as markup
 import re
+from pathlib import Path
+from urllib.parse import unquote, urlsplit
 
+import pytest
 from PIL import Image
 
 from aif_sumo.stages import report
@@ -11,12 +14,23 @@ from aif_sumo.stages import report
 def _png(path, colour):
     path.parent.mkdir(parents=True, exist_ok=True)
     Image.new("RGB", (2, 2), colour).save(path)
-    return path.read_bytes()
 
 
-def test_the_page_has_the_markdown_and_every_image_inlined(tmp_path):
-    red = _png(tmp_path / "offline" / "fig2.png", "red")
-    blue = _png(tmp_path / "replays" / "afp one.png", "blue")
+def images_beside(html: str, folder: Path) -> list[str]:
+    """Every <img> src of the page written into `folder`, each checked to be a relative path
+    to a file inside it (as a browser resolves it: unescaped, percent-decoded)."""
+    sources = [markup.unescape(src) for src in re.findall(r'<img src="([^"]*)"', html)]
+    for src in sources:
+        path = unquote(src)
+        assert not urlsplit(src).scheme and not Path(path).is_absolute(), src
+        assert (folder / path).resolve().is_relative_to(folder.resolve()), src
+        assert (folder / path).is_file(), src
+    return sources
+
+
+def test_the_page_has_the_markdown_and_links_every_image_beside_it(tmp_path):
+    _png(tmp_path / "offline" / "fig2.png", "red")
+    _png(tmp_path / "replays" / "afp one.png", "blue")
     md = "\n".join([
         "# aif_sumo report — run `smoke`", "",
         "| method | single_left |", "|---|---:|", "| AFP (ours) | 97.42 <b>x</b> |", "",
@@ -37,10 +51,15 @@ def test_the_page_has_the_markdown_and_every_image_inlined(tmp_path):
     assert code in html
     sources = re.findall(r'<img src="([^"]*)" alt="([^"]*)"', html)
     assert [alt for _, alt in sources] == ["Fig. 2 — situation model", "replay"]
-    prefix = "data:image/png;base64,"
-    assert all(src.startswith(prefix) for src, _ in sources)
-    assert [base64.b64decode(src.removeprefix(prefix)) for src, _ in sources] == [red, blue]
-    assert 'src="offline/' not in html and 'src="replays/' not in html
+    assert images_beside(html, tmp_path) == ["offline/fig2.png", "replays/afp%20one.png"]
+    assert "base64" not in html  # no copy of a PNG in the page
+
+
+@pytest.mark.parametrize("src", ["figures/missing.png", "../outside.png"])
+def test_an_image_not_inside_the_run_folder_is_an_error(tmp_path, src):
+    _png(tmp_path / "outside.png", "red")
+    with pytest.raises(FileNotFoundError, match="an image of the report"):
+        report.to_html(f"![x]({src})\n", tmp_path / "run")
 
 
 def test_a_src_with_a_scheme_is_left_alone(tmp_path):
