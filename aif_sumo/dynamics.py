@@ -4,8 +4,10 @@ actions of its successful episodes, per block of its own training episodes; and 
 tells the expert's situations from those the expert never showed (ROC AUC), before and after
 incremental learning.
 
-The logs are the online stage's `episodes.parquet` and `steps.parquet`. An agent's episodes
-are counted in its own run (agent, training seed) in training order, as in `curves`.
+The log is the online stage's `episodes.parquet`: each episode's decisions, how many of them
+explored and their mean ε stand in for its steps (shares and means over steps are sums over
+episodes). An agent's episodes are counted in its own run (agent, training seed) in training
+order, as in `curves`.
 """
 
 from __future__ import annotations
@@ -29,56 +31,46 @@ MEASURES = {
 # the expert's families (its demonstrations pass on the left) against those it never showed
 SHOWN, UNSHOWN = {"single": "single_left", "multi": "multi_left"}, {
     "single": "single_right", "multi": "multi_right"}  # fmt: skip
+COLUMNS = [*RUN, "scenario", "episode", "outcome", "actions", "mean_free_energy", "decisions",
+           "explored", "mean_epsilon"]  # fmt: skip
 
 
-def training_steps(run_dir: Path | str) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """(episodes, decision steps) of the online stage's logs, each with `order`: the episode's
-    place in its own run's training (0-based)."""
-    online = Path(run_dir) / "online"
-
-    def read(name: str, columns: list[str]) -> pd.DataFrame:
-        return store.read_table(online / name, columns, "online").select(columns).to_pandas()
-
-    episodes = read("episodes.parquet",
-                    [*RUN, "scenario", "episode", "outcome", "actions", "mean_free_energy"])
-    steps = read("steps.parquet", [*RUN, "episode", "mode", "epsilon"])
+def training_episodes(run_dir: Path | str) -> pd.DataFrame:
+    """The online stage's episodes, each with `order`: its place in its own run's training
+    (0-based)."""
+    path = Path(run_dir) / "online" / "episodes.parquet"
+    episodes = store.read_table(path, COLUMNS, "online").select(COLUMNS).to_pandas()
     episodes = episodes.sort_values([*RUN, "episode"], kind="stable")
     episodes["order"] = episodes.groupby(RUN).cumcount()
-    steps = steps[steps.epsilon.notna()].merge(  # decision steps: each has its estimate
-        episodes[[*RUN, "episode", "scenario", "order"]], on=[*RUN, "episode"]
-    )
-    return episodes.reset_index(drop=True), steps
+    return episodes.reset_index(drop=True)
 
 
-def per_block(episodes: pd.DataFrame, steps: pd.DataFrame, block: int = 500) -> pd.DataFrame:
+def per_block(episodes: pd.DataFrame, block: int = 500) -> pd.DataFrame:
     """Per (training seed, scenario, block of `block` of its agent's episodes) every measure
     of `MEASURES`. Columns: training_seed, scenario, block, episodes_end, and the measures."""
     episodes = episodes.assign(block=episodes.order // block)
-    out = _measures(episodes, steps.assign(block=steps.order // block))
+    out = _measures(episodes)
     # where a block ends: the last one may be short (a run of 2,510 episodes)
     ends = episodes.groupby(["training_seed", "scenario", "block"]).order.max() + 1
     return out.merge(ends.rename("episodes_end").reset_index())
 
 
-def first_and_last(episodes: pd.DataFrame, steps: pd.DataFrame, n: int = 500) -> pd.DataFrame:
+def first_and_last(episodes: pd.DataFrame, n: int = 500) -> pd.DataFrame:
     """Every measure over the first `n` and the last `n` episodes of each run: as `per_block`,
     with block 0 the first n and block 1 the last n."""
     length = episodes.groupby(RUN).order.transform("max") + 1
-    ends = episodes[[*RUN, "episode"]].assign(length=length)
-    steps = steps.merge(ends, on=[*RUN, "episode"])
-
-    def window(df, length):
-        return np.select([df.order < n, df.order >= length - n], [0, 1], -1)
-
-    out = _measures(episodes.assign(block=window(episodes, length)),
-                    steps.assign(block=window(steps, steps.length)))  # fmt: skip
+    block = np.select([episodes.order < n, episodes.order >= length - n], [0, 1], -1)
+    out = _measures(episodes.assign(block=block))
     return out[out.block >= 0].assign(episodes_end=lambda d: np.where(d.block == 0, n, -1))
 
 
-def _measures(episodes: pd.DataFrame, steps: pd.DataFrame) -> pd.DataFrame:
+def _measures(episodes: pd.DataFrame) -> pd.DataFrame:
     by = ["training_seed", "scenario", "block"]
-    out = steps.assign(exploring=steps["mode"] == "explore").groupby(by)[
-        ["exploring", "epsilon"]].mean()  # fmt: skip
+    weighted = episodes.assign(epsilon_sum=episodes.mean_epsilon.fillna(0) * episodes.decisions)
+    sums = weighted.groupby(by)[["decisions", "explored", "epsilon_sum"]].sum()
+    decided = sums.decisions.where(sums.decisions > 0)  # over decision steps, as ε is
+    out = pd.DataFrame({"exploring": sums.explored / decided,
+                        "epsilon": sums.epsilon_sum / decided})  # fmt: skip
     out["free_energy"] = episodes.groupby(by).mean_free_energy.mean()
     safe = episodes[episodes.outcome == "overtake"]
     out["actions"] = safe.groupby(by).actions.mean()
@@ -102,17 +94,18 @@ def over_seeds(blocks: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame:
                                        "lo", "hi"])  # fmt: skip
 
 
-def epsilon_auc(steps: pd.DataFrame, first: int | None = None, last: int | None = None):
-    """Per (agent, training seed) the ROC AUC of ε at telling steps of the family the expert
-    never showed (positive) from steps of its own (`SHOWN`), over the first `first` or the
-    last `last` training episodes of each run: P(ε there > ε in the expert's situations),
-    ties half. Columns: agent, training_seed, auc."""
+def epsilon_auc(episodes: pd.DataFrame, first: int | None = None, last: int | None = None):
+    """Per (agent, training seed) the ROC AUC of an episode's mean ε at telling episodes of
+    the family the expert never showed (positive) from episodes of its own (`SHOWN`), over
+    the first `first` or the last `last` training episodes of each run: P(mean ε there >
+    mean ε in the expert's situations), ties half. Columns: agent, training_seed, auc."""
     rows = []
-    for (agent, seed), run in steps.groupby(RUN, sort=True):
+    episodes = episodes[episodes.decisions > 0]
+    for (agent, seed), run in episodes.groupby(RUN, sort=True):
         end = run.order.max() + 1
         run = run[run.order < first] if first is not None else run[run.order >= end - last]
-        unshown = run.epsilon[run.scenario == UNSHOWN.get(agent)].to_numpy()
-        shown = run.epsilon[run.scenario == SHOWN.get(agent)].to_numpy()
+        unshown = run.mean_epsilon[run.scenario == UNSHOWN.get(agent)].to_numpy()
+        shown = run.mean_epsilon[run.scenario == SHOWN.get(agent)].to_numpy()
         if len(unshown) and len(shown):
             u = mannwhitneyu(unshown, shown).statistic
             rows.append((agent, seed, float(u) / (len(unshown) * len(shown))))

@@ -38,6 +38,10 @@ class Stage:
     # what it writes, as patterns under results/<run>/; none: its folder <name>/ (hidden
     # work files aside)
     writes: tuple[str, ...] = ()
+    # logs it writes in its folder for a user to read, which nothing downstream reads and no
+    # manifest records (patterns under the folder): a run is up to date without them, so
+    # they stay out of the committed results/
+    logs: tuple[str, ...] = ()
 
     def run(self, config: Config, executor: Executor = IN_PROCESS,
             stale: set[str] | None = None):  # fmt: skip
@@ -62,6 +66,7 @@ class Stage:
         return sorted(
             p for p in folder.rglob("*")
             if p.is_file() and not any(part.startswith(".") for part in p.relative_to(folder).parts)
+            and not any(p.relative_to(folder).match(log) for log in self.logs)
         )  # fmt: skip
 
     def tasks(self, config: Config) -> list[plan.Task]:
@@ -181,7 +186,8 @@ STAGES = {s.name: s for s in (
     Stage("offline", "offline", "the situation and First-Person models from the demonstrations",
           reads=("run", "sensor", "demos", "offline"), after=("demos",)),
     Stage("online", "online", "the Active First-Person agent learns in SUMO",
-          reads=("run", "sensor", "protocol", "offline", "online"), after=("offline",)),
+          reads=("run", "sensor", "protocol", "offline", "online"), after=("offline",),
+          logs=("steps.parquet",)),
     Stage("baselines", "baselines", "the baselines learn in SUMO with the same budget",
           reads=("run", "sensor", "protocol", "baselines"), after=("demos",)),
     Stage("eval", "evaluate", "every method on every scenario's test seeds, learning frozen",

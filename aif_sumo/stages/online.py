@@ -7,7 +7,7 @@ rows go to its agent's journals as it ends (`online/.parts-<inputs>/`, with the 
 checkpoints: a stopped stage resumes there), and are gathered into `steps.parquet` and
 `episodes.parquet` when the stage finishes. Then incremental learning turns the novel
 situations into new configurations, and each training run's learned models are saved as
-`online/seed-<k>/afp_single.json` / `afp_multi.json` (`AFPModel.load`), with the figures.
+`online/seed-<k>/afp_single.npz` / `afp_multi.npz` (`AFPModel.load`), with the figures.
 """
 
 from __future__ import annotations
@@ -54,6 +54,9 @@ EPISODE_SCHEMA = pa.schema([
     *_KEY_COLUMNS, ("outcome", pa.string()), ("steps", pa.int64()), ("actions", pa.int64()),
     ("exploration_share", pa.float64()), ("mean_free_energy", pa.float64()),
     ("duration_s", pa.float64()),
+    # the decisions (the steps with an ε), how many explored and their mean ε: what the
+    # report reads of the per-step log, which stays out of results/ (50 MB a run)
+    ("decisions", pa.int64()), ("explored", pa.int64()), ("mean_epsilon", pa.float64()),
 ])  # fmt: skip
 
 
@@ -187,6 +190,7 @@ def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[list[dict], dic
     if agent.terminal_free_energy is not None:
         F.append(agent.terminal_free_energy)
     explored = [r.mode == "explore" for r in agent.records]
+    epsilon = [r.epsilon for r in agent.records if r.epsilon is not None]
     summary = {
         **key,
         "outcome": result.outcome,
@@ -195,5 +199,8 @@ def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[list[dict], dic
         "exploration_share": float(np.mean(explored)) if explored else 0.0,
         "mean_free_energy": float(np.mean(F)) if F else None,
         "duration_s": result.duration_s,
+        "decisions": len(epsilon),
+        "explored": sum(explored),
+        "mean_epsilon": float(np.mean(epsilon)) if epsilon else None,
     }
     return rows, summary

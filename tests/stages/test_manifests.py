@@ -53,7 +53,7 @@ def test_up_to_date_stages_do_nothing_and_a_change_reruns_what_follows(
 
     # an output removed by hand: that stage runs again; the stages after it read its key,
     # not its bytes, and stay up to date
-    (config.run_dir / "offline" / "model_single_left.json").unlink()
+    (config.run_dir / "offline" / "model_single_left.npz").unlink()
     stale = [s for s in STAGES if not RECORDS[s].up_to_date(config)]
     assert stale == ["offline"]
     _run(config_file, "offline", capsys)
@@ -94,9 +94,9 @@ def test_a_change_to_an_afp_module_reruns_afp_and_no_baseline(pipeline, tmp_path
     manifest = RECORDS["baselines"].manifest_path(config).read_bytes()
     others = [m for m in config.eval.methods if m != "afp"]
     rows, afp = _eval_rows(config, others), _eval_rows(config, ["afp"])
-    # the bytes of one of the agent's modules change (its digest, as a real edit would)
-    digest = plan._file_digest
-    monkeypatch.setattr(plan, "_file_digest", lambda p: digest(p) + (
+    # what one of the agent's modules does changes (its digest, as a real edit would)
+    digest = plan._code_digest
+    monkeypatch.setattr(plan, "_code_digest", lambda p: digest(p) + (
         "-edited" if p.name == "particle_filter.py" else ""))  # fmt: skip
     stale = {s: set(RECORDS[s].status(config)) for s in STAGES}
     assert stale["online"] == {t.name for t in RECORDS["online"].tasks(config)}
@@ -157,13 +157,13 @@ def test_code_edited_while_a_stage_runs_is_not_recorded_as_what_made_its_files(
     pipeline, tmp_path, capsys, monkeypatch
 ):
     config_file, config = _recorded(pipeline, tmp_path)
-    (config.run_dir / "offline" / "model_single_left.json").unlink()
+    (config.run_dir / "offline" / "model_single_left.npz").unlink()
     manifest = RECORDS["offline"].manifest_path(config).read_bytes()
-    real, digest = RECORDS["offline"].run, plan._file_digest
+    real, digest = RECORDS["offline"].run, plan._code_digest
 
     def edited_meanwhile(*args, **kwargs):
         summary = real(*args, **kwargs)
-        monkeypatch.setattr(plan, "_file_digest", lambda p: digest(p) + "-edited")
+        monkeypatch.setattr(plan, "_code_digest", lambda p: digest(p) + "-edited")
         return summary
 
     monkeypatch.setattr(type(RECORDS["offline"]), "run", lambda self, *a: edited_meanwhile(*a))

@@ -13,7 +13,7 @@ from aif_sumo.models.situation import offline_models
 from aif_sumo.stages import demos, offline, online
 
 from ..conftest import ROOT
-from .test_offline import _config
+from .test_offline import _config, _same
 
 
 def _smoke(results, **protocol_overrides):
@@ -53,9 +53,8 @@ def test_outputs_figures_and_learned_models(smoke):
         assert (out / name).stat().st_size > 5_000, name
     assert not (out / ".parts").exists()
     for name, model in summary.models.items():  # training run 0's
-        loaded = AFPModel.load(str(out / "seed-0" / f"afp_{name}.json"))  # a str path works too
-        assert np.array_equal(loaded.q, model.q)
-        assert np.array_equal(loaded.counts, model.counts)
+        loaded = AFPModel.load(str(out / "seed-0" / f"afp_{name}.npz"))  # a str path works too
+        assert _same(dataclasses.asdict(loaded), dataclasses.asdict(model))
         # incremental learning added configurations; every TM row is a distribution
         assert len(loaded.mean) > loaded.n_offline
         TM = loaded.TM
