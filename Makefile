@@ -71,6 +71,7 @@ status: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check aif_sumo tests bench
+	$(BIN)/ruff format --check aif_sumo tests bench
 	$(BIN)/python -m pytest -q --durations=15
 
 test-all: $(STAMP)
@@ -82,6 +83,7 @@ bench: $(STAMP)  # with the Ray extra, for the cluster run
 
 lint: $(STAMP)
 	$(BIN)/ruff check aif_sumo tests bench
+	$(BIN)/ruff format --check aif_sumo tests bench
 
 # Rebuild the bundled and the held-out networks from their plain node and edge files.
 networks: $(STAMP)

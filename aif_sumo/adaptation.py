@@ -33,8 +33,11 @@ def safe_by_run(episodes: pd.DataFrame) -> pd.DataFrame:
     and the safe share [%]."""
     df = episodes.assign(safe=episodes.outcome == "overtake")
     out = df.groupby(RUN, sort=False).safe.agg(["size", "mean"]).reset_index()
-    return out.rename(columns={"size": "episodes"}).assign(safe_pct=100 * out["mean"]).drop(
-        columns="mean")
+    return (
+        out.rename(columns={"size": "episodes"})
+        .assign(safe_pct=100 * out["mean"])
+        .drop(columns="mean")
+    )
 
 
 def over_runs(values, rng: np.random.Generator) -> dict[str, float]:
@@ -42,8 +45,7 @@ def over_runs(values, rng: np.random.Generator) -> dict[str, float]:
     worst run."""
     v = np.asarray(values, dtype=float)
     lo, hi = bootstrap_mean(v, rng) if len(v) > 1 else (np.nan, np.nan)
-    return {"mean": float(v.mean()), "lo": lo, "hi": hi, "worst": float(v.min()),
-            "runs": len(v)}  # fmt: skip
+    return {"mean": float(v.mean()), "lo": lo, "hi": hi, "worst": float(v.min()), "runs": len(v)}
 
 
 def curves(episodes: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame:
@@ -51,12 +53,23 @@ def curves(episodes: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame:
     runs = safe_by_run(episodes)
     runs = runs[(runs.start != "trained") & (runs.scenario == runs.family)]
     rows = []
-    for (method, start, family, c), g in runs.groupby(["method", "start", "family",
-                                                       "checkpoint"], sort=False):  # fmt: skip
+    for (method, start, family, c), g in runs.groupby(
+        ["method", "start", "family", "checkpoint"], sort=False
+    ):
         s = over_runs(g.safe_pct, rng)
-        rows.append({"method": method, "start": start, "family": family, "checkpoint": int(c),
-                     "safe_pct": s["mean"], "lo": s["lo"], "hi": s["hi"],
-                     "worst_pct": s["worst"], "runs": s["runs"]})  # fmt: skip
+        rows.append(
+            {
+                "method": method,
+                "start": start,
+                "family": family,
+                "checkpoint": int(c),
+                "safe_pct": s["mean"],
+                "lo": s["lo"],
+                "hi": s["hi"],
+                "worst_pct": s["worst"],
+                "runs": s["runs"],
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -84,28 +97,49 @@ def transfer(episodes: pd.DataFrame, checkpoints, rng: np.random.Generator) -> p
     runs = runs[(runs.start != "trained") & (runs.scenario == runs.family)]
     rows = []
     for (method, family), g in runs.groupby(["method", "family"], sort=False):
-        curve = {start: g[g.start == start].pivot(index="training_seed", columns="checkpoint",
-                                                  values="safe_pct")[list(checkpoints)]
-                 for start in ("adapted", "scratch")}  # fmt: skip
-        aucs = {start: np.array([auc(checkpoints, r) for r in c.to_numpy()])
-                for start, c in curve.items()}  # fmt: skip
+        curve = {
+            start: g[g.start == start].pivot(
+                index="training_seed", columns="checkpoint", values="safe_pct"
+            )[list(checkpoints)]
+            for start in ("adapted", "scratch")
+        }
+        aucs = {
+            start: np.array([auc(checkpoints, r) for r in c.to_numpy()])
+            for start, c in curve.items()
+        }
         reference = float(aucs["scratch"].mean())
-        ft = (aucs["adapted"] - reference) / (1 - reference) if reference < 1 else \
-            np.full(len(aucs["adapted"]), np.nan)  # fmt: skip
-        f = over_runs(ft, rng) if np.isfinite(ft).all() else {"mean": np.nan, "lo": np.nan,
-                                                             "hi": np.nan}  # fmt: skip
+        ft = (
+            (aucs["adapted"] - reference) / (1 - reference)
+            if reference < 1
+            else np.full(len(aucs["adapted"]), np.nan)
+        )
+        f = (
+            over_runs(ft, rng)
+            if np.isfinite(ft).all()
+            else {"mean": np.nan, "lo": np.nan, "hi": np.nan}
+        )
         end = over_runs(curve["adapted"][checkpoints[-1]], rng)
         mean = {start: c.mean().to_numpy() for start, c in curve.items()}
-        rows.append({
-            "method": method, "family": family, "budget": int(checkpoints[-1]),
-            "arrival_pct": float(mean["adapted"][0]),
-            "final_pct": end["mean"], "final_lo": end["lo"], "final_hi": end["hi"],
-            "final_worst_pct": end["worst"], "scratch_final_pct": float(mean["scratch"][-1]),
-            "auc": float(aucs["adapted"].mean()), "auc_scratch": reference,
-            "forward_transfer": f["mean"], "ft_lo": f["lo"], "ft_hi": f["hi"],
-            "episodes_to_90": episodes_to(TARGET_PCT, checkpoints, mean["adapted"]),
-            "scratch_episodes_to_90": episodes_to(TARGET_PCT, checkpoints, mean["scratch"]),
-        })  # fmt: skip
+        rows.append(
+            {
+                "method": method,
+                "family": family,
+                "budget": int(checkpoints[-1]),
+                "arrival_pct": float(mean["adapted"][0]),
+                "final_pct": end["mean"],
+                "final_lo": end["lo"],
+                "final_hi": end["hi"],
+                "final_worst_pct": end["worst"],
+                "scratch_final_pct": float(mean["scratch"][-1]),
+                "auc": float(aucs["adapted"].mean()),
+                "auc_scratch": reference,
+                "forward_transfer": f["mean"],
+                "ft_lo": f["lo"],
+                "ft_hi": f["hi"],
+                "episodes_to_90": episodes_to(TARGET_PCT, checkpoints, mean["adapted"]),
+                "scratch_episodes_to_90": episodes_to(TARGET_PCT, checkpoints, mean["scratch"]),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -119,10 +153,19 @@ def forgetting(episodes: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame
     for (method, family, row), g in after.groupby(["method", "family", "scenario"], sort=False):
         was = before.loc[[(method, k, row) for k in g.training_seed]].safe_pct.to_numpy()
         lost = over_runs(was - g.safe_pct.to_numpy(), rng)
-        rows.append({"method": method, "family": family, "scenario": row,
-                     "before_pct": float(was.mean()), "after_pct": float(g.safe_pct.mean()),
-                     "forgetting": lost["mean"], "lo": lost["lo"], "hi": lost["hi"],
-                     "worst": float(np.max(was - g.safe_pct.to_numpy()))})  # fmt: skip
+        rows.append(
+            {
+                "method": method,
+                "family": family,
+                "scenario": row,
+                "before_pct": float(was.mean()),
+                "after_pct": float(g.safe_pct.mean()),
+                "forgetting": lost["mean"],
+                "lo": lost["lo"],
+                "hi": lost["hi"],
+                "worst": float(np.max(was - g.safe_pct.to_numpy())),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -132,19 +175,27 @@ def arrival(episodes: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame:
     of the rows of the same object count (the same models before adaptation), over runs."""
     df = episodes[episodes.epsilon.notna()]
     rows = []
-    for (method, family), g in df[df.start == "adapted"].groupby(["method", "family"],
-                                                                 sort=False):  # fmt: skip
+    for (method, family), g in df[df.start == "adapted"].groupby(["method", "family"], sort=False):
         new = g[(g.checkpoint == 0) & (g.scenario == family)]
-        known = df[(df.method == method) & (df.start == "trained")
-                   & (df.objects == new.objects.iloc[0])]  # fmt: skip
+        known = df[
+            (df.method == method) & (df.start == "trained") & (df.objects == new.objects.iloc[0])
+        ]
         aucs = []
         for k, mine in new.groupby("training_seed"):
             old = known[known.training_seed == k]
             labels = np.r_[np.ones(len(mine)), np.zeros(len(old))]
             aucs.append(roc_auc_score(labels, np.r_[mine.epsilon, old.epsilon]))
         s = over_runs(aucs, rng)
-        rows.append({"method": method, "family": family, "roc_auc": s["mean"], "lo": s["lo"],
-                     "hi": s["hi"], "worst": s["worst"],
-                     "epsilon_family": float(new.epsilon.mean()),
-                     "epsilon_trained": float(known.epsilon.mean())})  # fmt: skip
+        rows.append(
+            {
+                "method": method,
+                "family": family,
+                "roc_auc": s["mean"],
+                "lo": s["lo"],
+                "hi": s["hi"],
+                "worst": s["worst"],
+                "epsilon_family": float(new.epsilon.mean()),
+                "epsilon_trained": float(known.epsilon.mean()),
+            }
+        )
     return pd.DataFrame(rows)

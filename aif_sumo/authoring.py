@@ -58,10 +58,13 @@ def new_scenario(net_file: Path, route: list[str], objects: int, side: str, out:
         el.set("edges", " ".join(route))
     for el in routes.getroot().iter("vehicle"):
         el.set("departLane", str(object_lane(side, lanes[0])))
-    routes.getroot().insert(0, ElementTree.Comment(
-        f" {name}: the {family} family on {net_file.name}, route {' '.join(route)}; written by "
-        "aif-sumo scenario new "
-    ))  # fmt: skip
+    routes.getroot().insert(
+        0,
+        ElementTree.Comment(
+            f" {name}: the {family} family on {net_file.name}, route {' '.join(route)}; written by "
+            "aif-sumo scenario new "
+        ),
+    )
     out.mkdir(parents=True, exist_ok=True)
     written = [out / f"{name}.sumocfg", out / f"{name}.rou.xml"]
     for tree, path in zip((cfg, routes), written, strict=True):

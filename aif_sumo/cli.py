@@ -32,8 +32,11 @@ def _record_time(config, stage: str, seconds: float, executor: Executor) -> None
         timings = json.loads(path.read_text())
     except (OSError, ValueError):
         timings = {}
-    timings[stage] = {"seconds": round(seconds, 1), "workers": executor.workers,
-                      "executor": executor.kind}  # fmt: skip
+    timings[stage] = {
+        "seconds": round(seconds, 1),
+        "workers": executor.workers,
+        "executor": executor.kind,
+    }
     store.write_text(path, json.dumps(timings, indent=2) + "\n")
 
 
@@ -41,15 +44,20 @@ def _stage(args) -> int:
     stage = STAGES[args.stage]
     config = load_config(args.config)
     if stage.trains and config.run.models_of:
-        raise InputError(f"{args.config}: [run] models_of = {config.run.models_of!r}: this run "
-                         f"plays those models; run `aif-sumo {stage.name}` with that config")
+        raise InputError(
+            f"{args.config}: [run] models_of = {config.run.models_of!r}: this run "
+            f"plays those models; run `aif-sumo {stage.name}` with that config"
+        )
     store.check_writable(config.run_dir)
     executor = Executor(args.executor, args.workers, args.address)
     args.run_dir = config.run_dir
     with lock.held(config.run_dir, stage.name) as gone:
         if gone:
-            print(f"aif-sumo: {config.run_dir}: took over the lock left by {gone}, whose "
-                  "process is gone", file=sys.stderr)
+            print(
+                f"aif-sumo: {config.run_dir}: took over the lock left by {gone}, whose "
+                "process is gone",
+                file=sys.stderr,
+            )
         return _run_stage(args, stage, config, executor)
 
 
@@ -66,11 +74,21 @@ def _run_stage(args, stage, config, executor: Executor) -> int:
     # what the stale tasks read upstream ("task <stage>/<name>", or a whole "stage <name>")
     # must be up to date; a stage without a manifest may be files made by the library (a
     # missing file is an error of its own)
-    reads = {name for t in stage.tasks(config) if t.name in tasks for name in t.inputs
-             if name.startswith(("task ", "stage "))}  # fmt: skip
+    reads = {
+        name
+        for t in stage.tasks(config)
+        if t.name in tasks
+        for name in t.inputs
+        if name.startswith(("task ", "stage "))
+    }
     # a task of the run learned on from: "continues <config>: <stage>/<task>"
-    reads |= {"task " + name.split(": ", 1)[1] for t in stage.tasks(config) if t.name in tasks
-              for name in t.inputs if name.startswith("continues ")}  # fmt: skip
+    reads |= {
+        "task " + name.split(": ", 1)[1]
+        for t in stage.tasks(config)
+        if t.name in tasks
+        for name in t.inputs
+        if name.startswith("continues ")
+    }
     for name, upstream, where in _upstream(stage, config):
         if not upstream.manifest(where):
             continue
@@ -78,10 +96,13 @@ def _run_stage(args, stage, config, executor: Executor) -> int:
         if f"stage {name}" not in reads and not mine:
             continue
         behind = upstream.status(where)
-        if behind and (f"stage {name}" in reads or "" in behind
-                       or {f"task {name}/{t}" for t in behind} & mine):  # fmt: skip
-            raise InputError(f"{args.stage} reads what {name} writes, which is not up to date: "
-                             f"run `aif-sumo {name} --config {where.path}` first")  # fmt: skip
+        if behind and (
+            f"stage {name}" in reads or "" in behind or {f"task {name}/{t}" for t in behind} & mine
+        ):
+            raise InputError(
+                f"{args.stage} reads what {name} writes, which is not up to date: "
+                f"run `aif-sumo {name} --config {where.path}` first"
+            )
     if tasks:
         print(f"{stage.name}: {len(tasks)} of {len(stage.tasks(config))} tasks to run")
     keys = {t.name: t.key for t in stage.tasks(config)}
@@ -89,8 +110,10 @@ def _run_stage(args, stage, config, executor: Executor) -> int:
     summary = stage.run(config, executor, set(tasks))
     print("\n".join(summary.lines()))
     if {t.name: t.key for t in stage.tasks(config)} != keys:  # its code, say, edited meanwhile
-        raise InputError(f"{stage.name}: what it reads changed while it ran; its files are "
-                         f"written but not recorded: run `aif-sumo {stage.name}` again")
+        raise InputError(
+            f"{stage.name}: what it reads changed while it ran; its files are "
+            f"written but not recorded: run `aif-sumo {stage.name}` again"
+        )
     stage.record(config)
     _record_time(config, stage.name, time.perf_counter() - start, executor)
     return 0
@@ -103,8 +126,11 @@ def _upstream(stage, config):
     error of its own)."""
     for name in stage.after:
         # adapt learns on from the models of the run it continues from
-        where = ((config.continued or config) if stage.name == "adapt" else
-                 _runs_with(STAGES[name], config))  # fmt: skip
+        where = (
+            (config.continued or config)
+            if stage.name == "adapt"
+            else _runs_with(STAGES[name], config)
+        )
         yield name, STAGES[name], where
 
 
@@ -163,8 +189,9 @@ def _replay(args) -> int:
     args.run_dir = config.run_dir
     row = replay.recorded(config, args.method, args.scenario, args.seed, args.training_seed)
     gif = Path(args.gif) if args.gif else None
-    episode = replay.replay(config, args.method, args.scenario, args.seed, args.gui, gif,
-                            args.training_seed)  # fmt: skip
+    episode = replay.replay(
+        config, args.method, args.scenario, args.seed, args.gui, gif, args.training_seed
+    )
     print(
         f"replay: {args.method} in {args.scenario}, test seed {args.seed}: {episode.outcome} "
         f"after {episode.duration_s:.1f} s (eval recorded: {row['outcome']}, {row['steps']} "
@@ -183,9 +210,11 @@ def _parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=stage.summary)
         p.add_argument("--config", required=True, help="pipelines/<name>.toml")
         p.add_argument(
-            "--workers", type=int, default=default_workers(),
+            "--workers",
+            type=int,
+            default=default_workers(),
             help="worker processes, one SUMO each (default: the machine's cores)",
-        )  # fmt: skip
+        )
         p.add_argument("--executor", default="local", help="local (a process pool) or ray")
         p.add_argument("--address", help="with --executor ray: a running Ray cluster to join")
     status = sub.add_parser("status", help="what each stage would run, and why")
@@ -204,8 +233,12 @@ def _parser() -> argparse.ArgumentParser:
     replay.add_argument("--method", required=True, help="one of the run's [eval] methods")
     replay.add_argument("--scenario", required=True)
     replay.add_argument("--seed", type=int, required=True, help="the test seed (eval's seed)")
-    replay.add_argument("--training-seed", type=int, default=0,
-                        help="which training run of a trained method (default 0)")  # fmt: skip
+    replay.add_argument(
+        "--training-seed",
+        type=int,
+        default=0,
+        help="which training run of a trained method (default 0)",
+    )
     replay.add_argument("--gui", action="store_true", help="watch it in sumo-gui")
     replay.add_argument("--gif", help="OUT.gif: sumo-gui's view of every step (needs a display)")
     return parser
@@ -231,14 +264,20 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except KeyboardInterrupt:
         signum = interrupts.received()
-        print(f"aif-sumo: interrupted ({signal.Signals(signum).name}); finished episodes are "
-              "kept: run it again to go on", file=sys.stderr)  # fmt: skip
+        print(
+            f"aif-sumo: interrupted ({signal.Signals(signum).name}); finished episodes are "
+            "kept: run it again to go on",
+            file=sys.stderr,
+        )
         return 128 + signum
     except Exception as e:  # nobody foresaw it: one line here, the whole story in the log
         log = _crash_log(getattr(args, "run_dir", None), args.stage)
         what = (str(e).strip().splitlines() or [""])[0][:200]
-        print(f"aif-sumo: {args.stage} failed: {type(e).__name__}"
-              f"{': ' + what if what else ''} (traceback in {log})", file=sys.stderr)  # fmt: skip
+        print(
+            f"aif-sumo: {args.stage} failed: {type(e).__name__}"
+            f"{': ' + what if what else ''} (traceback in {log})",
+            file=sys.stderr,
+        )
         return 1
 
 

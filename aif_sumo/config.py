@@ -350,38 +350,50 @@ def load_config(path: str | Path) -> Config:
             raise InputError(f"{path}: [{name}] must be a table")
         built[name] = _build(path, name, sections[name], table)
     if raw.get("eval", {}).get("sensor_drop") and not raw["eval"].get("sensor_R_m2"):
-        raise InputError(f"{path}: [eval] sensor_drop needs [eval] sensor_R_m2 beside it "
-                         "(the world's sensor at test is set whole, or left to the scenarios)")
+        raise InputError(
+            f"{path}: [eval] sensor_drop needs [eval] sensor_R_m2 beside it "
+            "(the world's sensor at test is set whole, or left to the scenarios)"
+        )
     models_of = built["run"].models_of if "run" in built else ""
     if models_of:  # the trained run's tables stand for its models: none may be set here
         for name in TRAINED_TABLES:
             if name in built:
-                raise InputError(f"{path}: [{name}] is set, but [run] models_of = {models_of!r} "
-                                 f"plays that run's models: [{name}] is its config's")  # fmt: skip
+                raise InputError(
+                    f"{path}: [{name}] is set, but [run] models_of = {models_of!r} "
+                    f"plays that run's models: [{name}] is its config's"
+                )
         if "afp_precision" in raw.get("eval", {}):
-            raise InputError(f"{path}: [eval] afp_precision is set, but [run] models_of = "
-                             f"{models_of!r} plays that run's models: it is its config's")
+            raise InputError(
+                f"{path}: [eval] afp_precision is set, but [run] models_of = "
+                f"{models_of!r} plays that run's models: it is its config's"
+            )
         trained = _trained_run(path, "models_of", models_of, built["run"].training_seeds)
         built.update({name: getattr(trained, name) for name in TRAINED_TABLES})
         # the frozen AFP agent's precision was chosen with its models
-        built["eval"] = dataclasses.replace(built.get("eval", EvalConfig()),
-                                            afp_precision=trained.eval.afp_precision)
+        built["eval"] = dataclasses.replace(
+            built.get("eval", EvalConfig()), afp_precision=trained.eval.afp_precision
+        )
     continue_from = built["run"].continue_from if "run" in built else ""
     if continue_from:
         if models_of:
-            raise InputError(f"{path}: [run] continue_from = {continue_from!r}, and models_of = "
-                             f"{models_of!r}: a run learns on from another's models or plays "
-                             "them as they are, not both")  # fmt: skip
+            raise InputError(
+                f"{path}: [run] continue_from = {continue_from!r}, and models_of = "
+                f"{models_of!r}: a run learns on from another's models or plays "
+                "them as they are, not both"
+            )
         trained = _trained_run(path, "continue_from", continue_from, built["run"].training_seeds)
         for name in TRAINED_TABLES:
             built[name] = _over(getattr(trained, name), built.get(name), raw.get(name, {}))
         if "afp_precision" not in raw.get("eval", {}):  # chosen with the models learned on
-            built["eval"] = dataclasses.replace(built.get("eval", EvalConfig()),
-                                                afp_precision=trained.eval.afp_precision)
+            built["eval"] = dataclasses.replace(
+                built.get("eval", EvalConfig()), afp_precision=trained.eval.afp_precision
+            )
     checkpoints = built["adapt"].checkpoints if "adapt" in built else (0,)
     if checkpoints[0] != 0 or list(checkpoints) != sorted(set(checkpoints)):
-        raise InputError(f"{path}: [adapt] checkpoints = {list(checkpoints)}: expected "
-                         "episode counts rising from 0")
+        raise InputError(
+            f"{path}: [adapt] checkpoints = {list(checkpoints)}: expected "
+            "episode counts rising from 0"
+        )
     return Config(**built, path=str(path))
 
 
@@ -389,15 +401,19 @@ def _trained_run(path, key: str, source: str, runs: int) -> Config:
     """The config `[run] key = source` names: a run that trains `runs` runs or more."""
     where = f"{path}: [run] {key} = {source!r}"
     if not Path(source).is_file():
-        raise InputError(f"{where}: no such config file (a path from the folder the command "
-                         "runs in)")
+        raise InputError(
+            f"{where}: no such config file (a path from the folder the command runs in)"
+        )
     trained = load_config(source)
     if trained.run.models_of:
-        raise InputError(f"{where}, which plays the models of {trained.run.models_of!r} "
-                         "itself: name that one")
+        raise InputError(
+            f"{where}, which plays the models of {trained.run.models_of!r} itself: name that one"
+        )
     if runs > trained.run.training_seeds:
-        raise InputError(f"{path}: [run] training_seeds = {runs}, but {source} trains "
-                         f"{trained.run.training_seeds} run(s)")
+        raise InputError(
+            f"{path}: [run] training_seeds = {runs}, but {source} trains "
+            f"{trained.run.training_seeds} run(s)"
+        )
     return trained
 
 
@@ -420,8 +436,12 @@ TRAINED_TABLES = ("sensor", "demos", "protocol", "offline", "online", "baselines
 
 
 # keys that an earlier config set in another table: where each one is now
-MOVED = {"online": {k: "protocol" for k in ("scenarios", "start_positions", "attempts",
-                                            "speed_step_mps", "lateral_mps")}}
+MOVED = {
+    "online": {
+        k: "protocol"
+        for k in ("scenarios", "start_positions", "attempts", "speed_step_mps", "lateral_mps")
+    }
+}
 
 
 @functools.cache
@@ -441,14 +461,18 @@ def _build(path: Path, section: str, cls: type, table: dict, own: bool = False):
     for key, value in table.items():
         if isinstance(value, dict) and not own and cls is BaselinesConfig:
             if key not in BASELINES:
-                raise InputError(f"{path}: unknown table [{section}.{key}] (expected one of: "
-                                 f"{', '.join(f'{section}.{m}' for m in BASELINES)})")  # fmt: skip
+                raise InputError(
+                    f"{path}: unknown table [{section}.{key}] (expected one of: "
+                    f"{', '.join(f'{section}.{m}' for m in BASELINES)})"
+                )
             mine = _build(path, f"{section}.{key}", cls, value, own=True)
             per_method.append((key, tuple((k, getattr(mine, k)) for k in value)))
             continue
         if key in MOVED.get(section, ()):
-            raise InputError(f"{path}: [{section}] {key} has moved to [{MOVED[section][key]}] "
-                             f"(the protocol every learner trains on): set it there")
+            raise InputError(
+                f"{path}: [{section}] {key} has moved to [{MOVED[section][key]}] "
+                f"(the protocol every learner trains on): set it there"
+            )
         if key not in fields:
             raise InputError(
                 f"{path}: unknown key [{section}] {key} (expected one of: {', '.join(fields)})"

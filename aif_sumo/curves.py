@@ -29,8 +29,11 @@ def training_logs(run_dir: Path | str, methods) -> pd.DataFrame:
     for each baseline in `methods`. Missing files are skipped."""
     run_dir = Path(run_dir)
     sources = [("afp", run_dir / "online" / "episodes.parquet", "online")]
-    sources += [(m, run_dir / "baselines" / m / "episodes.parquet", "baselines")
-                for m in dict.fromkeys(methods) if m != "afp"]  # fmt: skip
+    sources += [
+        (m, run_dir / "baselines" / m / "episodes.parquet", "baselines")
+        for m in dict.fromkeys(methods)
+        if m != "afp"
+    ]
     frames = []
     for method, path, stage in sources:
         if not path.is_file():
@@ -71,8 +74,16 @@ def success_curve(df: pd.DataFrame, rng: np.random.Generator, block: int = 250) 
         for b, start in enumerate(range(0, len(success), block)):
             chunk = success[start : start + block]
             rows.append((method, agent, seed, b, start + len(chunk), float(chunk.mean())))
-    columns = ["method", "agent", "block", "episodes_end", "success_mean", "success_lo",
-               "success_hi", "seeds"]  # fmt: skip
+    columns = [
+        "method",
+        "agent",
+        "block",
+        "episodes_end",
+        "success_mean",
+        "success_lo",
+        "success_hi",
+        "seeds",
+    ]
     if not rows:
         return pd.DataFrame(columns=columns)
     per_seed = pd.DataFrame(rows, columns=[*RUN, "block", "episodes_end", "success"])
@@ -81,8 +92,9 @@ def success_curve(df: pd.DataFrame, rng: np.random.Generator, block: int = 250) 
         values = group.success.to_numpy(dtype=float)
         mean = float(values.mean())
         lo, hi = bootstrap_mean(values, rng) if len(values) >= 2 else (mean, mean)
-        out.append((method, agent, int(b), int(group.episodes_end.max()), mean, lo, hi,
-                    len(values)))  # fmt: skip
+        out.append(
+            (method, agent, int(b), int(group.episodes_end.max()), mean, lo, hi, len(values))
+        )
     result = pd.DataFrame(out, columns=columns)
     first = {m: i for i, m in enumerate(dict.fromkeys(result.method))}  # methods as they come
     rank = result.method.map(first).rename("rank")

@@ -29,10 +29,21 @@ MEASURES = {
     "actions": "actions per safe overtake",
 }
 # the expert's families (its demonstrations pass on the left) against those it never showed
-SHOWN, UNSHOWN = {"single": "single_left", "multi": "multi_left"}, {
-    "single": "single_right", "multi": "multi_right"}  # fmt: skip
-COLUMNS = [*RUN, "scenario", "episode", "outcome", "actions", "mean_free_energy", "decisions",
-           "explored", "mean_epsilon"]  # fmt: skip
+SHOWN, UNSHOWN = (
+    {"single": "single_left", "multi": "multi_left"},
+    {"single": "single_right", "multi": "multi_right"},
+)
+COLUMNS = [
+    *RUN,
+    "scenario",
+    "episode",
+    "outcome",
+    "actions",
+    "mean_free_energy",
+    "decisions",
+    "explored",
+    "mean_epsilon",
+]
 
 
 def training_episodes(run_dir: Path | str) -> pd.DataFrame:
@@ -69,8 +80,9 @@ def _measures(episodes: pd.DataFrame) -> pd.DataFrame:
     weighted = episodes.assign(epsilon_sum=episodes.mean_epsilon.fillna(0) * episodes.decisions)
     sums = weighted.groupby(by)[["decisions", "explored", "epsilon_sum"]].sum()
     decided = sums.decisions.where(sums.decisions > 0)  # over decision steps, as ε is
-    out = pd.DataFrame({"exploring": sums.explored / decided,
-                        "epsilon": sums.epsilon_sum / decided})  # fmt: skip
+    out = pd.DataFrame(
+        {"exploring": sums.explored / decided, "epsilon": sums.epsilon_sum / decided}
+    )
     out["free_energy"] = episodes.groupby(by).mean_free_energy.mean()
     safe = episodes[episodes.outcome == "overtake"]
     out["actions"] = safe.groupby(by).actions.mean()
@@ -90,8 +102,9 @@ def over_seeds(blocks: pd.DataFrame, rng: np.random.Generator) -> pd.DataFrame:
             mean = float(values.mean())
             lo, hi = bootstrap_mean(values, rng) if len(values) >= 2 else (mean, mean)
             rows.append((scenario, int(b), int(group.episodes_end.max()), measure, mean, lo, hi))
-    return pd.DataFrame(rows, columns=["scenario", "block", "episodes_end", "measure", "mean",
-                                       "lo", "hi"])  # fmt: skip
+    return pd.DataFrame(
+        rows, columns=["scenario", "block", "episodes_end", "measure", "mean", "lo", "hi"]
+    )
 
 
 def epsilon_auc(episodes: pd.DataFrame, first: int | None = None, last: int | None = None):

@@ -89,8 +89,10 @@ def _pool_map(fn: Callable, tasks: Sequence[tuple], done: Callable, workers: int
                     raise WorkerError(
                         f"worker processes died {DEATHS} times in a row; {len(todo)} tasks left"
                     ) from None
-                print(f"aif-sumo: a worker process died; rerunning {len(todo)} unfinished tasks",
-                      file=sys.stderr)  # fmt: skip
+                print(
+                    f"aif-sumo: a worker process died; rerunning {len(todo)} unfinished tasks",
+                    file=sys.stderr,
+                )
     return results
 
 
@@ -105,7 +107,7 @@ def _worker_init() -> None:
 
 
 def start_method() -> str:
-    """"fork" on Linux unless a libsumo simulation is open here (a forked worker would
+    """ "fork" on Linux unless a libsumo simulation is open here (a forked worker would
     inherit it, and libsumo holds one per process); "spawn" elsewhere."""
     from aif_sumo.sim import adapter
 

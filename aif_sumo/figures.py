@@ -152,8 +152,16 @@ def replay_still(episode, learner: str, title: str, path: Path) -> None:
         ax.plot([v.s for v in path_], [v.d for v in path_], color=colour, lw=1, label=vid)
         for k, v in enumerate(path_[::every]):
             shade = 0.15 + 0.85 * k / max(1, len(path_[::every]) - 1)
-            ax.add_patch(plt.Rectangle((v.s - v.length / 2, v.d - v.width / 2), v.length,
-                                       v.width, color=colour, alpha=0.5 * shade, lw=0))  # fmt: skip
+            ax.add_patch(
+                plt.Rectangle(
+                    (v.s - v.length / 2, v.d - v.width / 2),
+                    v.length,
+                    v.width,
+                    color=colour,
+                    alpha=0.5 * shade,
+                    lw=0,
+                )
+            )
     ax.axhline(0, color="k", lw=1)
     ax.axhline(width, color="k", lw=1)
     ax.set(xlabel="s along the road [m]", ylabel="d [m]", title=title, ylim=(-1, width + 1))
@@ -200,29 +208,38 @@ def safety_boxes(episodes, labels: dict[str, str], path: Path) -> None:
                     data.append(values)
                     positions.append(j + offset)
             if data:
-                ax.boxplot(data, positions=positions, widths=0.9 * width, patch_artist=True,
-                           boxprops={"facecolor": colours[method], "alpha": 0.6},
-                           medianprops={"color": "k"}, flierprops={"markersize": 3})  # fmt: skip
+                ax.boxplot(
+                    data,
+                    positions=positions,
+                    widths=0.9 * width,
+                    patch_artist=True,
+                    boxprops={"facecolor": colours[method], "alpha": 0.6},
+                    medianprops={"color": "k"},
+                    flierprops={"markersize": 3},
+                )
         if margin is not None:
             name, margin_m = margin
             ax.axhline(margin_m, color="k", ls="--", lw=1)
-            ax.annotate(f"SUMO's default {name} {margin_m} m", (1, margin_m),
-                        xycoords=("axes fraction", "data"), ha="right", va="bottom",
-                        fontsize=8)  # fmt: skip
+            ax.annotate(
+                f"SUMO's default {name} {margin_m} m",
+                (1, margin_m),
+                xycoords=("axes fraction", "data"),
+                ha="right",
+                va="bottom",
+                fontsize=8,
+            )
         ax.set_xticks(range(len(scenario_names)), scenario_names, rotation=20)
         ax.set(ylabel=ylabel, xlim=(-0.6, len(scenario_names) - 0.4))
     legend = axes.flat[-1]
     legend.axis("off")
     handles = [plt.Rectangle((0, 0), 1, 1, color=colours[m], alpha=0.6) for m in method_names]
-    legend.legend(handles, [labels.get(m, m) for m in method_names], title="method",
-                  loc="center")  # fmt: skip
+    legend.legend(handles, [labels.get(m, m) for m in method_names], title="method", loc="center")
     fig.suptitle("Safety and comfort per test episode")
     fig.tight_layout()
     _save(fig, path)
 
 
-def safe_share_heatmap(summary_df, labels: dict[str, str], learners: set[str],
-                       path: Path) -> None:  # fmt: skip
+def safe_share_heatmap(summary_df, labels: dict[str, str], learners: set[str], path: Path) -> None:
     """The report's figure at a glance: the safe-overtake % of every method (columns) in
     every scenario (rows), coloured from red (0) to green (100), each cell with its 95%
     interval under it; the best learner of each row framed (all of the best where several
@@ -239,8 +256,9 @@ def safe_share_heatmap(summary_df, labels: dict[str, str], learners: set[str],
         for j, method in enumerate(method_names):
             if (scenario, method) in cell.index:
                 pct[i, j] = cell.loc[(scenario, method), "overtake_pct"]
-    fig, ax = plt.subplots(figsize=(1.25 * len(method_names) + 2.5,
-                                    0.5 * len(scenario_names) + 1.6))  # fmt: skip
+    fig, ax = plt.subplots(
+        figsize=(1.25 * len(method_names) + 2.5, 0.5 * len(scenario_names) + 1.6)
+    )
     ax.imshow(np.ma.masked_invalid(pct), cmap="RdYlGn", vmin=0, vmax=100, aspect="auto")
     learned = np.array([m in learners for m in method_names])
     for i, scenario in enumerate(scenario_names):
@@ -253,22 +271,42 @@ def safe_share_heatmap(summary_df, labels: dict[str, str], learners: set[str],
             r = cell.loc[(scenario, method)]
             framed = learned[j] and pct[i, j] == best
             ink = "white" if not 15 <= pct[i, j] <= 85 else "black"  # the map's dark ends
-            ax.text(j, i - 0.1, f"{r.overtake_pct:.1f}", ha="center", va="center", fontsize=9,
-                    weight="bold" if framed else "normal", color=ink)  # fmt: skip
-            ax.text(j, i + 0.25, f"{r.overtake_lo:.0f}–{r.overtake_hi:.0f}", ha="center",
-                    va="center", fontsize=6.5, color=ink)  # fmt: skip
+            ax.text(
+                j,
+                i - 0.1,
+                f"{r.overtake_pct:.1f}",
+                ha="center",
+                va="center",
+                fontsize=9,
+                weight="bold" if framed else "normal",
+                color=ink,
+            )
+            ax.text(
+                j,
+                i + 0.25,
+                f"{r.overtake_lo:.0f}–{r.overtake_hi:.0f}",
+                ha="center",
+                va="center",
+                fontsize=6.5,
+                color=ink,
+            )
             if framed:
-                ax.add_patch(plt.Rectangle((j - 0.48, i - 0.48), 0.96, 0.96, fill=False,
-                                           lw=1.8, ec="k"))  # fmt: skip
+                ax.add_patch(
+                    plt.Rectangle((j - 0.48, i - 0.48), 0.96, 0.96, fill=False, lw=1.8, ec="k")
+                )
     for j in range(1, len(method_names)):  # a gap between the learners and the references
         if learned[j - 1] != learned[j]:
             ax.axvline(j - 0.5, color="white", lw=4)
-    ax.set_xticks(range(len(method_names)), [labels.get(m, m) for m in method_names],
-                  rotation=30, ha="right")  # fmt: skip
+    ax.set_xticks(
+        range(len(method_names)), [labels.get(m, m) for m in method_names], rotation=30, ha="right"
+    )
     ax.set_yticks(range(len(scenario_names)), scenario_names)
     ax.tick_params(length=0)
-    ax.set_title("Safe overtakes [%], the mean over training runs (95% interval under it; "
-                 "the best of each row framed)", fontsize=10)  # fmt: skip
+    ax.set_title(
+        "Safe overtakes [%], the mean over training runs (95% interval under it; "
+        "the best of each row framed)",
+        fontsize=10,
+    )
     fig.tight_layout()
     _save(fig, path)
 
@@ -294,13 +332,28 @@ def learning_curves(curve_df, labels: dict[str, str], path: Path) -> None:
                 continue
             x = rows.episodes_end.to_numpy(dtype=float)
             colour = colours[method]
-            ax.plot(x, 100 * rows.success_mean.to_numpy(dtype=float), color=colour,
-                    marker="o", markersize=3, label=labels.get(method, method))  # fmt: skip
-            ax.fill_between(x, 100 * rows.success_lo.to_numpy(dtype=float),
-                            100 * rows.success_hi.to_numpy(dtype=float), color=colour,
-                            alpha=0.2, lw=0)  # fmt: skip
-        ax.set(xlabel="training episodes", ylabel="overtakes [%]", ylim=(0, 100),
-               title=f"{agent} agent")  # fmt: skip
+            ax.plot(
+                x,
+                100 * rows.success_mean.to_numpy(dtype=float),
+                color=colour,
+                marker="o",
+                markersize=3,
+                label=labels.get(method, method),
+            )
+            ax.fill_between(
+                x,
+                100 * rows.success_lo.to_numpy(dtype=float),
+                100 * rows.success_hi.to_numpy(dtype=float),
+                color=colour,
+                alpha=0.2,
+                lw=0,
+            )
+        ax.set(
+            xlabel="training episodes",
+            ylabel="overtakes [%]",
+            ylim=(0, 100),
+            title=f"{agent} agent",
+        )
         if ax.get_legend_handles_labels()[0]:
             ax.legend(title="method", loc="lower right")
     fig.suptitle("Success over training (mean over training seeds, 95% bootstrap interval)")
@@ -324,14 +377,28 @@ def afp_dynamics(over_seeds_df, labels: dict[str, str], path: Path) -> None:
             if rows.empty:
                 continue
             x = rows.episodes_end.to_numpy(dtype=float)
-            ax.plot(x, rows["mean"].to_numpy(dtype=float), color=colours[family], marker="o",
-                    markersize=3, label=family)  # fmt: skip
-            ax.fill_between(x, rows.lo.to_numpy(dtype=float), rows.hi.to_numpy(dtype=float),
-                            color=colours[family], alpha=0.2, lw=0)  # fmt: skip
+            ax.plot(
+                x,
+                rows["mean"].to_numpy(dtype=float),
+                color=colours[family],
+                marker="o",
+                markersize=3,
+                label=family,
+            )
+            ax.fill_between(
+                x,
+                rows.lo.to_numpy(dtype=float),
+                rows.hi.to_numpy(dtype=float),
+                color=colours[family],
+                alpha=0.2,
+                lw=0,
+            )
         ax.set(xlabel="the agent's training episodes", title=label)
     axes.flat[0].legend(title="family", fontsize="small")
-    fig.suptitle("AFP over training, per block of 500 episodes (mean over training seeds, "
-                 "95% bootstrap interval)")  # fmt: skip
+    fig.suptitle(
+        "AFP over training, per block of 500 episodes (mean over training seeds, "
+        "95% bootstrap interval)"
+    )
     fig.tight_layout()
     _save(fig, path)
 
@@ -360,19 +427,35 @@ def adaptation_curves(curves_df, path: Path, labels: dict[str, str] | None = Non
                 rows = rows.sort_values("checkpoint")
                 x = rows.checkpoint.to_numpy(dtype=float)
                 label = labels.get(method, method) + ("" if start == "adapted" else ", scratch")
-                ax.plot(x, rows.safe_pct.to_numpy(dtype=float), style, color=colours[method],
-                        marker="o", markersize=3, label=label)  # fmt: skip
-                ax.fill_between(x, rows.lo.to_numpy(dtype=float), rows.hi.to_numpy(dtype=float),
-                                color=colours[method], alpha=0.12, lw=0)  # fmt: skip
+                ax.plot(
+                    x,
+                    rows.safe_pct.to_numpy(dtype=float),
+                    style,
+                    color=colours[method],
+                    marker="o",
+                    markersize=3,
+                    label=label,
+                )
+                ax.fill_between(
+                    x,
+                    rows.lo.to_numpy(dtype=float),
+                    rows.hi.to_numpy(dtype=float),
+                    color=colours[method],
+                    alpha=0.12,
+                    lw=0,
+                )
         ax.axhline(90, color="grey", lw=0.8, ls=":")
-        ax.set(xlabel="adaptation episodes", ylabel="safe overtakes [%]", ylim=(0, 100),
-               title=family)  # fmt: skip
-    for ax in list(axes.flat)[len(families):]:
+        ax.set(
+            xlabel="adaptation episodes", ylabel="safe overtakes [%]", ylim=(0, 100), title=family
+        )
+    for ax in list(axes.flat)[len(families) :]:
         ax.axis("off")
     if families:
         axes.flat[0].legend(fontsize="x-small", loc="lower right")
-    fig.suptitle("Adapting to held-out roads: learning on (solid) and from scratch (dashed); "
-                 "mean over training runs, 95% bootstrap interval")  # fmt: skip
+    fig.suptitle(
+        "Adapting to held-out roads: learning on (solid) and from scratch (dashed); "
+        "mean over training runs, 95% bootstrap interval"
+    )
     fig.tight_layout()
     _save(fig, path)
 
@@ -394,11 +477,20 @@ def adaptation_epsilon(training_df, path: Path, window: int = 10) -> None:
                 continue
             mean = rows.groupby("episode").epsilon.mean().sort_index()
             y = _rolling(mean.to_numpy(), window)  # each point at its window's last episode
-            ax.plot(mean.index[len(mean) - len(y):], y, style,
-                    color=colours[family], label=family if start == "adapted" else None)
-    ax.set(xlabel="adaptation episode", ylabel="mean ε of the episode", ylim=(0, 1),
-           title=f"AFP's ε over adaptation (solid: learning on, dashed: from scratch; "
-                 f"rolling mean of {window})")  # fmt: skip
+            ax.plot(
+                mean.index[len(mean) - len(y) :],
+                y,
+                style,
+                color=colours[family],
+                label=family if start == "adapted" else None,
+            )
+    ax.set(
+        xlabel="adaptation episode",
+        ylabel="mean ε of the episode",
+        ylim=(0, 1),
+        title=f"AFP's ε over adaptation (solid: learning on, dashed: from scratch; "
+        f"rolling mean of {window})",
+    )
     if families:
         ax.legend(title="family", fontsize="small")
     fig.tight_layout()

@@ -77,7 +77,8 @@ class OvertakeEnv(gymnasium.Env):
         start = (options or {}).get("start") or self.scenario.sample_start(self.np_random)
         self._rollout = Rollout(self._sim, start)
         self._sensor = (options or {}).get("sensor") or self._sensing.sensor(
-            np.random.default_rng(self.np_random.integers(2**63)))  # fmt: skip
+            np.random.default_rng(self.np_random.integers(2**63))
+        )
         return self._observation(), {}
 
     def step(self, action):

@@ -104,8 +104,7 @@ class Method:
         stage to run); None for a method with no agent."""
         if self.agent is None:
             return None
-        return self.agent.load(self.model_path(config, n_objects, training_seed), config,
-                               n_objects)  # fmt: skip
+        return self.agent.load(self.model_path(config, n_objects, training_seed), config, n_objects)
 
     def test_episode(self, config: Config, sim: Simulation, agent, seed: int) -> Episode:
         """Test episode `seed` in the scenario `sim` runs, played by the frozen `agent`."""
@@ -153,55 +152,135 @@ def _tabular(cls: type[TabularAgent], settings: tuple[str, ...] = ()) -> dict:
 
 
 # The paper's Table 1: overtake % per row (its collision % is 100 minus it).
-register(Method(
-    "afp", "AFP (ours)", AFPAgent, trained_by="online", model_file="afp_{difficulty}.npz",
-    code=("aif_sumo.agents.afp.agent",),
-    paper={"single_left": 97.42, "single_right": 96.81, "single_both": 94.86,
-           "multi_left": 95.26, "multi_right": 93.13, "multi_both": 92.05},
-))
+register(
+    Method(
+        "afp",
+        "AFP (ours)",
+        AFPAgent,
+        trained_by="online",
+        model_file="afp_{difficulty}.npz",
+        code=("aif_sumo.agents.afp.agent",),
+        paper={
+            "single_left": 97.42,
+            "single_right": 96.81,
+            "single_both": 94.86,
+            "multi_left": 95.26,
+            "multi_right": 93.13,
+            "multi_both": 92.05,
+        },
+    )
+)
 # AFP's own models, tested with its preference over observations switched off
-register(Method(
-    "afp_no_preference", "AFP, no preference at test", AFPWithoutPreference,
-    trained_by="online", model_file="afp_{difficulty}.npz", plays="afp",
-    code=("aif_sumo.agents.afp.agent",),
-))
-register(Method(
-    "qlearning", "Q-learning", **_tabular(QLearning),
-    paper={"single_left": 88.13, "single_right": 84.01, "single_both": 81.35,
-           "multi_left": 83.78, "multi_right": 80.28, "multi_both": 79.15},
-))
-register(Method(
-    "irl", "IRL", **_tabular(MaxEntIRL, (
-        "irl_demos", "irl_refit_every", "irl_gradient_steps", "irl_learning_rate",
-        "irl_tolerance", "irl_gamma", "irl_horizon_steps")),
-    paper={"single_left": 90.28, "single_right": 89.04, "single_both": 86.99,
-           "multi_left": 89.11, "multi_right": 85.33, "multi_both": 80.06},
-))
-register(Method(
-    "self_learning", "SL", **_tabular(SelfLearning, ("sl_replays",)),
-    paper={"single_left": 79.67, "single_right": 71.52, "single_both": 69.43,
-           "multi_left": 73.51, "multi_right": 66.17, "multi_both": 64.09},
-))
+register(
+    Method(
+        "afp_no_preference",
+        "AFP, no preference at test",
+        AFPWithoutPreference,
+        trained_by="online",
+        model_file="afp_{difficulty}.npz",
+        plays="afp",
+        code=("aif_sumo.agents.afp.agent",),
+    )
+)
+register(
+    Method(
+        "qlearning",
+        "Q-learning",
+        **_tabular(QLearning),
+        paper={
+            "single_left": 88.13,
+            "single_right": 84.01,
+            "single_both": 81.35,
+            "multi_left": 83.78,
+            "multi_right": 80.28,
+            "multi_both": 79.15,
+        },
+    )
+)
+register(
+    Method(
+        "irl",
+        "IRL",
+        **_tabular(
+            MaxEntIRL,
+            (
+                "irl_demos",
+                "irl_refit_every",
+                "irl_gradient_steps",
+                "irl_learning_rate",
+                "irl_tolerance",
+                "irl_gamma",
+                "irl_horizon_steps",
+            ),
+        ),
+        paper={
+            "single_left": 90.28,
+            "single_right": 89.04,
+            "single_both": 86.99,
+            "multi_left": 89.11,
+            "multi_right": 85.33,
+            "multi_both": 80.06,
+        },
+    )
+)
+register(
+    Method(
+        "self_learning",
+        "SL",
+        **_tabular(SelfLearning, ("sl_replays",)),
+        paper={
+            "single_left": 79.67,
+            "single_right": 71.52,
+            "single_both": 69.43,
+            "multi_left": 73.51,
+            "multi_right": 66.17,
+            "multi_both": 64.09,
+        },
+    )
+)
 # the control: the best tabular learner with AFP's margin check bolted on
-register(Method("qlearning_masked", "Q-learning + margin mask",
-                **_tabular(MarginMaskedQLearning, ("margin_horizon_s",))))
-register(Method(
-    "bc", "BC", BehaviourCloning, trained_by="baselines", model_file="bc_{difficulty}.npz",
-    in_sumo=False, code=(BehaviourCloning.__module__,),
-    settings=("bc_hidden", "bc_l2", "bc_learning_rate", "bc_epochs"),
-))  # fmt: skip
+register(
+    Method(
+        "qlearning_masked",
+        "Q-learning + margin mask",
+        **_tabular(MarginMaskedQLearning, ("margin_horizon_s",)),
+    )
+)
+register(
+    Method(
+        "bc",
+        "BC",
+        BehaviourCloning,
+        trained_by="baselines",
+        model_file="bc_{difficulty}.npz",
+        in_sumo=False,
+        code=(BehaviourCloning.__module__,),
+        settings=("bc_hidden", "bc_l2", "bc_learning_rate", "bc_epochs"),
+    )
+)
 if DEEP_RL:  # the optional extra aif_sumo[rl] is installed
     from aif_sumo.agents.baselines import deep_rl
 
     for _name in DEEP_RL:
-        register(Method(
-            _name, _name.upper(), deep_rl.AGENTS[_name], trained_by="baselines",
-            model_file=f"{_name}_{{difficulty}}.zip", trainer=deep_rl.train,
-            code=(deep_rl.__name__,),
-            # DQN's ε follows the tabular learners' schedule
-            settings=("gamma", "step_cost", "rl_hidden", "rl_learning_rate",
-                      *(("explore_share", "epsilon_min") if _name == "dqn" else ())),
-        ))  # fmt: skip
+        register(
+            Method(
+                _name,
+                _name.upper(),
+                deep_rl.AGENTS[_name],
+                trained_by="baselines",
+                model_file=f"{_name}_{{difficulty}}.zip",
+                trainer=deep_rl.train,
+                code=(deep_rl.__name__,),
+                # DQN's ε follows the tabular learners' schedule
+                settings=(
+                    "gamma",
+                    "step_cost",
+                    "rl_hidden",
+                    "rl_learning_rate",
+                    *(("explore_share", "epsilon_min") if _name == "dqn" else ()),
+                ),
+            )
+        )
 # what a SUMO user would pick instead of a learned agent
 register(Method("sumo", "SUMO's driver", None, play=play_expert, code=(expert.__name__,)))
 # the floor: a hand-written rule (its step dt_s is the bundled scenarios' 0.2 s), moving

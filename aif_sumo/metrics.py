@@ -32,9 +32,14 @@ from aif_sumo.sim.safety import gap_in_line, lateral_clearance
 IN_LANE_TOLERANCE_M = 1e-9  # a footprint edge this close to a lane's boundary is on it
 
 METRICS = (
-    "min_lateral_clearance_m", "min_gap_in_line_m", "min_ttc_s", "max_abs_lateral_accel_mps2",
-    "max_abs_jerk_mps3", "lane_changes", "ends_in_lane",
-)  # fmt: skip
+    "min_lateral_clearance_m",
+    "min_gap_in_line_m",
+    "min_ttc_s",
+    "max_abs_lateral_accel_mps2",
+    "max_abs_jerk_mps3",
+    "lane_changes",
+    "ends_in_lane",
+)
 
 
 def episode_metrics(episode: Episode, learner: str, lanes: int) -> dict:

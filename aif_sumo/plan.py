@@ -67,15 +67,19 @@ def stage_key(config: Config, stage: str) -> str:
 # --- what a task reads ---------------------------------------------------------------------
 
 
-def config_input(config: Config, table: str, keys: tuple[str, ...] | None = None,
-                 label: str | None = None) -> dict[str, str]:  # fmt: skip
+def config_input(
+    config: Config, table: str, keys: tuple[str, ...] | None = None, label: str | None = None
+) -> dict[str, str]:
     """A config table, or some of its keys, as one named input."""
     values = dataclasses.asdict(getattr(config, table))
     values.pop("per_method", None)
     if keys is not None:
         values = {k: values[k] for k in keys}
-    name = f"config [{label}]" if label else f"config [{table}]" + (
-        f" {', '.join(keys)}" if keys else "")
+    name = (
+        f"config [{label}]"
+        if label
+        else f"config [{table}]" + (f" {', '.join(keys)}" if keys else "")
+    )
     return {name: _hash(json.dumps(values, sort_keys=True))}
 
 
@@ -184,10 +188,13 @@ def code_digest(source: str) -> str:
     tree = ast.parse(source)
     for node in ast.walk(tree):
         body = getattr(node, "body", None)
-        if (isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
-                and body and isinstance(body[0], ast.Expr)
-                and isinstance(body[0].value, ast.Constant)
-                and isinstance(body[0].value.value, str)):  # fmt: skip
+        if (
+            isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
+            and body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(body[0].value, ast.Constant)
+            and isinstance(body[0].value.value, str)
+        ):
             node.body = body[1:] or [ast.Pass()]
     return _hash(ast.dump(tree, include_attributes=False))
 
@@ -244,9 +251,11 @@ class Plan:
         stage = m.trained_by
         found = [t for t in self._trained.tasks(stage) if t.name == name]
         if not found:
-            raise InputError(f"{self.config.path}: [eval] methods = {method!r}, which "
-                             f"{self._trained.config.path} does not train ({stage} stage: "
-                             f"see its [baselines] methods)")
+            raise InputError(
+                f"{self.config.path}: [eval] methods = {method!r}, which "
+                f"{self._trained.config.path} does not train ({stage} stage: "
+                f"see its [baselines] methods)"
+            )
         return found[0]
 
     # -- inputs
@@ -268,8 +277,12 @@ class Plan:
         """What every learner's training reads alike: the run seed, the protocol, the world's
         sensor and the training scenarios."""
         c = self.config
-        return {**self._seed(), **config_input(c, "protocol"), **config_input(c, "sensor"),
-                **self._played(c.protocol.scenarios)}  # fmt: skip
+        return {
+            **self._seed(),
+            **config_input(c, "protocol"),
+            **config_input(c, "sensor"),
+            **self._played(c.protocol.scenarios),
+        }
 
     def _counts(self) -> list[int]:
         """The object counts of the training scenarios, the larger first (its runs are
@@ -280,31 +293,51 @@ class Plan:
     def _training(self, method: str, n_objects: int, k: int, inputs: dict) -> Task:
         m = methods.get(method)
         path = m.model_path(self.config, n_objects, k)
-        return Task(m.trained_by, f"{method}-{k:03d}-{methods.difficulty(n_objects)}", inputs,
-                    (str(path.relative_to(self.config.models_dir)),),
-                    {"method": method, "n_objects": n_objects, "k": k})  # fmt: skip
+        return Task(
+            m.trained_by,
+            f"{method}-{k:03d}-{methods.difficulty(n_objects)}",
+            inputs,
+            (str(path.relative_to(self.config.models_dir)),),
+            {"method": method, "n_objects": n_objects, "k": k},
+        )
 
     # -- the stages
 
     def _demos(self) -> list[Task]:
         c = self.config
-        inputs = {**self._seed(), **config_input(c, "sensor"), **config_input(c, "demos"),
-                  **self._played(c.demos.scenarios), **code_input("aif_sumo.stages.demos")}
+        inputs = {
+            **self._seed(),
+            **config_input(c, "sensor"),
+            **config_input(c, "demos"),
+            **self._played(c.demos.scenarios),
+            **code_input("aif_sumo.stages.demos"),
+        }
         return [Task("demos", "demos", inputs)]
 
     def _offline(self) -> list[Task]:
         c = self.config
-        inputs = {**self._seed(), **config_input(c, "sensor"), **config_input(c, "offline"),
-                  **self._played(c.demos.scenarios), **task_input(self.tasks("demos")[0]),
-                  **code_input("aif_sumo.stages.offline")}  # fmt: skip
+        inputs = {
+            **self._seed(),
+            **config_input(c, "sensor"),
+            **config_input(c, "offline"),
+            **self._played(c.demos.scenarios),
+            **task_input(self.tasks("demos")[0]),
+            **code_input("aif_sumo.stages.offline"),
+        }
         return [Task("offline", "offline", inputs)]
 
     def _online(self) -> list[Task]:
         c = self.config
-        inputs = {**self._protocol(), **config_input(c, "online"),
-                  **code_input("aif_sumo.stages.online", *methods.get("afp").code)}
-        return [self._training("afp", n, k, {**inputs, **self._start("afp", n, k)})
-                for n in self._counts() for k in range(c.run.training_seeds)]  # fmt: skip
+        inputs = {
+            **self._protocol(),
+            **config_input(c, "online"),
+            **code_input("aif_sumo.stages.online", *methods.get("afp").code),
+        }
+        return [
+            self._training("afp", n, k, {**inputs, **self._start("afp", n, k)})
+            for n in self._counts()
+            for k in range(c.run.training_seeds)
+        ]
 
     def _start(self, method: str, n_objects: int, k: int) -> dict[str, str]:
         """What a learner's training run starts from, as an input: the offline model (AFP's),
@@ -317,9 +350,11 @@ class Plan:
             try:
                 task = self._continued.training_task(method, n_objects, k)
             except InputError:
-                raise InputError(f"{self.config.path}: [run] continue_from = {source.path!r} "
-                                 f"does not train {method} with {n_objects} object(s): "
-                                 "nothing to learn on from") from None
+                raise InputError(
+                    f"{self.config.path}: [run] continue_from = {source.path!r} "
+                    f"does not train {method} with {n_objects} object(s): "
+                    "nothing to learn on from"
+                ) from None
             return {f"continues {source.path}: {task.stage}/{task.name}": task.key}
         return task_input(self.tasks("offline")[0]) if method == "afp" else {}
 
@@ -336,15 +371,21 @@ class Plan:
                         **config_input(own, "baselines", m.settings, f"baselines.{m.name}"),
                         **code_input("aif_sumo.stages.baselines", *m.code),
                         **({} if m.in_sumo else task_input(self.tasks("demos")[0])),
-                    }  # fmt: skip
-                    out += [self._training(m.name, n, k, {**inputs, **self._start(m.name, n, k)})
-                            for k in range(c.run.training_seeds)]
+                    }
+                    out += [
+                        self._training(m.name, n, k, {**inputs, **self._start(m.name, n, k)})
+                        for k in range(c.run.training_seeds)
+                    ]
         return out
 
     def _eval(self) -> list[Task]:
         c = self.config
-        shared = {**self._seed(), **config_input(c, "sensor"), **config_input(c, "protocol"),
-                  **config_input(c, "eval", ("sensor_R_m2", "sensor_drop", "split"))}  # fmt: skip
+        shared = {
+            **self._seed(),
+            **config_input(c, "sensor"),
+            **config_input(c, "protocol"),
+            **config_input(c, "eval", ("sensor_R_m2", "sensor_drop", "split")),
+        }
         seeds = tuple(episode_seeds(c.eval.split, c.eval.episodes))
         out = []
         for name in c.eval.methods:
@@ -355,14 +396,22 @@ class Plan:
             for k in m.training_seeds(c):
                 for s in c.eval.scenarios:
                     n_objects, played = self._scenario(s)
-                    model = (task_input(self.training_task(name, n_objects, k))
-                             if m.trained else {})  # fmt: skip
+                    model = task_input(self.training_task(name, n_objects, k)) if m.trained else {}
                     run = "-" if k is None else f"{k:03d}"
-                    out.append(Task(
-                        "eval", f"{name}-{run}-{s}", {**shared, **own, **code, **model, **played},
-                        params={"method": name, "k": k, "scenario": s, "seeds": seeds,
-                                "n_objects": n_objects},
-                    ))  # fmt: skip
+                    out.append(
+                        Task(
+                            "eval",
+                            f"{name}-{run}-{s}",
+                            {**shared, **own, **code, **model, **played},
+                            params={
+                                "method": name,
+                                "k": k,
+                                "scenario": s,
+                                "seeds": seeds,
+                                "n_objects": n_objects,
+                            },
+                        )
+                    )
         return out
 
     def _adapt(self) -> list[Task]:
@@ -374,8 +423,10 @@ class Plan:
             return []
         source = c.continued
         if source is None:
-            raise InputError(f"{c.path}: [adapt] families is set but [run] continue_from is "
-                             "not: expected the config of the run whose models adapt")
+            raise InputError(
+                f"{c.path}: [adapt] families is set but [run] continue_from is "
+                "not: expected the config of the run whose models adapt"
+            )
         rows = {}  # the rows of the run continued from, by object count
         for name in source.eval.scenarios:
             s = scenario.find_scenario(source.run.scenarios_dir, name)
@@ -384,45 +435,85 @@ class Plan:
             self._continued = Plan(source)
         # the protocol's scenarios are those the models trained on: each adaptation plays its
         # family alone, the protocol's attempts per start position
-        shared = {**self._seed(), **config_input(c, "sensor"),
-                  **config_input(c, "protocol", ("attempts", "speed_step_mps", "lateral_mps")),
-                  **config_input(c, "adapt", ("checkpoints", "episodes", "split"))}  # fmt: skip
+        shared = {
+            **self._seed(),
+            **config_input(c, "sensor"),
+            **config_input(c, "protocol", ("attempts", "speed_step_mps", "lateral_mps")),
+            **config_input(c, "adapt", ("checkpoints", "episodes", "split")),
+        }
         forgetting = config_input(c, "adapt", ("forgetting_episodes",))
         out = []
         for name in a.methods:
             m = methods.get(name, f"{c.path}: [adapt] methods")
             if not _adapts(m):
                 able = [n for n, x in methods.METHODS.items() if _adapts(x)]
-                raise InputError(f"{c.path}: [adapt] methods = {name!r}, which does not learn "
-                                 f"on in the training loop: expected some of {', '.join(able)}")
-            own = (config_input(c, "online") if m.trained_by == "online" else
-                   config_input(c.for_method(name), "baselines", m.settings,
-                                f"baselines.{name}"))  # fmt: skip
+                raise InputError(
+                    f"{c.path}: [adapt] methods = {name!r}, which does not learn "
+                    f"on in the training loop: expected some of {', '.join(able)}"
+                )
+            own = (
+                config_input(c, "online")
+                if m.trained_by == "online"
+                else config_input(c.for_method(name), "baselines", m.settings, f"baselines.{name}")
+            )
             code = {**own, **code_input("aif_sumo.stages.adapt", *m.code)}
             for k in range(c.run.training_seeds):
                 for n_objects, played in sorted(rows.items()):  # before: the models as they are
-                    inputs = {**shared, **forgetting, **code, **self._start(name, n_objects, k),
-                              **_merged(played)}
-                    out.append(Task("adapt", f"{name}-trained-{k:03d}-"
-                                             f"{methods.difficulty(n_objects)}", inputs,
-                                    params={"method": name, "k": k, "start": "trained",
-                                            "family": "", "n_objects": n_objects}))
+                    inputs = {
+                        **shared,
+                        **forgetting,
+                        **code,
+                        **self._start(name, n_objects, k),
+                        **_merged(played),
+                    }
+                    out.append(
+                        Task(
+                            "adapt",
+                            f"{name}-trained-{k:03d}-{methods.difficulty(n_objects)}",
+                            inputs,
+                            params={
+                                "method": name,
+                                "k": k,
+                                "start": "trained",
+                                "family": "",
+                                "n_objects": n_objects,
+                            },
+                        )
+                    )
                 for family in a.families:
                     n_objects, played = self._scenario(family)
                     if n_objects not in rows:
-                        raise InputError(f"{c.path}: [adapt] families = {family!r} has "
-                                         f"{n_objects} object(s): {source.path} tests no row "
-                                         "with that many, so nothing was trained for it")
+                        raise InputError(
+                            f"{c.path}: [adapt] families = {family!r} has "
+                            f"{n_objects} object(s): {source.path} tests no row "
+                            "with that many, so nothing was trained for it"
+                        )
                     mine = {**shared, **code, **played}
                     trained = self._start(name, n_objects, k)
                     after = _merged(rows[n_objects])
-                    scratch = (task_input(self._continued.tasks("offline")[0])
-                               if m.trained_by == "online" else {})  # fmt: skip
-                    for start, inputs in (("adapted", {**mine, **forgetting, **trained, **after}),
-                                          ("scratch", {**mine, **scratch})):
-                        out.append(Task("adapt", f"{name}-{start}-{k:03d}-{family}", inputs,
-                                        params={"method": name, "k": k, "start": start,
-                                                "family": family, "n_objects": n_objects}))
+                    scratch = (
+                        task_input(self._continued.tasks("offline")[0])
+                        if m.trained_by == "online"
+                        else {}
+                    )
+                    for start, inputs in (
+                        ("adapted", {**mine, **forgetting, **trained, **after}),
+                        ("scratch", {**mine, **scratch}),
+                    ):
+                        out.append(
+                            Task(
+                                "adapt",
+                                f"{name}-{start}-{k:03d}-{family}",
+                                inputs,
+                                params={
+                                    "method": name,
+                                    "k": k,
+                                    "start": start,
+                                    "family": family,
+                                    "n_objects": n_objects,
+                                },
+                            )
+                        )
         return out
 
     def _report(self) -> list[Task]:

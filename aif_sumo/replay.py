@@ -28,8 +28,15 @@ def run_config(run: Path) -> Config:
     return config
 
 
-def replay(config: Config, method: str, scenario: str, seed: int, gui: bool = False,
-           gif: Path | None = None, training_seed: int = 0) -> Episode:  # fmt: skip
+def replay(
+    config: Config,
+    method: str,
+    scenario: str,
+    seed: int,
+    gui: bool = False,
+    gif: Path | None = None,
+    training_seed: int = 0,
+) -> Episode:
     """Play test episode `seed` of `method` (its training run `training_seed`, if it is
     trained) in `scenario` again; with `gif`, in sumo-gui (a display is needed: Xvfb will
     do), every step's view saved into the GIF."""
@@ -40,8 +47,9 @@ def replay(config: Config, method: str, scenario: str, seed: int, gui: bool = Fa
     agent = played.frozen(config, len(spec.objects), training_seed)
     gui = gui or gif is not None
     with tempfile.TemporaryDirectory() as frames:
-        with Simulation(spec, backend="traci" if gui else "libsumo", gui=gui,
-                        seed=config.run.seed) as sim:  # fmt: skip
+        with Simulation(
+            spec, backend="traci" if gui else "libsumo", gui=gui, seed=config.run.seed
+        ) as sim:
             if gif is not None:
                 sim.record_frames(Path(frames))
             episode = played.test_episode(config, sim, agent, seed)
@@ -59,15 +67,20 @@ def write_gif(frames: list[Path], path: Path, step_s: float) -> None:
     images = [Image.open(f).convert("P", palette=Image.Palette.ADAPTIVE) for f in frames]
     tmp = store.atomic_path(path)
     try:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=round(1000 * step_s), loop=0)  # fmt: skip
+        images[0].save(
+            tmp,
+            format="GIF",
+            save_all=True,
+            append_images=images[1:],
+            duration=round(1000 * step_s),
+            loop=0,
+        )
         store.commit(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
 
 
-def recorded(config: Config, method: str, scenario: str, seed: int,
-             training_seed: int = 0) -> dict:  # fmt: skip
+def recorded(config: Config, method: str, scenario: str, seed: int, training_seed: int = 0) -> dict:
     """The eval row of that episode (of the method's training run `training_seed`)."""
     import pyarrow.parquet as pq
 

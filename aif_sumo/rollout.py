@@ -16,8 +16,13 @@ from aif_sumo.sim import Collision, Simulation, VehicleState, safety
 OUTCOMES = ("overtake", "near_miss", "collision", "off_road", "timeout", "error")
 # What each outcome a learner learns from is worth at the episode's end (the baselines' and
 # the Gym environment's reward; the AFP agent's prior preference scores the same ones)
-TERMINAL_REWARD = {"overtake": 1.0, "near_miss": -1.0, "collision": -1.0, "off_road": -1.0,
-                   "timeout": 0.0}  # fmt: skip
+TERMINAL_REWARD = {
+    "overtake": 1.0,
+    "near_miss": -1.0,
+    "collision": -1.0,
+    "off_road": -1.0,
+    "timeout": 0.0,
+}
 
 # A driver maps the road-frame states, as the learner car's sensors deliver them (None: this
 # step's were lost, `sensing`), to the learner's target velocity (speed_s, speed_d).
@@ -121,8 +126,9 @@ class Rollout:
         if me is not None:
             others = [v for vid, v in states.items() if vid != me.id]
             self.broken_margin = safety.broken_margin(me, others, sim.margins)
-        self.outcome = judge(sim.scenario, states, self.collisions, sim.learner_off_road, time_s,
-                             self.broken_margin)  # fmt: skip
+        self.outcome = judge(
+            sim.scenario, states, self.collisions, sim.learner_off_road, time_s, self.broken_margin
+        )
 
     def episode(self) -> Episode:
         duration_s = self.steps[-1][0] if self.steps else 0.0

@@ -105,9 +105,12 @@ class Scenario:
         starts = [self._start(rng, self.learner, ego_type, pos)]
         for obj in self.objects:
             if "aif.start.behind_m" in obj.params:
-                starts.append(self._start(rng, obj, obj.type,
-                                          ego - _uniform(rng, self, obj, "aif.start.behind_m")))
-                continue  # fmt: skip
+                starts.append(
+                    self._start(
+                        rng, obj, obj.type, ego - _uniform(rng, self, obj, "aif.start.behind_m")
+                    )
+                )
+                continue
             pos += _uniform(rng, self, obj, "aif.start.gap_m")
             starts.append(self._start(rng, obj, obj.type, pos))
         return starts
@@ -189,8 +192,9 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
             for el in root.iter("vehicle")
         ]
 
-    specs = [_vehicle_spec(source, el, own, vtypes, vtype_lines, routes)
-             for source, el, own in vehicles]  # fmt: skip
+    specs = [
+        _vehicle_spec(source, el, own, vtypes, vtype_lines, routes) for source, el, own in vehicles
+    ]
     experts = [t for t, params in vtypes.items() if params.get("aif.role") == "expert"]
     learners = [v for v in specs if v.role == "learner"]
     objects = tuple(v for v in specs if v.role == "object")
@@ -235,8 +239,10 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
             _number(files, spec, "aif.speed.fluctuation_mps", positive=True)
         if spec.params.get("aif.pass", "yes") not in ("yes", "no"):
             where = spec.where("aif.pass") or files
-            raise InputError(f"{where}: vehicle {spec.id!r} aif.pass = "
-                             f"{spec.params['aif.pass']!r}: expected \"yes\" or \"no\"")
+            raise InputError(
+                f"{where}: vehicle {spec.id!r} aif.pass = "
+                f'{spec.params["aif.pass"]!r}: expected "yes" or "no"'
+            )
     if not scenario.to_pass:
         raise InputError(f'{files}: every object has aif.pass "no": expected one to overtake')
     _check_network(scenario, files)
@@ -290,11 +296,18 @@ def _check_network(scenario: Scenario, files: str) -> None:
         if _placed_by(o) == "aif.start.gap_m"
     )  # each gap is ahead of the vehicle listed before
     nearest = _range_param(scenario, learner, "aif.start.pos_m")[0] - max(
-        (_range_param(scenario, o, "aif.start.behind_m")[1] for o in scenario.objects
-         if _placed_by(o) == "aif.start.behind_m"), default=0.0)  # fmt: skip
+        (
+            _range_param(scenario, o, "aif.start.behind_m")[1]
+            for o in scenario.objects
+            if _placed_by(o) == "aif.start.behind_m"
+        ),
+        default=0.0,
+    )
     if nearest < 0:
-        raise InputError(f"{files}: the start ranges place a vehicle {-nearest:g} m before the "
-                         f"start of the learner's route (aif.start.behind_m)")  # fmt: skip
+        raise InputError(
+            f"{files}: the start ranges place a vehicle {-nearest:g} m before the "
+            f"start of the learner's route (aif.start.behind_m)"
+        )
     if furthest >= route_m:
         raise InputError(
             f"{files}: the start ranges place vehicles up to {furthest:g} m along the learner's "
@@ -308,12 +321,16 @@ def _placed_by(spec: VehicleSpec) -> str:
 
 
 def _lane_change_lane(scenario: Scenario, spec: VehicleSpec) -> int:
-    where, raw = spec.where("aif.lane_change.lane") or scenario.sumocfg, spec.params.get(
-        "aif.lane_change.lane")  # fmt: skip
+    where, raw = (
+        spec.where("aif.lane_change.lane") or scenario.sumocfg,
+        spec.params.get("aif.lane_change.lane"),
+    )
     if raw is None or not raw.strip().isdigit():
-        raise InputError(f'{where}: vehicle {spec.id!r} has aif.lane_change.time_s: expected '
-                         f'<param key="aif.lane_change.lane" value="LANE INDEX"> beside it, '
-                         f"not {raw!r}")  # fmt: skip
+        raise InputError(
+            f"{where}: vehicle {spec.id!r} has aif.lane_change.time_s: expected "
+            f'<param key="aif.lane_change.lane" value="LANE INDEX"> beside it, '
+            f"not {raw!r}"
+        )
     return int(raw)
 
 
@@ -447,15 +464,19 @@ def _sensor(files: str, learner: VehicleSpec) -> dict:
         R = ()
     if len(R) != 2 or min(R) < 0:
         where = learner.where("aif.sensor.R_m2") or files
-        raise InputError(f'{where}: vehicle {learner.id!r} aif.sensor.R_m2 = {raw!r}: expected '
-                         f'"VAR_S VAR_D", two numbers >= 0 [m^2]')  # fmt: skip
+        raise InputError(
+            f"{where}: vehicle {learner.id!r} aif.sensor.R_m2 = {raw!r}: expected "
+            f'"VAR_S VAR_D", two numbers >= 0 [m^2]'
+        )
     drop = 0.0
     if "aif.sensor.drop" in learner.params:
         drop = _number(files, learner, "aif.sensor.drop", positive=False)
         if drop >= 1:
             where = learner.where("aif.sensor.drop") or files
-            raise InputError(f"{where}: vehicle {learner.id!r} aif.sensor.drop = {drop:g}: "
-                             "expected a share of steps, 0 <= drop < 1")  # fmt: skip
+            raise InputError(
+                f"{where}: vehicle {learner.id!r} aif.sensor.drop = {drop:g}: "
+                "expected a share of steps, 0 <= drop < 1"
+            )
     return {"sensor_R_m2": R, "sensor_drop": drop}
 
 

@@ -42,8 +42,9 @@ class Sensing:
         return Sensor(self, rng)
 
 
-def episode_sensor(config: Config, scenario: Scenario, testing: bool, run_seed: int,
-                   *episode: str | int) -> Sensor:  # fmt: skip
+def episode_sensor(
+    config: Config, scenario: Scenario, testing: bool, run_seed: int, *episode: str | int
+) -> Sensor:
     """The world's sensor of one episode, its generator from `run_seed` and the keys naming
     the episode (every learner of a run meets the same readings in the same episode)."""
     sensing = Sensing.of(config, scenario, testing)
@@ -65,5 +66,6 @@ class Sensor:
             return None
         self._started = True
         noise = self.std * self.rng.standard_normal((len(states), 2))
-        return {vid: v.moved(ds, dd)
-                for (vid, v), (ds, dd) in zip(states.items(), noise, strict=True)}
+        return {
+            vid: v.moved(ds, dd) for (vid, v), (ds, dd) in zip(states.items(), noise, strict=True)
+        }

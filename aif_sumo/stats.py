@@ -33,8 +33,14 @@ def bootstrap_mean(
         raise ValueError("an interval over seeds needs at least two seeds")
     if np.ptp(values) == 0:  # every seed alike: nothing to resample
         return float(values[0]), float(values[0])
-    ci = bootstrap((values,), np.mean, confidence_level=confidence, n_resamples=RESAMPLES,
-                   method="percentile", random_state=rng).confidence_interval  # fmt: skip
+    ci = bootstrap(
+        (values,),
+        np.mean,
+        confidence_level=confidence,
+        n_resamples=RESAMPLES,
+        method="percentile",
+        random_state=rng,
+    ).confidence_interval
     return float(ci.low), float(ci.high)
 
 
@@ -52,6 +58,12 @@ def bootstrap_difference(
     def difference(x, y, axis=-1):
         return np.mean(x, axis=axis) - np.mean(y, axis=axis)
 
-    ci = bootstrap((a, b), difference, confidence_level=confidence, n_resamples=RESAMPLES,
-                   method="percentile", random_state=rng).confidence_interval  # fmt: skip
+    ci = bootstrap(
+        (a, b),
+        difference,
+        confidence_level=confidence,
+        n_resamples=RESAMPLES,
+        method="percentile",
+        random_state=rng,
+    ).confidence_interval
     return float(ci.low), float(ci.high)

@@ -118,8 +118,12 @@ def write_model(path: Path | str, schema: str, version: int, data: dict) -> None
         return value
 
     meta = json.dumps(skeleton(data, ""))
-    entries = {"schema": np.array(schema), "schema_version": np.array(version),
-               "meta": np.array(meta), **arrays}  # fmt: skip
+    entries = {
+        "schema": np.array(schema),
+        "schema_version": np.array(version),
+        "meta": np.array(meta),
+        **arrays,
+    }
     tmp = atomic_path(Path(path))
     try:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
@@ -180,18 +184,23 @@ def _scalar(entry: np.ndarray | None):
 
 
 def _with_meta(schema: pa.Schema, meta: dict[str, object]) -> pa.Schema:
-    return schema.with_metadata({
-        **(schema.metadata or {}),
-        b"aif_sumo": json.dumps({**meta, "versions": versions()}, sort_keys=True).encode(),
-    })  # fmt: skip
+    return schema.with_metadata(
+        {
+            **(schema.metadata or {}),
+            b"aif_sumo": json.dumps({**meta, "versions": versions()}, sort_keys=True).encode(),
+        }
+    )
 
 
 def _encoding(schema: pa.Schema) -> dict:
     """How every Parquet file is encoded: zstd, floats split by byte, the rest dictionaries."""
     floats = [f.name for f in schema if pa.types.is_floating(f.type)]
-    return {"compression": "zstd", "compression_level": ZSTD_LEVEL,
-            "use_byte_stream_split": floats or False,
-            "use_dictionary": [f.name for f in schema if f.name not in floats]}  # fmt: skip
+    return {
+        "compression": "zstd",
+        "compression_level": ZSTD_LEVEL,
+        "use_byte_stream_split": floats or False,
+        "use_dictionary": [f.name for f in schema if f.name not in floats],
+    }
 
 
 def write_table(path: Path, table: pa.Table, meta: dict[str, object]) -> None:
@@ -291,9 +300,16 @@ def journaled(folder: Path | str, key: list[str], task: str = "*") -> set[tuple]
     return keys
 
 
-def gather(folder: Path | str, task: str, path: Path, schema: pa.Schema,
-           meta: dict[str, object], key: list[str], order: list[tuple] | None = None,
-           kept: pa.Table | None = None) -> None:  # fmt: skip
+def gather(
+    folder: Path | str,
+    task: str,
+    path: Path,
+    schema: pa.Schema,
+    meta: dict[str, object],
+    key: list[str],
+    order: list[tuple] | None = None,
+    kept: pa.Table | None = None,
+) -> None:
     """Write the episodes journaled by the tasks matching `task` to one Parquet file at
     `path`, each once: an episode is named by its `key` columns, and of one written twice
     (by a learner run again from its checkpoint: the same rows) the last is kept. `kept`:

@@ -113,8 +113,15 @@ def train(
     run_seed = seeds.training_seed(config.run.seed, training_seed)
     drive = learning(agent)
     done, next_episode = 0, first  # episodes this run has trained; where a rerun goes on
-    with interrupts.deferred(), tqdm(total=round(c.start_positions * c.attempts * share),
-              desc=desc or stream, unit="episode", position=bar_position) as bar:  # fmt: skip
+    with (
+        interrupts.deferred(),
+        tqdm(
+            total=round(c.start_positions * c.attempts * share),
+            desc=desc or stream,
+            unit="episode",
+            position=bar_position,
+        ) as bar,
+    ):
         for position, scenario, seed, start in start_positions(config, scenarios, run_seed):
             if len(scenario.objects) != n_objects:
                 continue
@@ -126,8 +133,14 @@ def train(
             interrupts.check()
             with Simulation(scenario, seed=run_seed) as sim:
                 for attempt in range(c.attempts):
-                    ep = TrainingEpisode(position * c.attempts + attempt, position, attempt,
-                                         scenario, seed, training_seed)  # fmt: skip
+                    ep = TrainingEpisode(
+                        position * c.attempts + attempt,
+                        position,
+                        attempt,
+                        scenario,
+                        seed,
+                        training_seed,
+                    )
                     if ep.episode < first:
                         bar.update()
                         continue

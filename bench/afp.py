@@ -106,16 +106,19 @@ def step_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
         # untimed: compiled kernels load, the shared gains fill, the controls are recorded
         recording, start = tape.record(agent.act, begin)
         _loop(sim, scenario, recording, episodes, begin=start)
-        p = paired(rate("bare", tape.play, tape.begin, tape.rewind),
-                   rate("afp", agent.act, begin), pairs)  # fmt: skip
+        p = paired(
+            rate("bare", tape.play, tape.begin, tape.rewind), rate("afp", agent.act, begin), pairs
+        )
     agent_ms = [1000 * (b - a) for a, b in zip(per_step["bare"], per_step["afp"], strict=True)]
     return {
-        "bare_steps_per_s": p.a.as_dict(), "afp_steps_per_s": p.b.as_dict(),
-        "afp_over_bare": p.ratio.as_dict(), "pairs": pairs,
+        "bare_steps_per_s": p.a.as_dict(),
+        "afp_steps_per_s": p.b.as_dict(),
+        "afp_over_bare": p.ratio.as_dict(),
+        "pairs": pairs,
         # per step: what the agent adds, against what SUMO, the adapter and the rollout cost
         "agent_ms_per_step": Spread.of(agent_ms).as_dict(),
         "sumo_ms_per_step": Spread.of([1000 * a for a in per_step["bare"]]).as_dict(),
-    }  # fmt: skip
+    }
 
 
 def growth_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
@@ -126,8 +129,9 @@ def growth_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
     config = replay.run_config(run_dir)
     scenario = find_scenario(config.run.scenarios_dir, "single_left")
     learned = methods.get("afp").frozen(config, len(scenario.objects), 0)
-    expert = AFPAgent(learned.model, dataclasses.replace(learned.params, ablation="no_incremental"),
-                      frozen=True)  # fmt: skip
+    expert = AFPAgent(
+        learned.model, dataclasses.replace(learned.params, ablation="no_incremental"), frozen=True
+    )
     tape: list[list[dict]] = []
 
     def recording(states):
@@ -157,15 +161,22 @@ def growth_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
     p = paired(decide(learned), decide(expert), pairs)
     return {
         "configurations": {"expert": len(expert.configs), "learned": len(learned.configs)},
-        "learned_decisions_per_s": p.a.as_dict(), "expert_decisions_per_s": p.b.as_dict(),
+        "learned_decisions_per_s": p.a.as_dict(),
+        "expert_decisions_per_s": p.b.as_dict(),
         # the rate of the expert's over the learned: the cost per decision, learned over expert
-        "cost_learned_over_expert": p.ratio.as_dict(), "pairs": pairs,
-    }  # fmt: skip
+        "cost_learned_over_expert": p.ratio.as_dict(),
+        "pairs": pairs,
+    }
 
 
-def frozen_episodes(config, family: str, seeds: list[int], training_seed: int = 0,
-                    method: str = "afp",
-                    jerk: bool = False) -> list[tuple[str, float | None]]:  # fmt: skip
+def frozen_episodes(
+    config,
+    family: str,
+    seeds: list[int],
+    training_seed: int = 0,
+    method: str = "afp",
+    jerk: bool = False,
+) -> list[tuple[str, float | None]]:
     """How the run's agent of `method` (of training run `training_seed`), frozen, ends
     episodes `seeds` of one family, played as eval plays them: (outcome, the max |jerk|
     along the road [m/s³] if `jerk` is asked for, else None) per episode."""
@@ -176,14 +187,18 @@ def frozen_episodes(config, family: str, seeds: list[int], training_seed: int = 
     with Simulation(scenario, seed=config.run.seed) as sim:
         for seed in seeds:
             episode = played.test_episode(config, sim, agent, seed)
-            comfort = (metrics.episode_metrics(episode, scenario.learner.id, 1)
-                       ["max_abs_jerk_mps3"] if jerk else None)  # fmt: skip
+            comfort = (
+                metrics.episode_metrics(episode, scenario.learner.id, 1)["max_abs_jerk_mps3"]
+                if jerk
+                else None
+            )
             ended.append((episode.outcome, comfort))
     return ended
 
 
-def frozen_outcomes(config, family: str, seeds: list[int], training_seed: int = 0,
-                    method: str = "afp") -> collections.Counter:  # fmt: skip
+def frozen_outcomes(
+    config, family: str, seeds: list[int], training_seed: int = 0, method: str = "afp"
+) -> collections.Counter:
     """How the run's agent of `method` (of training run `training_seed`), frozen, ends
     episodes `seeds` of one family (`frozen_episodes`)."""
     ended = frozen_episodes(config, family, seeds, training_seed, method)

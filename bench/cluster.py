@@ -46,15 +46,33 @@ class LocalCluster:
         self._env = {k: os.environ.get(k) for k in AUTH}
         os.environ.update({"RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN": secrets.token_hex(32)})
         quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
-        subprocess.run([RAY, "start", "--head", f"--port={port}", f"--num-cpus={self.cpus}",
-                        "--include-dashboard=false", "--disable-usage-stats",
-                        f"--temp-dir={self.tmp}"], check=True, **quiet)  # fmt: skip
+        subprocess.run(
+            [
+                RAY,
+                "start",
+                "--head",
+                f"--port={port}",
+                f"--num-cpus={self.cpus}",
+                "--include-dashboard=false",
+                "--disable-usage-stats",
+                f"--temp-dir={self.tmp}",
+            ],
+            check=True,
+            **quiet,
+        )
         try:
             self.node = subprocess.Popen(
-                [RAY, "start", f"--address={self.address}", f"--num-cpus={self.cpus}",
-                 '--resources={"second_node": 1}', "--block"],
-                start_new_session=True, **quiet,
-            )  # fmt: skip
+                [
+                    RAY,
+                    "start",
+                    f"--address={self.address}",
+                    f"--num-cpus={self.cpus}",
+                    '--resources={"second_node": 1}',
+                    "--block",
+                ],
+                start_new_session=True,
+                **quiet,
+            )
             ray.init(address=self.address, include_dashboard=False, log_to_driver=False)
             deadline = time.monotonic() + 60
             while len(self.alive()) < 2:
@@ -86,8 +104,9 @@ class LocalCluster:
         ray.shutdown()
         if self.node is not None and self.node.poll() is None:
             self.kill_node()
-        subprocess.run([RAY, "stop", "--force"], stdout=subprocess.DEVNULL,
-                       stderr=subprocess.DEVNULL)  # fmt: skip
+        subprocess.run(
+            [RAY, "stop", "--force"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        )
         shutil.rmtree(self.tmp, ignore_errors=True)
         for k, v in self._env.items():
             if v is None:

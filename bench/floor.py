@@ -59,14 +59,21 @@ def floor(bare_steps_per_s: float, load_state_ms: float, results: Path = RESULTS
     for name, w in work.items():
         workers = walls.get(name, {}).get("workers", 1)
         seconds = (w["steps"] / bare_steps_per_s + w["episodes"] * load_state_ms / 1e3) / workers
-        stages[name] = {**w, "workers": workers, "floor_s": seconds,
-                        "wall_s": walls.get(name, {}).get("seconds")}  # fmt: skip
+        stages[name] = {
+            **w,
+            "workers": workers,
+            "floor_s": seconds,
+            "wall_s": walls.get(name, {}).get("seconds"),
+        }
     floor_s = sum(s["floor_s"] for s in stages.values())
     wall_s = sum(t["seconds"] for t in walls.values())
     return {
-        "bare_steps_per_s": bare_steps_per_s, "load_state_ms": load_state_ms,
+        "bare_steps_per_s": bare_steps_per_s,
+        "load_state_ms": load_state_ms,
         "steps": sum(s["steps"] for s in stages.values()),
         "episodes": sum(s["episodes"] for s in stages.values()),
-        "floor_s": floor_s, "wall_s": wall_s, "wall_over_floor": wall_s / floor_s,
+        "floor_s": floor_s,
+        "wall_s": wall_s,
+        "wall_over_floor": wall_s / floor_s,
         "stages": stages,
-    }  # fmt: skip
+    }

@@ -28,10 +28,14 @@ HELD_OUT = Path(__file__).resolve().parent.parent / "sumo_scenarios" / "held_out
 
 def run_config(run: Path):
     """What the run was made with, playing the held-out suite."""
-    config = load_config(run / "config.toml") if (run / "config.toml").is_file() else (
-        replay.run_config(run))  # fmt: skip
-    return dataclasses.replace(config, run=dataclasses.replace(
-        config.run, scenarios_dir=str(HELD_OUT)))  # fmt: skip
+    config = (
+        load_config(run / "config.toml")
+        if (run / "config.toml").is_file()
+        else (replay.run_config(run))
+    )
+    return dataclasses.replace(
+        config, run=dataclasses.replace(config.run, scenarios_dir=str(HELD_OUT))
+    )
 
 
 def outcomes(run: str, method: str, family: str, k: int, episodes: int) -> collections.Counter:
@@ -49,22 +53,29 @@ def main() -> None:
     args = parser.parse_args()
     runs = range(run_config(Path(args.run)).run.training_seeds)
     names = args.methods.split(",")
-    families = (args.families.split(",") if args.families
-                else sorted(p.parent.name for p in HELD_OUT.glob("*/*.sumocfg")))  # fmt: skip
+    families = (
+        args.families.split(",")
+        if args.families
+        else sorted(p.parent.name for p in HELD_OUT.glob("*/*.sumocfg"))
+    )
     tasks = [(args.run, m, f, k, args.episodes) for m in names for f in families for k in runs]
     ended = iter(Executor(workers=2).map(outcomes, tasks))
-    print(f"Safe overtake % of {args.run}'s frozen models on {args.episodes} validation seeds "
-          f"per held-out family: the mean over {len(runs)} training runs, the worst run and "
-          "the outcomes of every episode")  # fmt: skip
+    print(
+        f"Safe overtake % of {args.run}'s frozen models on {args.episodes} validation seeds "
+        f"per held-out family: the mean over {len(runs)} training runs, the worst run and "
+        "the outcomes of every episode"
+    )
     print("| family | method | mean | worst run | runs | outcomes |\n|---|---|---|---|---|---|")
     for m in names:
         for f in families:
             counts = [next(ended) for _ in runs]
             pct = [100 * c["overtake"] / args.episodes for c in counts]
             mix = sum(counts, collections.Counter())
-            print(f"| {f} | {methods.get(m).label} | {sum(pct) / len(pct):.1f} | {min(pct):.0f} "
-                  f"| {' / '.join(f'{p:.0f}' for p in pct)} | "
-                  f"{', '.join(f'{o} {n}' for o, n in mix.most_common())} |")  # fmt: skip
+            print(
+                f"| {f} | {methods.get(m).label} | {sum(pct) / len(pct):.1f} | {min(pct):.0f} "
+                f"| {' / '.join(f'{p:.0f}' for p in pct)} | "
+                f"{', '.join(f'{o} {n}' for o, n in mix.most_common())} |"
+            )
 
 
 if __name__ == "__main__":

@@ -34,8 +34,12 @@ class Paired:
     pairs: int
 
     def as_dict(self) -> dict:
-        return {"a": self.a.as_dict(), "b": self.b.as_dict(), "b_over_a": self.ratio.as_dict(),
-                "pairs": self.pairs}  # fmt: skip
+        return {
+            "a": self.a.as_dict(),
+            "b": self.b.as_dict(),
+            "b_over_a": self.ratio.as_dict(),
+            "pairs": self.pairs,
+        }
 
 
 def paired(a: Callable[[], float], b: Callable[[], float], pairs: int = 4) -> Paired:

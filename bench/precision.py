@@ -19,8 +19,9 @@ from aif_sumo.seeds import episode_seeds
 from bench import afp
 
 
-def overtake_pct(config_path: str, precision: float, scenario: str, episodes: int,
-                 training_seed: int) -> float:  # fmt: skip
+def overtake_pct(
+    config_path: str, precision: float, scenario: str, episodes: int, training_seed: int
+) -> float:
     config = load_config(config_path)
     config = dataclasses.replace(
         config, eval=dataclasses.replace(config.eval, afp_precision=precision)
@@ -38,11 +39,17 @@ def main() -> None:
     args = parser.parse_args()
     config = load_config(args.config)
     scenarios, runs = config.eval.scenarios, range(config.run.training_seeds)
-    tasks = [(args.config, p, s, args.episodes, k)
-             for p in args.precisions for s in scenarios for k in runs]  # fmt: skip
+    tasks = [
+        (args.config, p, s, args.episodes, k)
+        for p in args.precisions
+        for s in scenarios
+        for k in runs
+    ]
     pct = iter(Executor(workers=2).map(overtake_pct, tasks))
-    print(f"overtake % on {args.episodes} validation seeds per scenario, mean over "
-          f"{len(runs)} training runs")  # fmt: skip
+    print(
+        f"overtake % on {args.episodes} validation seeds per scenario, mean over "
+        f"{len(runs)} training runs"
+    )
     print("| precision | " + " | ".join(scenarios) + " | mean |")
     print("|---" * (len(scenarios) + 2) + "|")
     for p in args.precisions:

@@ -23,8 +23,9 @@ from bench.paired import Spread, paired
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _stage(stage: str, config_toml: str, copy: dict[Path, str], workers: int,
-           *options: str) -> dict[str, float]:  # fmt: skip
+def _stage(
+    stage: str, config_toml: str, copy: dict[Path, str], workers: int, *options: str
+) -> dict[str, float]:
     """Run `aif-sumo <stage> [options]` once on a temporary results folder holding `copy`
     (source -> name under the run folder): its wall seconds, the CPU seconds of its
     processes, the peak RSS [MiB] of the largest of them, and how many processes of its
@@ -35,14 +36,32 @@ def _stage(stage: str, config_toml: str, copy: dict[Path, str], workers: int,
             shutil.copytree(source, results / "bench" / name)
         config = Path(tmp) / "bench.toml"
         config.write_text(f'[run]\nname = "bench"\nresults_dir = "{results}"\n' + config_toml)
-        cli = [sys.executable, "-m", "aif_sumo.cli", stage, "--config", str(config),
-               "--workers", str(workers), *options]  # fmt: skip
+        cli = [
+            sys.executable,
+            "-m",
+            "aif_sumo.cli",
+            stage,
+            "--config",
+            str(config),
+            "--workers",
+            str(workers),
+            *options,
+        ]
         # a fresh parent per run, so that the usage of its children is this run's alone
-        out = subprocess.run([sys.executable, "-c", _MEASURE, *cli], check=True, cwd=ROOT,
-                             capture_output=True, text=True)  # fmt: skip
+        out = subprocess.run(
+            [sys.executable, "-c", _MEASURE, *cli],
+            check=True,
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+        )
     seconds, cpu_s, peak_kib, left = out.stdout.split()
-    return {"seconds": float(seconds), "cpu_s": float(cpu_s), "peak_mib": float(peak_kib) / 1024,
-            "left_behind": int(left)}  # fmt: skip
+    return {
+        "seconds": float(seconds),
+        "cpu_s": float(cpu_s),
+        "peak_mib": float(peak_kib) / 1024,
+        "left_behind": int(left),
+    }
 
 
 _MEASURE = """
@@ -93,9 +112,15 @@ def cluster(run_dir: Path, per_family: int = 500, pairs: int = 2) -> dict:
             return lambda: episodes / _stage("eval", toml, models, 2, *options)["seconds"]
 
         p = paired(rate(), rate("--executor", "ray", "--address", c.address), pairs)
-    return {"episodes": episodes, "nodes": 2, "cpus_per_node": 1, "pairs": pairs,
-            "local_2_workers": p.a.as_dict(), "cluster": p.b.as_dict(),
-            "cluster_over_local": p.ratio.as_dict()}  # fmt: skip
+    return {
+        "episodes": episodes,
+        "nodes": 2,
+        "cpus_per_node": 1,
+        "pairs": pairs,
+        "local_2_workers": p.a.as_dict(),
+        "cluster": p.b.as_dict(),
+        "cluster_over_local": p.ratio.as_dict(),
+    }
 
 
 def training_workers(episodes_per_task: int = 300, pairs: int = 3) -> dict:
@@ -103,15 +128,21 @@ def training_workers(episodes_per_task: int = 300, pairs: int = 3) -> dict:
     training runs: 4 tasks (2 runs x 2 object counts) of `episodes_per_task` episodes each,
     whole processes with 1 and with N workers in turn."""
     n = os.cpu_count() or 1
-    toml = (f"training_seeds = 2\n[demos]\nper_scenario = 10\n[protocol]\n"
-            f"start_positions = {episodes_per_task // 5}\nattempts = 10\n")  # fmt: skip
+    toml = (
+        f"training_seeds = 2\n[demos]\nper_scenario = 10\n[protocol]\n"
+        f"start_positions = {episodes_per_task // 5}\nattempts = 10\n"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         results = Path(tmp) / "results"
         config = Path(tmp) / "bench.toml"
         config.write_text(f'[run]\nname = "bench"\nresults_dir = "{results}"\n' + toml)
         for stage in ("demos", "offline"):
-            subprocess.run([sys.executable, "-m", "aif_sumo.cli", stage, "--config", str(config)],
-                           cwd=ROOT, check=True, stdout=subprocess.DEVNULL)  # fmt: skip
+            subprocess.run(
+                [sys.executable, "-m", "aif_sumo.cli", stage, "--config", str(config)],
+                cwd=ROOT,
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
         copy = {results / "bench" / s: s for s in ("demos", "offline")}
         # each run's start positions cycle over the 6 scenarios, half of them with 2 objects
         return _workers("online", toml, copy, 4 * episodes_per_task, n, pairs)
@@ -130,10 +161,13 @@ def _workers(stage: str, toml: str, copy: dict, episodes: int, n: int, pairs: in
     p = paired(rate(1), rate(n), pairs)
     cpu = [b["cpu_s"] / a["cpu_s"] for a, b in zip(runs[1], runs[n], strict=True)]
     return {
-        "stage": stage, "workers": n, "episodes": episodes, **p.as_dict(),
+        "stage": stage,
+        "workers": n,
+        "episodes": episodes,
+        **p.as_dict(),
         "cpu_n_over_1": {"median": sorted(cpu)[len(cpu) // 2], "min": min(cpu), "max": max(cpu)},
         "left_behind": max(r["left_behind"] for r in runs[1] + runs[n]),
-    }  # fmt: skip
+    }
 
 
 def memory(run_dir: Path, small: int = 1_000, large: int = 10_000) -> dict[str, float]:
@@ -146,5 +180,8 @@ def memory(run_dir: Path, small: int = 1_000, large: int = 10_000) -> dict[str, 
         return _stage("eval", toml, {}, n)["peak_mib"]
 
     small_mib, large_mib = peak(small), peak(large)
-    return {f"peak_mib_{small}": small_mib, f"peak_mib_{large}": large_mib,
-            "ratio": large_mib / small_mib}  # fmt: skip
+    return {
+        f"peak_mib_{small}": small_mib,
+        f"peak_mib_{large}": large_mib,
+        "ratio": large_mib / small_mib,
+    }

@@ -52,13 +52,18 @@ def label(value) -> str:
     return value if isinstance(value, str) else f"{value:g}"
 
 
-def candidate(config: Config, table: str, key: str, value, runs: int,
-              method: str | None = None) -> Config:  # fmt: skip
+def candidate(
+    config: Config, table: str, key: str, value, runs: int, method: str | None = None
+) -> Config:
     """The config with `[table] key = value` (`method`: `[baselines.<method>] key = value`,
     and that method alone), `runs` training runs, in its own run folder."""
     name = f"{method}.{key}" if method else key
-    run = dataclasses.replace(config.run, name=f"{name}-{label(value)}", training_seeds=runs,
-                              results_dir=str(Path(config.run.results_dir) / "tune"))  # fmt: skip
+    run = dataclasses.replace(
+        config.run,
+        name=f"{name}-{label(value)}",
+        training_seeds=runs,
+        results_dir=str(Path(config.run.results_dir) / "tune"),
+    )
     current = getattr(config, table)
     if method:
         own = dict(current.per_method)
@@ -74,13 +79,13 @@ def train(config: Config, table: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(config.to_toml())
     for stage in TRAINS[table]:
-        cli = [sys.executable, "-m", "aif_sumo.cli", stage, "--config", str(path), "--workers",
-               "2"]  # fmt: skip
+        cli = [sys.executable, "-m", "aif_sumo.cli", stage, "--config", str(path), "--workers", "2"]
         subprocess.run(cli, check=True, stdout=subprocess.DEVNULL)
 
 
-def validation_pct(config_path: str, method: str, scenario: str, k: int,
-                   episodes: int) -> tuple[float, list[float]]:  # fmt: skip
+def validation_pct(
+    config_path: str, method: str, scenario: str, k: int, episodes: int
+) -> tuple[float, list[float]]:
     """(safe overtake %, the max |jerk| of each safe overtake) on validation seeds."""
     config = load_config(config_path)
     seeds = episode_seeds("validation", episodes)
@@ -91,8 +96,9 @@ def validation_pct(config_path: str, method: str, scenario: str, k: int,
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("setting", help="TABLE.KEY, e.g. online.position_gain_per_s, or "
-                        "baselines.METHOD.KEY")  # fmt: skip
+    parser.add_argument(
+        "setting", help="TABLE.KEY, e.g. online.position_gain_per_s, or baselines.METHOD.KEY"
+    )
     parser.add_argument("values", nargs="+", help='candidates; a pair as "0.3,0.6"')
     parser.add_argument("--config", default="pipelines/paper.toml")
     parser.add_argument("--runs", type=int, default=2)
@@ -101,16 +107,21 @@ def main() -> None:
     table, *method, key = args.setting.split(".")
     method = method[0] if method else None
     base = load_config(args.config)
-    learners = ([method] if method else list(base.baselines.methods)
-                if table == "baselines" else ["afp"])  # fmt: skip
+    learners = (
+        [method] if method else list(base.baselines.methods) if table == "baselines" else ["afp"]
+    )
     scenarios = base.eval.scenarios
     rows, per_scenario, worst, jerk = {}, {}, {}, {}
     for value in (parse(base, table, key, text, method) for text in args.values):
         config = candidate(base, table, key, value, args.runs, method)
         train(config, table)
         path = str(config.run_dir / "config.toml")
-        tasks = [(path, m, s, k, args.episodes)
-                 for m in learners for s in scenarios for k in range(args.runs)]  # fmt: skip
+        tasks = [
+            (path, m, s, k, args.episodes)
+            for m in learners
+            for s in scenarios
+            for k in range(args.runs)
+        ]
         played = iter(Executor(workers=2).map(validation_pct, tasks))
         per_scenario[value], jerks = {}, {m: [] for m in learners}
         for m in learners:
@@ -118,22 +129,28 @@ def main() -> None:
                 runs = [next(played) for _ in range(args.runs)]
                 per_scenario[value][m, s] = [pct for pct, _ in runs]
                 jerks[m] += [j for _, js in runs for j in js]
-        rows[value] = {m: sum(sum(per_scenario[value][m, s]) for s in scenarios)
-                       / (len(scenarios) * args.runs) for m in learners}  # fmt: skip
-        worst[value] = {m: min(min(per_scenario[value][m, s]) for s in scenarios)
-                        for m in learners}  # fmt: skip
-        jerk[value] = {m: float(np.percentile(jerks[m], 95)) if jerks[m] else float("nan")
-                       for m in learners}  # fmt: skip
+        rows[value] = {
+            m: sum(sum(per_scenario[value][m, s]) for s in scenarios) / (len(scenarios) * args.runs)
+            for m in learners
+        }
+        worst[value] = {m: min(min(per_scenario[value][m, s]) for s in scenarios) for m in learners}
+        jerk[value] = {
+            m: float(np.percentile(jerks[m], 95)) if jerks[m] else float("nan") for m in learners
+        }
     where = f"{table}.{method}" if method else table
-    print(f"[{where}] {key}: safe overtake % on {args.episodes} validation seeds per scenario, "
-          f"mean over {len(scenarios)} scenarios and {args.runs} training runs (the worst "
-          "run of any scenario; the 95th percentile of the max |jerk| over the safe "
-          "overtakes [m/s³])")  # fmt: skip
+    print(
+        f"[{where}] {key}: safe overtake % on {args.episodes} validation seeds per scenario, "
+        f"mean over {len(scenarios)} scenarios and {args.runs} training runs (the worst "
+        "run of any scenario; the 95th percentile of the max |jerk| over the safe "
+        "overtakes [m/s³])"
+    )
     print("| value | " + " | ".join(methods.get(m).label for m in learners) + " | mean |")
     print("|---" * (len(learners) + 2) + "|")
     for value, figures in rows.items():
-        cells = " | ".join(f"{figures[m]:.2f} (worst {worst[value][m]:.0f}; jerk "
-                           f"{jerk[value][m]:.1f})" for m in learners)  # fmt: skip
+        cells = " | ".join(
+            f"{figures[m]:.2f} (worst {worst[value][m]:.0f}; jerk {jerk[value][m]:.1f})"
+            for m in learners
+        )
         print(f"| {label(value)} | {cells} | {sum(figures.values()) / len(learners):.2f} |")
     best = max(rows, key=lambda v: sum(rows[v].values()))
     print(f"best: {args.setting} = {label(best)}")
@@ -142,8 +159,10 @@ def main() -> None:
     print("|---" * (len(scenarios) + 2) + "|")
     for value, figures in per_scenario.items():
         for m in learners:
-            cells = " | ".join(f"{sum(f) / len(f):.1f} ({min(f):.0f}–{max(f):.0f})"
-                               for f in (figures[m, s] for s in scenarios))  # fmt: skip
+            cells = " | ".join(
+                f"{sum(f) / len(f):.1f} ({min(f):.0f}–{max(f):.0f})"
+                for f in (figures[m, s] for s in scenarios)
+            )
             print(f"| {label(value)} | {methods.get(m).label} | {cells} |")
 
 

@@ -19,11 +19,20 @@ def _episodes(safe: dict, epsilon=None) -> pd.DataFrame:
     rows = []
     for (method, start, k, family, c, scenario), n in safe.items():
         for seed in range(4):
-            rows.append({"method": method, "start": start, "training_seed": k,
-                         "family": family, "checkpoint": c, "scenario": scenario,
-                         "seed": seed, "objects": 1,
-                         "outcome": "overtake" if seed < n else "near_miss",
-                         "epsilon": None if epsilon is None else epsilon(start, scenario, seed)})
+            rows.append(
+                {
+                    "method": method,
+                    "start": start,
+                    "training_seed": k,
+                    "family": family,
+                    "checkpoint": c,
+                    "scenario": scenario,
+                    "seed": seed,
+                    "objects": 1,
+                    "outcome": "overtake" if seed < n else "near_miss",
+                    "epsilon": None if epsilon is None else epsilon(start, scenario, seed),
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -50,8 +59,12 @@ def test_forward_transfer_is_the_share_of_what_scratch_left_to_learn():
 
 
 def test_forgetting_is_the_row_before_minus_after_run_by_run():
-    safe = {("afp", "trained", 0, "", 0, "row"): 4, ("afp", "trained", 1, "", 0, "row"): 3,
-            ("afp", "adapted", 0, "f", 100, "row"): 2, ("afp", "adapted", 1, "f", 100, "row"): 3}
+    safe = {
+        ("afp", "trained", 0, "", 0, "row"): 4,
+        ("afp", "trained", 1, "", 0, "row"): 3,
+        ("afp", "adapted", 0, "f", 100, "row"): 2,
+        ("afp", "adapted", 1, "f", 100, "row"): 3,
+    }
     row = adaptation.forgetting(_episodes(safe), np.random.default_rng(0)).iloc[0]
     assert row.before_pct == pytest.approx(87.5) and row.after_pct == pytest.approx(62.5)
     assert row.forgetting == pytest.approx(25.0) and row.worst == pytest.approx(50.0)
@@ -60,8 +73,10 @@ def test_forgetting_is_the_row_before_minus_after_run_by_run():
 def test_epsilon_that_rises_on_every_new_episode_tells_them_apart_perfectly():
     safe = {("afp", "adapted", k, "f", 0, "f"): 2 for k in (0, 1)}
     safe |= {("afp", "trained", k, "", 0, "row"): 2 for k in (0, 1)}
-    high = _episodes(safe, lambda start, scenario, seed: 0.8 + seed / 100 if scenario == "f"
-                     else 0.1 + seed / 100)  # fmt: skip
+    high = _episodes(
+        safe,
+        lambda start, scenario, seed: 0.8 + seed / 100 if scenario == "f" else 0.1 + seed / 100,
+    )
     assert adaptation.arrival(high, np.random.default_rng(0)).roc_auc.iloc[0] == 1.0
     same = _episodes(safe, lambda start, scenario, seed: 0.5)
     assert adaptation.arrival(same, np.random.default_rng(0)).roc_auc.iloc[0] == 0.5
@@ -69,12 +84,19 @@ def test_epsilon_that_rises_on_every_new_episode_tells_them_apart_perfectly():
 
 def test_a_learner_is_slower_only_than_a_rival_that_gets_to_90():
     def transfer(afp_to_90, rival_to_90):
-        return pd.DataFrame({"method": ["afp", "qlearning"], "family": ["f", "f"],
-                             "final_pct": [95.0, 95.0], "scratch_final_pct": [50.0, 50.0],
-                             "episodes_to_90": [afp_to_90, rival_to_90]})  # fmt: skip
+        return pd.DataFrame(
+            {
+                "method": ["afp", "qlearning"],
+                "family": ["f", "f"],
+                "final_pct": [95.0, 95.0],
+                "scratch_final_pct": [50.0, 50.0],
+                "episodes_to_90": [afp_to_90, rival_to_90],
+            }
+        )
 
-    forgetting = pd.DataFrame({"method": ["afp"], "scenario": ["s"], "family": ["f"],
-                               "forgetting": [0.0], "hi": [0.0]})  # fmt: skip
+    forgetting = pd.DataFrame(
+        {"method": ["afp"], "scenario": ["s"], "family": ["f"], "forgetting": [0.0], "hi": [0.0]}
+    )
     arrival = pd.DataFrame({"method": ["afp"], "family": ["f"], "roc_auc": [1.0]})
 
     def faster(afp_to_90, rival_to_90) -> str:

@@ -15,17 +15,36 @@ STAGE_MODULES = {p.stem for p in (ROOT / "aif_sumo" / "stages").glob("*.py")} - 
 # Each module's layer; a module may import its own layer and those below it. A new module
 # must be placed here, which is the moment to ask where it belongs.
 LAYERS = {
-    "aif_sumo.cli": 4, "aif_sumo.docs": 4,  # commands: the pipeline's, the pages' writer
+    "aif_sumo.cli": 4,
+    "aif_sumo.docs": 4,  # commands: the pipeline's, the pages' writer
     "aif_sumo.stages": 3,
-    "aif_sumo.methods": 2, "aif_sumo.plan": 2, "aif_sumo.replay": 2, "bench": 2,
-    "aif_sumo.agents": 1, "aif_sumo.rollout": 1, "aif_sumo.expert": 1, "aif_sumo.training": 1,
-    "aif_sumo.gym": 1, "aif_sumo.figures": 1, "aif_sumo.authoring": 1, "aif_sumo.executor": 1,
-    "aif_sumo.metrics": 1, "aif_sumo.curves": 1, "aif_sumo.dynamics": 1,
+    "aif_sumo.methods": 2,
+    "aif_sumo.plan": 2,
+    "aif_sumo.replay": 2,
+    "bench": 2,
+    "aif_sumo.agents": 1,
+    "aif_sumo.rollout": 1,
+    "aif_sumo.expert": 1,
+    "aif_sumo.training": 1,
+    "aif_sumo.gym": 1,
+    "aif_sumo.figures": 1,
+    "aif_sumo.authoring": 1,
+    "aif_sumo.executor": 1,
+    "aif_sumo.metrics": 1,
+    "aif_sumo.curves": 1,
+    "aif_sumo.dynamics": 1,
     "aif_sumo.adaptation": 1,
-    "aif_sumo.sim": 0, "aif_sumo.models": 0, "aif_sumo.store": 0, "aif_sumo.config": 0,
-    "aif_sumo.scenario": 0, "aif_sumo.seeds": 0, "aif_sumo.errors": 0,
-    "aif_sumo.interrupts": 0, "aif_sumo.stats": 0, "aif_sumo": 0,
-}  # fmt: skip
+    "aif_sumo.sim": 0,
+    "aif_sumo.models": 0,
+    "aif_sumo.store": 0,
+    "aif_sumo.config": 0,
+    "aif_sumo.scenario": 0,
+    "aif_sumo.seeds": 0,
+    "aif_sumo.errors": 0,
+    "aif_sumo.interrupts": 0,
+    "aif_sumo.stats": 0,
+    "aif_sumo": 0,
+}
 
 
 def _name(path: Path) -> str:

@@ -27,17 +27,39 @@ def net(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("curvy") / "curvy.net.xml"
     netconvert = Path(sumo_binary()).with_name("netconvert")
     subprocess.run(
-        [str(netconvert), "--node-files", str(DATA / "curvy" / "curvy.nod.xml"),
-         "--edge-files", str(DATA / "curvy" / "curvy.edg.xml"), "--no-turnarounds",
-         "--output-file", str(out)],
-        check=True, capture_output=True,
-    )  # fmt: skip
+        [
+            str(netconvert),
+            "--node-files",
+            str(DATA / "curvy" / "curvy.nod.xml"),
+            "--edge-files",
+            str(DATA / "curvy" / "curvy.edg.xml"),
+            "--no-turnarounds",
+            "--output-file",
+            str(out),
+        ],
+        check=True,
+        capture_output=True,
+    )
     return out
 
 
 def _new(net, out, route="straight,bend", objects=1, side="left") -> int:
-    return main(["scenario", "new", "--net", str(net), "--route", route, "--objects",
-                 str(objects), "--side", side, "--out", str(out)])  # fmt: skip
+    return main(
+        [
+            "scenario",
+            "new",
+            "--net",
+            str(net),
+            "--route",
+            route,
+            "--objects",
+            str(objects),
+            "--side",
+            side,
+            "--out",
+            str(out),
+        ]
+    )
 
 
 def _s_rises_smoothly(episode, vid, dt_s):
@@ -91,8 +113,9 @@ def test_a_trained_agent_completes_episodes_there(net, tmp_path, side):
         ("straight,bend", "sideways", "--side sideways: expected one of left, right, both"),
     ],
 )
-def test_what_cannot_work_is_refused_and_nothing_is_written(net, tmp_path, capsys, route, side,
-                                                             message):  # fmt: skip
+def test_what_cannot_work_is_refused_and_nothing_is_written(
+    net, tmp_path, capsys, route, side, message
+):
     out = tmp_path / "bad"
     assert _new(net, out, route=route, side=side) == 2
     err = capsys.readouterr().err

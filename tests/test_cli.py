@@ -99,23 +99,85 @@ def _inputs(tmp_path):
     (tmp_path / "garbage.net.xml").write_text("<net><edge id='e'><lane></net>")
     (tmp_path / "empty.net.xml").write_text("")
     configs = ["folder.toml", "binary.toml", "types.toml", "missing.toml"]
-    rows = [(f"{stage} {c}", [stage, "--config", str(tmp_path / c)]
-             + (["--workers", "1"] if stage != "status" else []))
-            for stage in ("demos", "offline", "online", "baselines", "eval", "adapt", "report",
-                          "status")
-            for c in configs]  # fmt: skip
+    rows = [
+        (
+            f"{stage} {c}",
+            [stage, "--config", str(tmp_path / c)]
+            + (["--workers", "1"] if stage != "status" else []),
+        )
+        for stage in (
+            "demos",
+            "offline",
+            "online",
+            "baselines",
+            "eval",
+            "adapt",
+            "report",
+            "status",
+        )
+        for c in configs
+    ]
     for net in ("garbage.net.xml", "empty.net.xml", "missing.net.xml"):
-        rows.append((f"scenario {net}", ["scenario", "new", "--net", str(tmp_path / net),
-                                          "--route", "e", "--out", str(tmp_path / "out")]))
+        rows.append(
+            (
+                f"scenario {net}",
+                [
+                    "scenario",
+                    "new",
+                    "--net",
+                    str(tmp_path / net),
+                    "--route",
+                    "e",
+                    "--out",
+                    str(tmp_path / "out"),
+                ],
+            )
+        )
     rows += [
-        ("scenario bad route", ["scenario", "new", "--net", str(ROOT / "sumo_scenarios" / "paper"
-                                / "networks" / "two_lane.net.xml"), "--route", ",,nope",
-                                "--objects", "7", "--out", str(tmp_path / "out2")]),
-        ("replay missing run", ["replay", "--run", str(tmp_path / "nope"), "--method", "afp",
-                                "--scenario", "single_left", "--seed", "1"]),
-        ("replay a file as run", ["replay", "--run", str(tmp_path / "binary.toml"), "--method",
-                                  "afp", "--scenario", "x", "--seed", "-3"]),
-    ]  # fmt: skip
+        (
+            "scenario bad route",
+            [
+                "scenario",
+                "new",
+                "--net",
+                str(ROOT / "sumo_scenarios" / "paper" / "networks" / "two_lane.net.xml"),
+                "--route",
+                ",,nope",
+                "--objects",
+                "7",
+                "--out",
+                str(tmp_path / "out2"),
+            ],
+        ),
+        (
+            "replay missing run",
+            [
+                "replay",
+                "--run",
+                str(tmp_path / "nope"),
+                "--method",
+                "afp",
+                "--scenario",
+                "single_left",
+                "--seed",
+                "1",
+            ],
+        ),
+        (
+            "replay a file as run",
+            [
+                "replay",
+                "--run",
+                str(tmp_path / "binary.toml"),
+                "--method",
+                "afp",
+                "--scenario",
+                "x",
+                "--seed",
+                "-3",
+            ],
+        ),
+    ]
     return rows
 
 

@@ -89,8 +89,10 @@ def test_a_config_written_as_toml_reads_back_the_same(tmp_path):
 
 def test_a_baselines_own_table_sets_its_settings_alone(tmp_path):
     path = tmp_path / "c.toml"
-    path.write_text("[baselines]\nalpha = 0.3\ngamma = 0.9\n"
-                    "[baselines.self_learning]\nalpha = 0.1\n[baselines.dqn]\ngamma = 0.99\n")
+    path.write_text(
+        "[baselines]\nalpha = 0.3\ngamma = 0.9\n"
+        "[baselines.self_learning]\nalpha = 0.1\n[baselines.dqn]\ngamma = 0.99\n"
+    )
     config = load_config(path)
     sl, q = config.for_method("self_learning").baselines, config.for_method("qlearning").baselines
     assert (sl.alpha, sl.gamma, q.alpha, q.gamma) == (0.1, 0.9, 0.3, 0.9)

@@ -14,11 +14,16 @@ def _log(outcomes_by_seed, method=None, agent="single", numbers=None):
     `numbers(i)` in the protocol (interleaved with another agent's episodes by default)."""
     numbers = numbers or (lambda i: 2 * i + (agent == "multi"))
     rows = [
-        {"training_seed": k, "scenario": "single_both", "agent": agent, "episode": numbers(i),
-         "outcome": outcome}
+        {
+            "training_seed": k,
+            "scenario": "single_both",
+            "agent": agent,
+            "episode": numbers(i),
+            "outcome": outcome,
+        }
         for k, outcomes in enumerate(outcomes_by_seed)
         for i, outcome in enumerate(outcomes)
-    ]  # fmt: skip
+    ]
     df = pd.DataFrame(rows)
     return df if method is None else df.assign(method=method)
 
@@ -39,8 +44,16 @@ def _first_reach(success, level, window):
 def test_blocks_of_a_step_are_zero_then_one():
     df = _log([_step(), _step()])  # no method column: AFP's log
     curve = curves.success_curve(df, np.random.default_rng(0), block=250)
-    assert list(curve.columns) == ["method", "agent", "block", "episodes_end", "success_mean",
-                                   "success_lo", "success_hi", "seeds"]  # fmt: skip
+    assert list(curve.columns) == [
+        "method",
+        "agent",
+        "block",
+        "episodes_end",
+        "success_mean",
+        "success_lo",
+        "success_hi",
+        "seeds",
+    ]
     assert list(curve.method) == ["afp", "afp"] and list(curve.agent) == ["single", "single"]
     assert list(curve.block) == [0, 1] and list(curve.episodes_end) == [250, 500]
     assert list(curve.success_mean) == [0.0, 1.0]
@@ -76,8 +89,9 @@ def test_episodes_to_a_level():
     df = _log([_step(), _step(600, 300)], "irl")
     result = curves.episodes_to(df, level=0.9, window=250)
     assert list(result.columns) == ["method", "agent", "training_seed", "episodes"]
-    expected = [_first_reach([o == "overtake" for o in s], 0.9, 250)
-                for s in (_step(), _step(600, 300))]  # fmt: skip
+    expected = [
+        _first_reach([o == "overtake" for o in s], 0.9, 250) for s in (_step(), _step(600, 300))
+    ]
     # 225 overtakes among the last 250: 250 + 225 and 300 + 225 episodes
     assert result.episodes.tolist() == expected == [475, 525]
     assert str(result.episodes.dtype) == "Int64"
@@ -94,8 +108,9 @@ def test_a_run_that_never_reaches_the_level_is_null():
 def test_training_logs_reads_afp_and_each_baseline(tmp_path):
     online, tab = _log([_step()]), _log([_step()], "tabular")
     (tmp_path / "online").mkdir()
-    pq.write_table(pa.Table.from_pandas(online.assign(actions=3)),
-                   tmp_path / "online" / "episodes.parquet")  # fmt: skip
+    pq.write_table(
+        pa.Table.from_pandas(online.assign(actions=3)), tmp_path / "online" / "episodes.parquet"
+    )
     (tmp_path / "baselines" / "tabular").mkdir(parents=True)
     pq.write_table(pa.Table.from_pandas(tab), tmp_path / "baselines/tabular/episodes.parquet")
     df = curves.training_logs(tmp_path, ["tabular", "irl"])  # irl has no log: skipped
@@ -107,9 +122,13 @@ def test_training_logs_reads_afp_and_each_baseline(tmp_path):
 def test_learning_curves_writes_a_png(tmp_path):
     from aif_sumo import figures
 
-    df = pd.concat([_log([_step(), _step(500, 200)], "afp"),
-                    _log([_step(), _step()], "afp", "multi"),
-                    _log([_step(500, 100), _step()], "tabular")])  # fmt: skip
+    df = pd.concat(
+        [
+            _log([_step(), _step(500, 200)], "afp"),
+            _log([_step(), _step()], "afp", "multi"),
+            _log([_step(500, 100), _step()], "tabular"),
+        ]
+    )
     curve = curves.success_curve(df, np.random.default_rng(0), block=100)
     path = tmp_path / "fig" / "learning_curves.png"
     figures.learning_curves(curve, {"afp": "AFP", "tabular": "Q-learning"}, path)

@@ -24,8 +24,11 @@ def test_a_figure_edited_by_hand_is_found(tmp_path):
     text = page.read_text()
     block = docs.BLOCK.search(text)
     figure = re.search(r"\d+\.\d", block["body"])
-    edited = (text[: block.start("body") + figure.start()] + "0.1"
-              + text[block.start("body") + figure.end():])  # fmt: skip
+    edited = (
+        text[: block.start("body") + figure.start()]
+        + "0.1"
+        + text[block.start("body") + figure.end() :]
+    )
     assert edited != text
     copy = tmp_path / page.name
     copy.write_text(edited)
@@ -49,7 +52,8 @@ def test_the_configuration_page_lists_every_key_of_every_table():
             listed.add(f"{table} {m[1]}")
     assert listed == docs.keys()
     assert {f"[{s.name}]" for s in dataclasses.fields(Config) if s.name != "path"} == {
-        k.split()[0] for k in listed}
+        k.split()[0] for k in listed
+    }
 
 
 def test_every_link_between_pages_and_to_the_repository_resolves():

@@ -17,8 +17,21 @@ def _logs(epsilon_left, epsilon_right, episodes=1000):
             scenario = "single_left" if k % 2 else "single_right"
             eps = epsilon_left if k % 2 else epsilon_right
             eps = eps(k) if callable(eps) else eps
-            rows.append(("single", seed, scenario, k, "overtake" if k % 4 else "collision",
-                         40 - k // 100, 0.3, 3, 3 * (eps >= 0.7), eps, k))  # fmt: skip
+            rows.append(
+                (
+                    "single",
+                    seed,
+                    scenario,
+                    k,
+                    "overtake" if k % 4 else "collision",
+                    40 - k // 100,
+                    0.3,
+                    3,
+                    3 * (eps >= 0.7),
+                    eps,
+                    k,
+                )
+            )
     return pd.DataFrame(rows, columns=[*dynamics.COLUMNS, "order"])
 
 
@@ -30,8 +43,11 @@ def test_first_and_last_episodes_measure_what_changed():
     assert right.epsilon.loc[(1, 1)] == pytest.approx(0.2)
     left = ends[ends.scenario == "single_left"].set_index(["training_seed", "block"])
     # actions of safe overtakes only: 40 − k // 100 over the odd episodes that succeeded
-    first = episodes[(episodes.order < 500) & (episodes.scenario == "single_left")
-                     & (episodes.outcome == "overtake")].actions.mean()  # fmt: skip
+    first = episodes[
+        (episodes.order < 500)
+        & (episodes.scenario == "single_left")
+        & (episodes.outcome == "overtake")
+    ].actions.mean()
     assert left.actions.loc[(0, 0)] == pytest.approx(first)
     assert left.actions.loc[(0, 1)] < left.actions.loc[(0, 0)]
     blocks = dynamics.per_block(episodes, block=250)

@@ -31,8 +31,10 @@ def test_each_held_out_family_is_solvable_by_the_rule_and_sumos_driver(family):
         method = methods.get(name)
         agent = method.frozen(config, len(scenario.objects))
         with Simulation(scenario, seed=config.run.seed) as sim:
-            outcomes = [method.test_episode(config, sim, agent, seed).outcome
-                        for seed in episode_seeds("test", 5)]  # fmt: skip
+            outcomes = [
+                method.test_episode(config, sim, agent, seed).outcome
+                for seed in episode_seeds("test", 5)
+            ]
         assert outcomes.count("overtake") == 5, (name, outcomes)
 
 

@@ -22,9 +22,7 @@ def _tree(root):
     )
 
 
-def test_a_second_stage_on_a_locked_run_is_one_line_exit_2_and_touches_nothing(
-    tmp_path, capsys
-):
+def test_a_second_stage_on_a_locked_run_is_one_line_exit_2_and_touches_nothing(tmp_path, capsys):
     results = tmp_path / "results"
     config = smoke_config_file(tmp_path, results)
     with lock.held(results / "smoke", "online"):

@@ -48,9 +48,12 @@ def test_the_closure_follows_imports_but_not_into_the_registry():
 
 def test_the_config_module_counts_through_the_values_it_gives_not_its_bytes():
     # a key added to one table (its field in config.py) moves no task that does not read it
-    for stage in ("aif_sumo.stages.online", "aif_sumo.stages.baselines",
-                  "aif_sumo.stages.evaluate", *(c for m in methods.METHODS.values()
-                                                for c in m.code)):  # fmt: skip
+    for stage in (
+        "aif_sumo.stages.online",
+        "aif_sumo.stages.baselines",
+        "aif_sumo.stages.evaluate",
+        *(c for m in methods.METHODS.values() for c in m.code),
+    ):
         assert "aif_sumo/config.py" not in plan.closure(stage), stage
 
 
@@ -68,8 +71,9 @@ def test_one_baselines_key_moves_the_methods_that_read_it():
     tuned = dataclasses.replace(SMOKE, baselines=own)
     moved = {t for t, k in _keys(SMOKE, "baselines").items() if _keys(tuned, "baselines")[t] != k}
     assert moved and {t.split("-")[0] for t in moved} == {"irl"}
-    shared = dataclasses.replace(SMOKE, baselines=dataclasses.replace(SMOKE.baselines,
-                                                                      sl_replays=2))
+    shared = dataclasses.replace(
+        SMOKE, baselines=dataclasses.replace(SMOKE.baselines, sl_replays=2)
+    )
     moved = {t for t, k in _keys(SMOKE, "baselines").items() if _keys(shared, "baselines")[t] != k}
     assert {t.split("-")[0] for t in moved} == {"self_learning"}
 
@@ -81,8 +85,7 @@ def test_more_episodes_change_no_eval_key_but_the_stages():
 
 
 def test_a_protocol_key_moves_every_learner():
-    longer = dataclasses.replace(SMOKE, protocol=dataclasses.replace(SMOKE.protocol,
-                                                                     attempts=3))
+    longer = dataclasses.replace(SMOKE, protocol=dataclasses.replace(SMOKE.protocol, attempts=3))
     for stage in ("online", "baselines"):
         before, after = _keys(SMOKE, stage), _keys(longer, stage)
         assert all(before[t] != after[t] for t in before), stage
@@ -103,7 +106,8 @@ def test_a_docstring_comment_or_layout_edit_moves_no_code_digest():
     edits = [
         source.replace(doc, doc + "\nA sentence added to the module's docstring.\n", 1),
         source.replace("\n", "  # a comment at the end of every line\n").replace(
-            '"""  # a comment at the end of every line\n', '"""\n'),  # fmt: skip
+            '"""  # a comment at the end of every line\n', '"""\n'
+        ),
         "\n\n" + source.replace("    ", "        "),  # every block indented further
     ]
     assert all(plan.code_digest(e) == plan.code_digest(source) for e in edits)

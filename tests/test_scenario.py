@@ -14,8 +14,9 @@ from aif_sumo.sim import sumo_binary
 
 from .conftest import DATA, HELD_OUT, ROOT, SCENARIOS
 
-SHIPPED = sorted([*SCENARIOS.glob("*/*.sumocfg"), *DATA.glob("*/*.sumocfg"),
-                  *HELD_OUT.glob("*/*.sumocfg")])  # fmt: skip
+SHIPPED = sorted(
+    [*SCENARIOS.glob("*/*.sumocfg"), *DATA.glob("*/*.sumocfg"), *HELD_OUT.glob("*/*.sumocfg")]
+)
 
 
 @pytest.mark.parametrize("sumocfg", SHIPPED, ids=lambda p: p.stem)

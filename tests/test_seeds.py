@@ -21,8 +21,9 @@ def test_the_three_splits_are_disjoint_and_each_seed_knows_its_split():
 
 
 def test_training_draws_only_training_seeds_for_every_training_run():
-    config = dataclasses.replace(Config(), protocol=dataclasses.replace(
-        Config().protocol, start_positions=300))  # fmt: skip
+    config = dataclasses.replace(
+        Config(), protocol=dataclasses.replace(Config().protocol, start_positions=300)
+    )
     scenarios = [find_scenario("", s) for s in config.protocol.scenarios]
     for k in range(3):
         run_seed = seeds.training_seed(config.run.seed, k)

@@ -86,8 +86,10 @@ def test_raising_the_worlds_noise_at_eval_changes_the_rows_not_the_model(trained
         rows[config.run.name] = pq.read_table(config.run_dir / "eval" / "episodes.parquet")
     assert _digests(models) == before  # the same model files, read and left alone
     assert not (as_trained.run_dir / "online").exists()  # nothing trained here
-    a, b = (rows[n].select(["steps", "min_gap_m", "outcome"]).to_pylist()
-            for n in ("as_trained", "noisy"))  # fmt: skip
+    a, b = (
+        rows[n].select(["steps", "min_gap_m", "outcome"]).to_pylist()
+        for n in ("as_trained", "noisy")
+    )
     assert len(a) == len(b) == 12 and a != b
     report.run(noisy)  # the report of a run that played another's models: no training parts
     text = (noisy.run_dir / "report.md").read_text()

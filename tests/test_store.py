@@ -48,15 +48,26 @@ def test_a_task_run_twice_gathers_each_episode_once_the_last_written(tmp_path):
     with store.Journal(tmp_path, "b", SCHEMA) as journal:  # another task, its episodes between
         journal.append(_episode(0, 10, steps=1))
         journal.append(_episode(1, 0, steps=1))
-    assert sorted(p.name for p in tmp_path.glob("*.arrows")) == ["a.0.arrows", "a.1.arrows",
-                                                                 "b.0.arrows"]  # fmt: skip
+    assert sorted(p.name for p in tmp_path.glob("*.arrows")) == [
+        "a.0.arrows",
+        "a.1.arrows",
+        "b.0.arrows",
+    ]
     steps = {0: 2, 1: 2, 2: 3, 3: 3, 4: 3, 5: 3, 10: 1}  # episodes 2 and 3: the rerun's rows
     expected = [(0, e, k) for e in sorted(steps) for k in range(steps[e])] + [(1, 0, 0)]
     assert _gathered(tmp_path) == expected  # sorted by key
     order = [(1, 0), (0, 5), (0, 2), (0, 1)]  # (0, 2) before (0, 5) in its segment
-    assert _gathered(tmp_path, order) == [(1, 0, 0), (0, 5, 0), (0, 5, 1), (0, 5, 2),
-                                          (0, 2, 0), (0, 2, 1), (0, 2, 2),
-                                          (0, 1, 0), (0, 1, 1)]  # fmt: skip
+    assert _gathered(tmp_path, order) == [
+        (1, 0, 0),
+        (0, 5, 0),
+        (0, 5, 1),
+        (0, 5, 2),
+        (0, 2, 0),
+        (0, 2, 1),
+        (0, 2, 2),
+        (0, 1, 0),
+        (0, 1, 1),
+    ]
 
 
 def test_gather_writes_a_row_group_at_a_time(tmp_path, monkeypatch):
@@ -91,22 +102,34 @@ def _model() -> dict:
     (empty, integer, float with a NaN), numbers, strings and lists of names."""
     rng = np.random.default_rng(0)
     return {
-        "n_objects": 2, "dt_s": 0.1, "scenario": "single_left", "R_m2": [0.001, 0.002],
+        "n_objects": 2,
+        "dt_s": 0.1,
+        "scenario": "single_left",
+        "R_m2": [0.001, 0.002],
         "params": {"alpha": 0.1, "epsilon_min": 0.05, "names": ["E", "O1"], "none": None},
         "q": np.concatenate([rng.normal(size=(4, 8)), np.full((1, 8), np.nan)]),
         "states": np.arange(12, dtype=np.int64).reshape(4, 3),
         "weights": [rng.normal(size=(3, 2)), rng.normal(size=2)],
-        "vocabularies": {"expert": {"agent": "expert", "count": np.array([3, 1]),
-                                    "cov": rng.normal(size=(2, 4, 4))}},
+        "vocabularies": {
+            "expert": {
+                "agent": "expert",
+                "count": np.array([3, 1]),
+                "cov": rng.normal(size=(2, 4, 4)),
+            }
+        },
         "empty": np.zeros((0, 3)),
-    }  # fmt: skip
+    }
 
 
 def _same(a, b) -> bool:
     """Equal to the bit, arrays with their dtype and shape, containers of the same kind."""
     if isinstance(a, np.ndarray):
-        return (isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape
-                and a.tobytes() == b.tobytes())  # fmt: skip
+        return (
+            isinstance(b, np.ndarray)
+            and a.dtype == b.dtype
+            and a.shape == b.shape
+            and a.tobytes() == b.tobytes()
+        )
     if isinstance(a, dict):
         return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
     if isinstance(a, list):
@@ -158,8 +181,9 @@ def _damaged(path):  # a byte of the compressed arrays changed: the CRC check fa
 
 
 def _pickled(path):  # an npz whose entry is a pickle: refused, never unpickled
-    np.savez_compressed(path, schema="test_model", schema_version=3, meta="{}",
-                        q=np.array([{"a": 1}], dtype=object))  # fmt: skip
+    np.savez_compressed(
+        path, schema="test_model", schema_version=3, meta="{}", q=np.array([{"a": 1}], dtype=object)
+    )
 
 
 def _npy(path):
@@ -184,13 +208,24 @@ NOT_NPZ = "{path}: not an aif_sumo test_model file (not an npz)"
 FOREIGN = "{path}: not an aif_sumo test_model file"
 
 
-@pytest.mark.parametrize(("make", "message"), [
-    (None, "{path}: model file not found; run `aif-sumo offline` first"),
-    (_old_json, NOT_NPZ), (_truncated, NOT_NPZ), (_end_cut, NOT_NPZ), (_damaged, NOT_NPZ),
-    (_pickled, NOT_NPZ), (_npy, NOT_NPZ),
-    (_other_schema, FOREIGN), (_foreign_npz, FOREIGN),
-    (_other_version, "{path}: test_model schema version 2, expected 3; rerun `aif-sumo offline`"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (None, "{path}: model file not found; run `aif-sumo offline` first"),
+        (_old_json, NOT_NPZ),
+        (_truncated, NOT_NPZ),
+        (_end_cut, NOT_NPZ),
+        (_damaged, NOT_NPZ),
+        (_pickled, NOT_NPZ),
+        (_npy, NOT_NPZ),
+        (_other_schema, FOREIGN),
+        (_foreign_npz, FOREIGN),
+        (
+            _other_version,
+            "{path}: test_model schema version 2, expected 3; rerun `aif-sumo offline`",
+        ),
+    ],
+)
 def test_a_model_file_that_cannot_be_read_is_one_line_naming_it(tmp_path, make, message):
     path = tmp_path / "model.npz"
     if make is not None:

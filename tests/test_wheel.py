@@ -56,8 +56,20 @@ def test_the_wheel_installs_and_runs_every_stage_outside_the_checkout(tmp_path):
     assert bundled.startswith(str(env)), bundled  # the installed copy, not the checkout's
 
     net = f"{bundled}/networks/two_lane.net.xml"
-    out = _run(cli, "scenario", "new", "--net", net, "--route", "road", "--side", "right",
-               "--out", "mine", cwd=work)  # fmt: skip
+    out = _run(
+        cli,
+        "scenario",
+        "new",
+        "--net",
+        net,
+        "--route",
+        "road",
+        "--side",
+        "right",
+        "--out",
+        "mine",
+        cwd=work,
+    )
     assert (work / "mine" / "mine.sumocfg").is_file() and "written to" in out
 
     (work / "tiny.toml").write_text(CONFIG)

@@ -133,10 +133,12 @@ class OvertakingRule(Agent):
             self.start_d_m = me.d
         target_d = me.d
         if self.traffic is None:  # decided once, at the start
-            self.traffic = {o.id for o in objects
-                            if o.speed_s > me.speed_s + FASTER_MPS and gap_m(o, me) > 0}
-        ahead = [o for o in objects
-                 if lead_m(me, o) < self.gap_target_m and o.id not in self.traffic]  # fmt: skip
+            self.traffic = {
+                o.id for o in objects if o.speed_s > me.speed_s + FASTER_MPS and gap_m(o, me) > 0
+            }
+        ahead = [
+            o for o in objects if lead_m(me, o) < self.gap_target_m and o.id not in self.traffic
+        ]
         if ahead:
             nearest = min(ahead, key=lambda o: o.s)
             self.side = self._choose_side(me, nearest)
@@ -172,8 +174,12 @@ class OvertakingRule(Agent):
         between = min(me.d, target_d) - band_m < o.d < max(me.d, target_d) + band_m
         behind_m = gap_m(o, me)  # o's front to me's rear, positive while o is behind
         closing_m = (o.speed_s - me.speed_s) * LOOKAHEAD_S
-        return (abs(target_d - me.d) > SLACK_M and between and o.speed_s > me.speed_s
-                and -band_m < behind_m < closing_m + self.gap_target_m)  # fmt: skip
+        return (
+            abs(target_d - me.d) > SLACK_M
+            and between
+            and o.speed_s > me.speed_s
+            and -band_m < behind_m < closing_m + self.gap_target_m
+        )
 
     def finish(self, outcome: str) -> None:
         pass

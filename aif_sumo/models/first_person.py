@@ -46,9 +46,7 @@ def state_dim(n_objects: int) -> int:
     return OBJECT_DIMS * n_objects + EDGE_DIMS
 
 
-def relative_state(
-    ego_gs: np.ndarray, object_gs: list[np.ndarray], road: np.ndarray
-) -> np.ndarray:
+def relative_state(ego_gs: np.ndarray, object_gs: list[np.ndarray], road: np.ndarray) -> np.ndarray:
     """(T, 4n + 2): [x^O − x^E, ẋ^O − ẋ^E] for each object, then E's room to the right and
     left edges.
 

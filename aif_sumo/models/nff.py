@@ -63,8 +63,9 @@ class NullForceFilter:
         if self.k == len(self.gains):
             d = self.x.shape[-1] // 2
             x, P = kalman.predict(np.zeros(2 * d), self.P, F=self.F, Q=self.Q)
-            _, self.P, _, K, *_ = kalman.update(x, P, np.zeros(d), self.R, H=self.H,
-                                                return_all=True)  # fmt: skip
+            _, self.P, _, K, *_ = kalman.update(
+                x, P, np.zeros(d), self.R, H=self.H, return_all=True
+            )
             self.gains.append(K)
         self.k += 1
         return self.gains[self.k - 1]

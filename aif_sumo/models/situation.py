@@ -29,8 +29,10 @@ GS_NAMES = ("s", "d", "speed_s", "speed_d")
 # What the vocabularies are clustered over. Absolute s carries no meaning (every episode
 # starts elsewhere on the road), so the expert is placed relative to the nearest object,
 # as a fixed track placed the paper's expert: where it pulls out is part of its behaviour.
-FEATURES = {"expert": ("s_to_object", "d", "speed_s", "speed_d"),
-            "object": ("d", "speed_s", "speed_d")}  # fmt: skip
+FEATURES = {
+    "expert": ("s_to_object", "d", "speed_s", "speed_d"),
+    "object": ("d", "speed_s", "speed_d"),
+}
 
 
 def cluster_features(ego_gs: np.ndarray, object_gs: list[np.ndarray]) -> dict[str, np.ndarray]:
@@ -38,8 +40,10 @@ def cluster_features(ego_gs: np.ndarray, object_gs: list[np.ndarray]) -> dict[st
     the expert's s relative to the object nearest along s, then d and the velocities."""
     ds = np.stack([ego_gs[:, 0] - o[:, 0] for o in object_gs])  # (n, T)
     nearest = ds[np.abs(ds).argmin(axis=0), np.arange(ds.shape[1])]
-    return {"expert": np.column_stack([nearest, ego_gs[:, 1:]]),
-            "object": np.vstack([o[:, 1:] for o in object_gs])}  # fmt: skip
+    return {
+        "expert": np.column_stack([nearest, ego_gs[:, 1:]]),
+        "object": np.vstack([o[:, 1:] for o in object_gs]),
+    }
 
 
 @dataclass(frozen=True)
@@ -159,17 +163,22 @@ class SituationModel:
     def save(self, path: Path) -> None:
         from aif_sumo import store
 
-        store.write_model(path, SCHEMA, SCHEMA_VERSION, {
-            "scenario": self.scenario,
-            "dt_s": self.dt_s,
-            "R_m2": list(self.R_m2),
-            "vocabularies": {a: dataclasses.asdict(v) for a, v in self.vocabularies.items()},
-            "configurations": self.configurations,
-            "transition_counts": self.transition_counts,
-            "TM": self.TM,
-            "dynamics_cov": self.dynamics_cov,
-            "first_person": dataclasses.asdict(self.first_person),
-        })  # fmt: skip
+        store.write_model(
+            path,
+            SCHEMA,
+            SCHEMA_VERSION,
+            {
+                "scenario": self.scenario,
+                "dt_s": self.dt_s,
+                "R_m2": list(self.R_m2),
+                "vocabularies": {a: dataclasses.asdict(v) for a, v in self.vocabularies.items()},
+                "configurations": self.configurations,
+                "transition_counts": self.transition_counts,
+                "TM": self.TM,
+                "dynamics_cov": self.dynamics_cov,
+                "first_person": dataclasses.asdict(self.first_person),
+            },
+        )
 
     @classmethod
     def load(cls, path: str | Path) -> SituationModel:
@@ -188,7 +197,7 @@ class SituationModel:
             TM=data["TM"],
             dynamics_cov=data["dynamics_cov"],
             first_person=FirstPersonModel(**data["first_person"]),
-        )  # fmt: skip
+        )
 
 
 @dataclass(frozen=True)

@@ -51,8 +51,15 @@ FLUCTUATION_S = 2.0  # how long a fluctuating object's speed takes to forget its
 
 # What `_state` reads of each role vehicle (TraCI variable names): subscribed at reset, so
 # that SUMO hands all of it over once per step, one call instead of seven per vehicle
-_STATE_VARS = ("VAR_ROAD_ID", "VAR_LANE_INDEX", "VAR_LANEPOSITION", "VAR_LANEPOSITION_LAT",
-               "VAR_POSITION", "VAR_SPEED", "VAR_SPEED_LAT")  # fmt: skip
+_STATE_VARS = (
+    "VAR_ROAD_ID",
+    "VAR_LANE_INDEX",
+    "VAR_LANEPOSITION",
+    "VAR_LANEPOSITION_LAT",
+    "VAR_POSITION",
+    "VAR_SPEED",
+    "VAR_SPEED_LAT",
+)
 
 
 def libsumo_running() -> bool:
@@ -231,9 +238,13 @@ class Simulation:
         api.simulationStep()
         self._start_s = api.simulation.getTime()
         self._lane_changes = {v.id: v.lane_change for v in starts if v.lane_change}
-        self._fluctuating = {v.id: _Fluctuation(v.speed_mps, v.fluctuation[0],
-                                                np.random.default_rng(v.fluctuation[1]))
-                             for v in starts if v.fluctuation}  # fmt: skip
+        self._fluctuating = {
+            v.id: _Fluctuation(
+                v.speed_mps, v.fluctuation[0], np.random.default_rng(v.fluctuation[1])
+            )
+            for v in starts
+            if v.fluctuation
+        }
         self._arrived = set()
         present = set(api.vehicle.getIDList())
         missing = [v.id for v in starts if v.id not in present]
@@ -322,8 +333,11 @@ class Simulation:
         """Road-frame state of every role vehicle still in the simulation; one that left it
         other than by reaching its route's end (removed, teleported away) is an error."""
         subscribed = self.api.vehicle.getAllSubscriptionResults()
-        states = {vid: self._state(vid, subscribed[vid])
-                  for vid in self.api.vehicle.getIDList() if vid in self._roles}  # fmt: skip
+        states = {
+            vid: self._state(vid, subscribed[vid])
+            for vid in self.api.vehicle.getIDList()
+            if vid in self._roles
+        }
         if len(states) < len(self._roles):
             self._check_present(set(states))
         return states
@@ -349,12 +363,22 @@ class Simulation:
                 f"{self.scenario.name}: vehicle {vid!r} is on {edge!r}, off the learner's route"
             ) from None
         return VehicleState(
-            id=vid, role=self._roles[vid], x=x, y=y, s=s - length / 2, d=d, speed_s=speed,
-            speed_d=speed_lat, lane=lane, length=length, width=width,
+            id=vid,
+            role=self._roles[vid],
+            x=x,
+            y=y,
+            s=s - length / 2,
+            d=d,
+            speed_s=speed,
+            speed_d=speed_lat,
+            lane=lane,
+            length=length,
+            width=width,
             road_width_m=self.frame.road_width_m(edge),
-            lane_width_m=self.frame.lane_width(edge, lane), min_gap_m=margins.min_gap_m,
+            lane_width_m=self.frame.lane_width(edge, lane),
+            min_gap_m=margins.min_gap_m,
             min_gap_lat_m=margins.min_gap_lat_m,
-        )  # fmt: skip
+        )
 
     def drive_learner(self, speed_s: float, speed_d: float, me: VehicleState | None = None) -> None:
         """Ask the learner car for a road-frame velocity [m/s] over the next step.

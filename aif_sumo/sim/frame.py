@@ -73,8 +73,9 @@ def _junction(net, edge, next_id: str, s: float, start: dict, internal: dict) ->
     returns the junction's length along the route (0 for a network without internal links)."""
     connections = edge.getConnections(net.getEdge(next_id)) if net.hasEdge(next_id) else []
     if not connections:
-        raise InputError(f"the route goes from edge {edge.getID()!r} to {next_id!r}, which are "
-                         "not connected")  # fmt: skip
+        raise InputError(
+            f"the route goes from edge {edge.getID()!r} to {next_id!r}, which are not connected"
+        )
     length, lanes = 0.0, {}
     for c in connections:
         via = c.getViaLaneID()

@@ -43,8 +43,7 @@ class Stage:
     # they stay out of the committed results/
     logs: tuple[str, ...] = ()
 
-    def run(self, config: Config, executor: Executor = IN_PROCESS,
-            stale: set[str] | None = None):  # fmt: skip
+    def run(self, config: Config, executor: Executor = IN_PROCESS, stale: set[str] | None = None):
         """Run the stage's tasks named in `stale` (None: all of them; the others' outputs and
         rows are kept); its summary comes back (`lines()`: what to tell the user)."""
         module = importlib.import_module(f"aif_sumo.stages.{self.module}")
@@ -64,10 +63,12 @@ class Stage:
             return sorted(p for w in self.writes for p in config.run_dir.glob(w) if p.is_file())
         folder = self.folder(config)
         return sorted(
-            p for p in folder.rglob("*")
-            if p.is_file() and not any(part.startswith(".") for part in p.relative_to(folder).parts)
+            p
+            for p in folder.rglob("*")
+            if p.is_file()
+            and not any(part.startswith(".") for part in p.relative_to(folder).parts)
             and not any(p.relative_to(folder).match(log) for log in self.logs)
-        )  # fmt: skip
+        )
 
     def tasks(self, config: Config) -> list[plan.Task]:
         return plan.tasks(config, self.name)
@@ -125,13 +126,17 @@ class Stage:
                 continue
             why = []
             if entry.get("key") != task.key:
-                why = [f"{name} changed" for name, d in task.inputs.items()
-                       if inputs.get(name) != d] or ["inputs changed"]  # fmt: skip
+                why = [
+                    f"{name} changed" for name, d in task.inputs.items() if inputs.get(name) != d
+                ] or ["inputs changed"]
             seeds = task.params.get("seeds")
             if seeds is not None and entry.get("seeds", 0) < len(seeds):
                 why.append(f"{len(seeds) - entry.get('seeds', 0)} more episodes")
-            why += [f"{p} {'changed' if p in written else 'missing'}" for p in task.outputs
-                    if p in changed or p not in recorded]  # fmt: skip
+            why += [
+                f"{p} {'changed' if p in written else 'missing'}"
+                for p in task.outputs
+                if p in changed or p not in recorded
+            ]
             if why:
                 stale[task.name] = why
         shared = [p for p in changed if p not in own]
@@ -167,9 +172,13 @@ class Stage:
             "config": config.path,
             "seed": config.run.seed,
             "versions": store.versions(),
-            "tasks": {t.name: {"key": t.key, **({"seeds": len(t.params["seeds"])}
-                                                if "seeds" in t.params else {})}
-                      for t in tasks},  # fmt: skip
+            "tasks": {
+                t.name: {
+                    "key": t.key,
+                    **({"seeds": len(t.params["seeds"])} if "seeds" in t.params else {}),
+                }
+                for t in tasks
+            },
             "inputs": dict(sorted({k: v for t in tasks for k, v in t.inputs.items()}.items())),
             "outputs": self._written(config),
         }
@@ -180,28 +189,73 @@ class Stage:
 
 
 TRAINING = ("demos", "offline", "online", "baselines")  # what a run playing models_of skips
-STAGES = {s.name: s for s in (
-    Stage("demos", "demos", "expert demonstrations in SUMO",
-          reads=("run", "sensor", "demos"), after=()),
-    Stage("offline", "offline", "the situation and First-Person models from the demonstrations",
-          reads=("run", "sensor", "demos", "offline"), after=("demos",)),
-    Stage("online", "online", "the Active First-Person agent learns in SUMO",
-          reads=("run", "sensor", "protocol", "offline", "online"), after=("offline",),
-          logs=("steps.parquet",)),
-    Stage("baselines", "baselines", "the baselines learn in SUMO with the same budget",
-          reads=("run", "sensor", "protocol", "baselines"), after=("demos",)),
-    Stage("eval", "evaluate", "every method on every scenario's test seeds, learning frozen",
-          reads=("run", "sensor", "protocol", "eval"), after=("online", "baselines")),
-    Stage("adapt", "adapt", "trained learners adapt to held-out roads, against learners "
-          "from scratch; what they forget", reads=("run", "sensor", "protocol", "online",
-                                                   "baselines", "adapt"),
-          after=("online", "baselines")),
-    Stage("report", "report", "Table 1, the figures and replays as Markdown and HTML",
-          reads=("run", "sensor", "demos", "protocol", "offline", "online", "baselines", "eval",
-                 "adapt"),
-          after=("demos", "offline", "online", "baselines", "eval", "adapt"),
-          writes=("report.md", "report.html", "replays/*.png", "figures/*.png")),
-)}  # fmt: skip
+STAGES = {
+    s.name: s
+    for s in (
+        Stage(
+            "demos",
+            "demos",
+            "expert demonstrations in SUMO",
+            reads=("run", "sensor", "demos"),
+            after=(),
+        ),
+        Stage(
+            "offline",
+            "offline",
+            "the situation and First-Person models from the demonstrations",
+            reads=("run", "sensor", "demos", "offline"),
+            after=("demos",),
+        ),
+        Stage(
+            "online",
+            "online",
+            "the Active First-Person agent learns in SUMO",
+            reads=("run", "sensor", "protocol", "offline", "online"),
+            after=("offline",),
+            logs=("steps.parquet",),
+        ),
+        Stage(
+            "baselines",
+            "baselines",
+            "the baselines learn in SUMO with the same budget",
+            reads=("run", "sensor", "protocol", "baselines"),
+            after=("demos",),
+        ),
+        Stage(
+            "eval",
+            "evaluate",
+            "every method on every scenario's test seeds, learning frozen",
+            reads=("run", "sensor", "protocol", "eval"),
+            after=("online", "baselines"),
+        ),
+        Stage(
+            "adapt",
+            "adapt",
+            "trained learners adapt to held-out roads, against learners "
+            "from scratch; what they forget",
+            reads=("run", "sensor", "protocol", "online", "baselines", "adapt"),
+            after=("online", "baselines"),
+        ),
+        Stage(
+            "report",
+            "report",
+            "Table 1, the figures and replays as Markdown and HTML",
+            reads=(
+                "run",
+                "sensor",
+                "demos",
+                "protocol",
+                "offline",
+                "online",
+                "baselines",
+                "eval",
+                "adapt",
+            ),
+            after=("demos", "offline", "online", "baselines", "eval", "adapt"),
+            writes=("report.md", "report.html", "replays/*.png", "figures/*.png"),
+        ),
+    )
+}
 
 
 def _digest(p: Path) -> str:

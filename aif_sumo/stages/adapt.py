@@ -44,22 +44,39 @@ from aif_sumo.stages import STAGES
 STAGE = STAGES["adapt"]
 # start: "trained" (the models as they are), "adapted" (learning on from them) or "scratch";
 # family: the one adapted on ("" before any adaptation); checkpoint: adaptation episodes
-_NAME = [("method", pa.string()), ("start", pa.string()), ("training_seed", pa.int64()),
-         ("family", pa.string())]  # fmt: skip
+_NAME = [
+    ("method", pa.string()),
+    ("start", pa.string()),
+    ("training_seed", pa.int64()),
+    ("family", pa.string()),
+]
 TEST_KEY = ["method", "start", "training_seed", "family", "checkpoint", "scenario", "seed"]
-TEST_SCHEMA = pa.schema([
-    *_NAME, ("checkpoint", pa.int64()), ("scenario", pa.string()), ("seed", pa.int64()),
-    ("objects", pa.int64()), ("outcome", pa.string()), ("broken_margin", pa.string()),
-    ("steps", pa.int64()),
-    # AFP's mean ε over the episode's decisions (null: another method), float32: its 7
-    # significant digits are more than the AUC and means over episodes need, at half the bytes
-    ("epsilon", pa.float32()),
-])  # fmt: skip
+TEST_SCHEMA = pa.schema(
+    [
+        *_NAME,
+        ("checkpoint", pa.int64()),
+        ("scenario", pa.string()),
+        ("seed", pa.int64()),
+        ("objects", pa.int64()),
+        ("outcome", pa.string()),
+        ("broken_margin", pa.string()),
+        ("steps", pa.int64()),
+        # AFP's mean ε over the episode's decisions (null: another method), float32: its 7
+        # significant digits are more than the AUC and means over episodes need, at half the bytes
+        ("epsilon", pa.float32()),
+    ]
+)
 TRAINING_KEY = ["method", "start", "training_seed", "family", "episode"]
-TRAINING_SCHEMA = pa.schema([
-    *_NAME, ("episode", pa.int64()), ("seed", pa.int64()), ("outcome", pa.string()),
-    ("steps", pa.int64()), ("epsilon", pa.float32()),
-])  # fmt: skip
+TRAINING_SCHEMA = pa.schema(
+    [
+        *_NAME,
+        ("episode", pa.int64()),
+        ("seed", pa.int64()),
+        ("outcome", pa.string()),
+        ("steps", pa.int64()),
+        ("epsilon", pa.float32()),
+    ]
+)
 
 
 @dataclass(frozen=True)
@@ -69,12 +86,14 @@ class AdaptSummary:
 
     def lines(self) -> list[str]:
         return [
-            *(f"adapt: {r['method']:>16} {r['family']:<22} {r['final_pct']:6.2f}% safe after "
-              f"{r['budget']} episodes (from scratch {r['scratch_final_pct']:.2f}%), "
-              f"forward transfer {_signed(r['forward_transfer'])}"
-              for r in self.transfer.to_pylist()),
+            *(
+                f"adapt: {r['method']:>16} {r['family']:<22} {r['final_pct']:6.2f}% safe after "
+                f"{r['budget']} episodes (from scratch {r['scratch_final_pct']:.2f}%), "
+                f"forward transfer {_signed(r['forward_transfer'])}"
+                for r in self.transfer.to_pylist()
+            ),
             f"adapt: written to {self.path}",
-        ]  # fmt: skip
+        ]
 
 
 def _signed(x: float | None) -> str:
@@ -82,19 +101,27 @@ def _signed(x: float | None) -> str:
     return "undefined" if x is None or x != x else f"{x:+.2f}"
 
 
-def run(config: Config, executor: Executor = IN_PROCESS,
-        stale: set[str] | None = None) -> AdaptSummary:  # fmt: skip
+def run(
+    config: Config, executor: Executor = IN_PROCESS, stale: set[str] | None = None
+) -> AdaptSummary:
     """Run every adaptation (the tasks are independent; when any is out of date they all
     run again, from the work folder of these inputs: what finished there is kept), then
     measure them."""
     out = config.run_dir / "adapt"
     if not config.adapt.families:
-        raise InputError(f"{config.path}: [adapt] families is unset: expected the held-out "
-                         "families to adapt on (pipelines/adapt.toml)")
+        raise InputError(
+            f"{config.path}: [adapt] families is unset: expected the held-out "
+            "families to adapt on (pipelines/adapt.toml)"
+        )
     planned = STAGE.tasks(config)  # checks the config: families, methods, the source run
     # a missing or foreign source model fails here, before any work: each loaded once
-    for model in sorted({(t.params["method"], t.params["n_objects"], t.params["k"])
-                         for t in planned if t.params["start"] != "scratch"}):  # fmt: skip
+    for model in sorted(
+        {
+            (t.params["method"], t.params["n_objects"], t.params["k"])
+            for t in planned
+            if t.params["start"] != "scratch"
+        }
+    ):
         _check_source(config, *model)
     fingerprint = STAGE.fingerprint(config)
     meta = STAGE.meta(config, fingerprint)
@@ -105,8 +132,7 @@ def run(config: Config, executor: Executor = IN_PROCESS,
     if missing:  # every episode ends in a row, an error one too: a task lost some
         raise WorkerError(f"adapt: {missing} of {len(wanted)} test episodes were not written")
     store.gather(parts, "test-*", out / "episodes.parquet", TEST_SCHEMA, meta, TEST_KEY, wanted)
-    store.gather(parts, "train-*", out / "training.parquet", TRAINING_SCHEMA, meta,
-                 TRAINING_KEY)  # fmt: skip
+    store.gather(parts, "train-*", out / "training.parquet", TRAINING_SCHEMA, meta, TRAINING_KEY)
     shutil.rmtree(parts)
     episodes = pq.read_table(out / "episodes.parquet").to_pandas()
     trained = pq.read_table(out / "training.parquet").to_pandas()
@@ -135,12 +161,18 @@ def _wanted(config: Config, params: dict) -> list[tuple]:
     name = (params["method"], params["start"], params["k"], params["family"])
     keys = []
     if params["start"] != "trained":
-        keys += [(*name, c, params["family"], s)
-                 for c in a.checkpoints for s in episode_seeds(a.split, a.episodes)]
+        keys += [
+            (*name, c, params["family"], s)
+            for c in a.checkpoints
+            for s in episode_seeds(a.split, a.episodes)
+        ]
     if params["start"] != "scratch":
         at = 0 if params["start"] == "trained" else a.checkpoints[-1]
-        keys += [(*name, at, row.name, s) for row in _rows(source, params["n_objects"])
-                 for s in episode_seeds(a.split, a.forgetting_episodes)]  # fmt: skip
+        keys += [
+            (*name, at, row.name, s)
+            for row in _rows(source, params["n_objects"])
+            for s in episode_seeds(a.split, a.forgetting_episodes)
+        ]
     return keys
 
 
@@ -175,8 +207,10 @@ def _task(config: Config, name: str, params: dict, parts: str) -> None:
             """A frozen copy of the model file `model()` gives on the seeds of `scenarios`
             still to play at `checkpoint`."""
             head = (method, start, k, params["family"], checkpoint)
-            left = {sc.name: sorted(x[-1] for x in todo if x[:5] == head and x[5] == sc.name)
-                    for sc in scenarios}  # fmt: skip
+            left = {
+                sc.name: sorted(x[-1] for x in todo if x[:5] == head and x[5] == sc.name)
+                for sc in scenarios
+            }
             if not any(left.values()):
                 return
             agent = m.agent.load(model(), config, n)  # as eval loads one: frozen
@@ -186,12 +220,20 @@ def _task(config: Config, name: str, params: dict, parts: str) -> None:
                 with interrupts.deferred(), Simulation(scenario, seed=config.run.seed) as sim:
                     for seed in left[scenario.name]:
                         result = m.test_episode(config, sim, agent, seed)
-                        journal.append([{
-                            **dict(zip(TEST_KEY, (*head, scenario.name, seed), strict=True)),
-                            "objects": n, "outcome": result.outcome,
-                            "broken_margin": result.broken_margin,
-                            "steps": len(result.steps), "epsilon": _epsilon(agent),
-                        }])  # fmt: skip
+                        journal.append(
+                            [
+                                {
+                                    **dict(
+                                        zip(TEST_KEY, (*head, scenario.name, seed), strict=True)
+                                    ),
+                                    "objects": n,
+                                    "outcome": result.outcome,
+                                    "broken_margin": result.broken_margin,
+                                    "steps": len(result.steps),
+                                    "epsilon": _epsilon(agent),
+                                }
+                            ]
+                        )
                         interrupts.check()
 
         rows = _rows(config.continued, n)
@@ -212,8 +254,12 @@ def _adapt(config: Config, name: str, params: dict, parts: Path, play):
     m, n = methods.get(method), params["n_objects"]
     a, p, b = config.adapt, config.protocol, config.baselines
     budget = a.checkpoints[-1]
-    here = dataclasses.replace(config, protocol=dataclasses.replace(
-        p, scenarios=(family,), start_positions=max(1, math.ceil(budget / p.attempts))))
+    here = dataclasses.replace(
+        config,
+        protocol=dataclasses.replace(
+            p, scenarios=(family,), start_positions=max(1, math.ceil(budget / p.attempts))
+        ),
+    )
     checkpoint = training.Checkpoint(parts / f"agent-{name}.pickle")
     agent, first = checkpoint.load() or (_learner(config, method, n, k, start), 0)
 
@@ -232,13 +278,32 @@ def _adapt(config: Config, name: str, params: dict, parts: Path, play):
     with store.Journal(parts, f"train-{name}", TRAINING_SCHEMA) as journal:
         for c in a.checkpoints:
             if first < c:
-                for ep, result in training.train(here, n, f"adapt-{start}", agent, prepare,
-                                                 f"adapt {name}", checkpoint=checkpoint,
-                                                 first=first, training_seed=k):  # fmt: skip
-                    journal.append([{"method": method, "start": start, "training_seed": k,
-                                     "family": family, "episode": ep.episode, "seed": ep.seed,
-                                     "outcome": result.outcome, "steps": len(result.steps),
-                                     "epsilon": _epsilon(agent)}])  # fmt: skip
+                for ep, result in training.train(
+                    here,
+                    n,
+                    f"adapt-{start}",
+                    agent,
+                    prepare,
+                    f"adapt {name}",
+                    checkpoint=checkpoint,
+                    first=first,
+                    training_seed=k,
+                ):
+                    journal.append(
+                        [
+                            {
+                                "method": method,
+                                "start": start,
+                                "training_seed": k,
+                                "family": family,
+                                "episode": ep.episode,
+                                "seed": ep.seed,
+                                "outcome": result.outcome,
+                                "steps": len(result.steps),
+                                "epsilon": _epsilon(agent),
+                            }
+                        ]
+                    )
                     if ep.episode + 1 >= c:
                         break
                 first = c

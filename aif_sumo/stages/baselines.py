@@ -38,13 +38,24 @@ from aif_sumo.stages import STAGES
 
 STAGE = STAGES["baselines"]
 # the training log's measures as float32: 7 significant digits, half float64's bytes
-EPISODE_SCHEMA = pa.schema([
-    ("method", pa.string()), ("training_seed", pa.int64()), ("scenario", pa.string()),
-    ("agent", pa.string()), ("episode", pa.int64()), ("start_position", pa.int64()),
-    ("attempt", pa.int64()), ("seed", pa.int64()), ("outcome", pa.string()),
-    ("steps", pa.int64()), ("actions", pa.int64()), ("exploration_share", pa.float32()),
-    ("epsilon", pa.float32()), ("duration_s", pa.float32()),
-])  # fmt: skip
+EPISODE_SCHEMA = pa.schema(
+    [
+        ("method", pa.string()),
+        ("training_seed", pa.int64()),
+        ("scenario", pa.string()),
+        ("agent", pa.string()),
+        ("episode", pa.int64()),
+        ("start_position", pa.int64()),
+        ("attempt", pa.int64()),
+        ("seed", pa.int64()),
+        ("outcome", pa.string()),
+        ("steps", pa.int64()),
+        ("actions", pa.int64()),
+        ("exploration_share", pa.float32()),
+        ("epsilon", pa.float32()),
+        ("duration_s", pa.float32()),
+    ]
+)
 # what names an episode: the protocol numbers the episodes of all a training run's agents
 KEY = ["training_seed", "episode"]
 
@@ -56,14 +67,17 @@ class BaselinesSummary:
 
     def lines(self) -> list[str]:
         return [
-            *(f"baselines: {method}: {share:.1%} overtakes over its training episodes"
-              for method, share in self.overtake_share.items()),
+            *(
+                f"baselines: {method}: {share:.1%} overtakes over its training episodes"
+                for method, share in self.overtake_share.items()
+            ),
             f"baselines: written to {self.path}",
-        ]  # fmt: skip
+        ]
 
 
-def run(config: Config, executor: Executor = IN_PROCESS,
-        stale: set[str] | None = None) -> BaselinesSummary:  # fmt: skip
+def run(
+    config: Config, executor: Executor = IN_PROCESS, stale: set[str] | None = None
+) -> BaselinesSummary:
     """Train every method's agent per object count and training run named in `stale`
     (None: all), each a task of its own (they share nothing), then gather each method's
     training log with the rows of its runs that were up to date."""
@@ -71,13 +85,17 @@ def run(config: Config, executor: Executor = IN_PROCESS,
     mine = methods.trained_by("baselines")
     for method in config.baselines.methods:
         if method not in mine:
-            raise InputError(f"{config.path}: [baselines] methods = {method!r}: expected one "
-                             f"of {', '.join(mine)}")  # fmt: skip
+            raise InputError(
+                f"{config.path}: [baselines] methods = {method!r}: expected one "
+                f"of {', '.join(mine)}"
+            )
         if config.run.continue_from and not methods.get(method).agent.learns_on:
             able = [m for m in mine if methods.get(m).agent.learns_on]
-            raise InputError(f"{config.path}: [baselines] methods = {method!r}, which cannot "
-                             f"learn on from a trained model ([run] continue_from): expected "
-                             f"some of {', '.join(able)}")  # fmt: skip
+            raise InputError(
+                f"{config.path}: [baselines] methods = {method!r}, which cannot "
+                f"learn on from a trained model ([run] continue_from): expected "
+                f"some of {', '.join(able)}"
+            )
     fingerprint = STAGE.fingerprint(config)
     in_sumo = [m for m in config.baselines.methods if methods.get(m).in_sumo]
     planned = STAGE.tasks(config)
@@ -85,16 +103,35 @@ def run(config: Config, executor: Executor = IN_PROCESS,
     runs = {m: {training_run(t): t for t in planned if t.params["method"] == m} for m in in_sumo}
     ran = {m: {training_run(t) for t in todo if t.params["method"] == m} for m in in_sumo}
     parts = {m: STAGE.work_folder(config, fingerprint, m) for m in in_sumo if ran[m]}
-    tasks = [(config, t.params["method"], t.params["n_objects"], t.params["k"],
-              str(parts.get(t.params["method"], "")), i) for i, t in enumerate(todo)]  # fmt: skip
+    tasks = [
+        (
+            config,
+            t.params["method"],
+            t.params["n_objects"],
+            t.params["k"],
+            str(parts.get(t.params["method"], "")),
+            i,
+        )
+        for i, t in enumerate(todo)
+    ]
     executor.map(_task, tasks)
     shares = {}
     for method in in_sumo:
         path = out / method / "episodes.parquet"
         keep = set(runs[method]) - ran[method]
-        kept = None if stale is None else store.read_kept(path, lambda t, keep=keep: [
-            r in keep for r in zip(t["training_seed"].to_pylist(), t["agent"].to_pylist(),
-                                   strict=True)])  # fmt: skip
+        kept = (
+            None
+            if stale is None
+            else store.read_kept(
+                path,
+                lambda t, keep=keep: [
+                    r in keep
+                    for r in zip(
+                        t["training_seed"].to_pylist(), t["agent"].to_pylist(), strict=True
+                    )
+                ],
+            )
+        )
         if method in parts or kept is not None and kept.num_rows < pq.read_metadata(path).num_rows:
             # its own runs' key in its file: another method's runs leave it as it is
             meta = STAGE.meta(config, combined_key(runs[method].values()), method=method)
@@ -108,13 +145,22 @@ def run(config: Config, executor: Executor = IN_PROCESS,
     return BaselinesSummary(shares, str(out))
 
 
-def _task(config: Config, method: str, n_objects: int, k: int, parts: str,
-          bar_position: int = 0) -> None:  # fmt: skip
+def _task(
+    config: Config, method: str, n_objects: int, k: int, parts: str, bar_position: int = 0
+) -> None:
     config = config.for_method(method)  # its own [baselines.<method>] settings
     m = methods.get(method)
     if m.trainer is not None:
-        m.trainer(config, method, n_objects, k, Path(parts), EPISODE_SCHEMA,
-                  methods.difficulty(n_objects), m.model_path(config, n_objects, k))
+        m.trainer(
+            config,
+            method,
+            n_objects,
+            k,
+            Path(parts),
+            EPISODE_SCHEMA,
+            methods.difficulty(n_objects),
+            m.model_path(config, n_objects, k),
+        )
     elif m.in_sumo:
         _train(config, method, n_objects, k, parts, bar_position)
     else:
@@ -130,8 +176,9 @@ def _fit_on_demos(config: Config, method: str, n_objects: int, k: int) -> None:
     agent.save(methods.get(method).model_path(config, n_objects, k))
 
 
-def _train(config: Config, method: str, n_objects: int, k: int, parts: str,
-           bar_position: int = 0) -> None:  # fmt: skip
+def _train(
+    config: Config, method: str, n_objects: int, k: int, parts: str, bar_position: int = 0
+) -> None:
     """Training run `k` of `method`'s agent for `n_objects` objects, on its share of the
     protocol (episode numbers and ε stay those of the whole protocol), each episode's row
     journaled as it ends; saves the agent."""
@@ -156,19 +203,31 @@ def _train(config: Config, method: str, n_objects: int, k: int, parts: str,
 
     with store.Journal(parts, f"{k:03d}-{name}", EPISODE_SCHEMA) as journal:
         for ep, result in training.train(
-            config, n_objects, method, agent, prepare, f"{method} {k} {name}", bar_position,
-            checkpoint, first, training_seed=k,
-        ):  # fmt: skip
-            journal.append([{
-                "method": method,
-                **ep.key(agent=name),
-                "outcome": result.outcome,
-                "steps": len(result.steps),
-                "actions": len(agent.log.actions),
-                "exploration_share": _mean(agent.log.explored),
-                "epsilon": agent.epsilon,
-                "duration_s": result.duration_s,
-            }])  # fmt: skip
+            config,
+            n_objects,
+            method,
+            agent,
+            prepare,
+            f"{method} {k} {name}",
+            bar_position,
+            checkpoint,
+            first,
+            training_seed=k,
+        ):
+            journal.append(
+                [
+                    {
+                        "method": method,
+                        **ep.key(agent=name),
+                        "outcome": result.outcome,
+                        "steps": len(result.steps),
+                        "actions": len(agent.log.actions),
+                        "exploration_share": _mean(agent.log.explored),
+                        "epsilon": agent.epsilon,
+                        "duration_s": result.duration_s,
+                    }
+                ]
+            )
     agent.end_training()
     agent.save(methods.get(method).model_path(config, n_objects, k))
 

@@ -23,16 +23,38 @@ from aif_sumo.stages import STAGES
 STAGE = STAGES["demos"]
 
 _F64, _I32 = pa.float64(), pa.int32()
-DEMO_SCHEMA = pa.schema([
-    ("scenario", pa.string()), ("demo", _I32), ("seed", pa.int64()), ("step", _I32),
-    ("time_s", _F64), ("vehicle", pa.string()), ("role", pa.string()), ("x", _F64), ("y", _F64),
-    ("s", _F64), ("d", _F64), ("speed_s", _F64), ("speed_d", _F64), ("lane", _I32),
-    ("road_width_m", _F64), ("lane_width_m", _F64), ("z_s", _F64), ("z_d", _F64),
-])  # fmt: skip
-OUTCOME_SCHEMA = pa.schema([
-    ("scenario", pa.string()), ("demo", _I32), ("seed", pa.int64()), ("outcome", pa.string()),
-    ("steps", _I32), ("duration_s", _F64),
-])  # fmt: skip
+DEMO_SCHEMA = pa.schema(
+    [
+        ("scenario", pa.string()),
+        ("demo", _I32),
+        ("seed", pa.int64()),
+        ("step", _I32),
+        ("time_s", _F64),
+        ("vehicle", pa.string()),
+        ("role", pa.string()),
+        ("x", _F64),
+        ("y", _F64),
+        ("s", _F64),
+        ("d", _F64),
+        ("speed_s", _F64),
+        ("speed_d", _F64),
+        ("lane", _I32),
+        ("road_width_m", _F64),
+        ("lane_width_m", _F64),
+        ("z_s", _F64),
+        ("z_d", _F64),
+    ]
+)
+OUTCOME_SCHEMA = pa.schema(
+    [
+        ("scenario", pa.string()),
+        ("demo", _I32),
+        ("seed", pa.int64()),
+        ("outcome", pa.string()),
+        ("steps", _I32),
+        ("duration_s", _F64),
+    ]
+)
 KEY = ["scenario", "demo"]  # the columns that name a demonstration
 
 
@@ -47,8 +69,10 @@ class DemosSummary:
         return self.overtakes / self.demos
 
     def lines(self) -> list[str]:
-        return [f"demos: the expert overtook in {self.overtake_share:.1%} of {self.demos} "
-                f"demonstrations; written to {self.path}"]  # fmt: skip
+        return [
+            f"demos: the expert overtook in {self.overtake_share:.1%} of {self.demos} "
+            f"demonstrations; written to {self.path}"
+        ]
 
 
 def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> DemosSummary:
@@ -63,9 +87,10 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> DemosSum
     parts = STAGE.work_folder(config, fingerprint)
     with tqdm(total=n * len(scenarios), desc="demos", unit="demo") as bar:
         executor.map(
-            _demonstrate, [(config, s.name, str(parts)) for s in scenarios],
+            _demonstrate,
+            [(config, s.name, str(parts)) for s in scenarios],
             done=lambda _: bar.update(n),
-        )  # fmt: skip
+        )
     order = [(s.name, demo) for s in scenarios for demo in range(n)]
     journaled = store.read_journal(parts, OUTCOME_SCHEMA, "outcomes-*").to_pylist()
     outcome = {(r["scenario"], r["demo"]): r["outcome"] for r in journaled}
@@ -106,11 +131,27 @@ def _demonstrate(config: Config, name: str, parts: str) -> None:
                 for v in states.values():
                     z_s, z_d = np.array([v.s, v.d]) + R_std * rng.standard_normal(2)
                     role = "expert" if v.role == "learner" else v.role
-                    rows.append({
-                        **key, **dataclasses.asdict(v), "step": step, "time_s": time_s,
-                        "vehicle": v.id, "role": role, "z_s": z_s, "z_d": z_d,
-                    })  # fmt: skip
+                    rows.append(
+                        {
+                            **key,
+                            **dataclasses.asdict(v),
+                            "step": step,
+                            "time_s": time_s,
+                            "vehicle": v.id,
+                            "role": role,
+                            "z_s": z_s,
+                            "z_d": z_d,
+                        }
+                    )
             steps.append(rows)
-            outcomes.append([{**key, "outcome": episode.outcome, "steps": len(episode.steps),
-                              "duration_s": episode.duration_s}])  # fmt: skip
+            outcomes.append(
+                [
+                    {
+                        **key,
+                        "outcome": episode.outcome,
+                        "steps": len(episode.steps),
+                        "duration_s": episode.duration_s,
+                    }
+                ]
+            )
             interrupts.check()

@@ -43,17 +43,31 @@ KEY = ["method", "training_seed", "scenario", "seed"]  # the columns that name a
 # the measures as float32: its 7 significant digits are more than the report prints and the
 # statistics over episodes need, at half float64's bytes in the committed file
 _F32 = pa.float32()
-EPISODE_SCHEMA = pa.schema([
-    # training_seed: which training run of the method played (null: a method not trained)
-    ("method", pa.string()), ("training_seed", pa.int64()), ("scenario", pa.string()),
-    ("seed", pa.int64()), ("outcome", pa.string()), ("broken_margin", pa.string()),
-    ("steps", pa.int64()), ("time_to_overtake_s", _F32), ("min_gap_m", _F32),
-    ("actions", pa.int64()), ("collision_type", pa.string()), ("error", pa.string()),
-    # safety and comfort (aif_sumo.metrics; null: no value, e.g. never alongside an object)
-    ("min_lateral_clearance_m", _F32), ("min_gap_in_line_m", _F32), ("min_ttc_s", _F32),
-    ("max_abs_lateral_accel_mps2", _F32), ("max_abs_jerk_mps3", _F32),
-    ("lane_changes", pa.int64()), ("ends_in_lane", pa.bool_()),
-])  # fmt: skip
+EPISODE_SCHEMA = pa.schema(
+    [
+        # training_seed: which training run of the method played (null: a method not trained)
+        ("method", pa.string()),
+        ("training_seed", pa.int64()),
+        ("scenario", pa.string()),
+        ("seed", pa.int64()),
+        ("outcome", pa.string()),
+        ("broken_margin", pa.string()),
+        ("steps", pa.int64()),
+        ("time_to_overtake_s", _F32),
+        ("min_gap_m", _F32),
+        ("actions", pa.int64()),
+        ("collision_type", pa.string()),
+        ("error", pa.string()),
+        # safety and comfort (aif_sumo.metrics; null: no value, e.g. never alongside an object)
+        ("min_lateral_clearance_m", _F32),
+        ("min_gap_in_line_m", _F32),
+        ("min_ttc_s", _F32),
+        ("max_abs_lateral_accel_mps2", _F32),
+        ("max_abs_jerk_mps3", _F32),
+        ("lane_changes", pa.int64()),
+        ("ends_in_lane", pa.bool_()),
+    ]
+)
 
 
 @dataclass(frozen=True)
@@ -70,8 +84,9 @@ class EvalSummary:
         ] + [f"eval: {self.episodes} episodes written to {self.path}"]
 
 
-def run(config: Config, executor: Executor = IN_PROCESS,
-        stale: set[str] | None = None) -> EvalSummary:  # fmt: skip
+def run(
+    config: Config, executor: Executor = IN_PROCESS, stale: set[str] | None = None
+) -> EvalSummary:
     """Play every method's frozen agent, of each of its training runs, on every scenario's
     test seeds (a task per method, run and scenario), then summarise over the runs. With
     `stale` (the tasks out of date), the episodes written before by a task whose key is
@@ -87,8 +102,14 @@ def run(config: Config, executor: Executor = IN_PROCESS,
     wanted = [(*_chunk(t), seed) for t in planned for seed in t.params["seeds"]]
     good = set() if stale is None else STAGE.unchanged(config)
     fresh = {_chunk(t) for t in planned if t.name in good}
-    kept = None if stale is None else store.read_kept(out / "episodes.parquet", lambda t: [
-        w[:3] in fresh for w in zip(*(t[c].to_pylist() for c in KEY), strict=True)])
+    kept = (
+        None
+        if stale is None
+        else store.read_kept(
+            out / "episodes.parquet",
+            lambda t: [w[:3] in fresh for w in zip(*(t[c].to_pylist() for c in KEY), strict=True)],
+        )
+    )
     done = store.journaled(parts, KEY) | _keys(kept)
     todo = [w for w in wanted if w not in done]
     chunks = []  # one task per CHUNK episodes of a method's run in a scenario
@@ -101,8 +122,7 @@ def run(config: Config, executor: Executor = IN_PROCESS,
     missing = len(set(wanted) - store.journaled(parts, KEY) - _keys(kept))
     if missing:  # every episode ends in a row, an error one too: a task lost some
         raise WorkerError(f"eval: {missing} of {len(wanted)} test episodes were not written")
-    store.gather(parts, "*", out / "episodes.parquet", EPISODE_SCHEMA, meta, KEY, wanted,
-                 kept=kept)  # fmt: skip
+    store.gather(parts, "*", out / "episodes.parquet", EPISODE_SCHEMA, meta, KEY, wanted, kept=kept)
     shutil.rmtree(parts)  # everything is in episodes.parquet now
     episodes = pq.read_table(out / "episodes.parquet", columns=SUMMARY_KEYS)
     per_seed = by_training_seed(episodes)
@@ -128,8 +148,9 @@ def _keys(table: pa.Table | None) -> set[tuple]:
 CHUNK = 25  # episodes per task: one SUMO start per chunk, enough chunks to keep workers busy
 
 
-def _run_chunk(config: Config, parts: str, method: str, k: int | None, scenario_name: str,
-               seeds, meta) -> int:  # fmt: skip
+def _run_chunk(
+    config: Config, parts: str, method: str, k: int | None, scenario_name: str, seeds, meta
+) -> int:
     """Run the test episodes `seeds` of training run `k` of one method in one scenario (in a
     worker) and journal each, but for those already journaled (a chunk run again after its
     worker died); returns how many it ran."""
@@ -158,8 +179,7 @@ def _frozen(config: Config, method: str, k: int | None, n_objects: int, inputs: 
     return methods.get(method).frozen(config, n_objects, k)
 
 
-def _episode(config: Config, sim: Simulation, method: str, k: int | None, agent,
-             seed: int) -> dict:  # fmt: skip
+def _episode(config: Config, sim: Simulation, method: str, k: int | None, agent, seed: int) -> dict:
     scenario = sim.scenario
     result = methods.get(method).test_episode(config, sim, agent, seed)
     # the agent decides on every step but the last
@@ -209,8 +229,12 @@ def by_training_seed(episodes: pa.Table) -> pa.Table:
     df = episodes.select(SUMMARY_KEYS).to_pandas()
     keys = ["method", "training_seed", "scenario"]
     for (method, k, scenario), group in df.groupby(keys, sort=False, dropna=False):
-        row = {"method": method, "training_seed": None if pd.isna(k) else int(k),
-               "scenario": scenario, "episodes": len(group)}  # fmt: skip
+        row = {
+            "method": method,
+            "training_seed": None if pd.isna(k) else int(k),
+            "scenario": scenario,
+            "episodes": len(group),
+        }
         for outcome in OUTCOMES:
             row[f"{outcome}_pct"] = 100 * float((group.outcome == outcome).mean())
         rows.append(row)
@@ -226,16 +250,20 @@ def summarise(per_seed: pa.Table, rng: np.random.Generator) -> pa.Table:
     for (method, scenario), group in df.groupby(["method", "scenario"], sort=False):
         n = int(group.episodes.sum())
         over_seeds = len(group) > 1
-        row = {"method": method, "scenario": scenario, "training_seeds": len(group),
-               "episodes": n, "interval": "seeds" if over_seeds else "episodes"}  # fmt: skip
+        row = {
+            "method": method,
+            "scenario": scenario,
+            "training_seeds": len(group),
+            "episodes": n,
+            "interval": "seeds" if over_seeds else "episodes",
+        }
         for outcome in OUTCOMES:
             pct = group[f"{outcome}_pct"].to_numpy()
             if over_seeds:
                 lo, hi = bootstrap_mean(pct, rng)
             else:
                 lo, hi = (100 * b for b in wilson(round(pct[0] * n / 100), n))
-            row |= {f"{outcome}_pct": float(pct.mean()), f"{outcome}_lo": lo,
-                    f"{outcome}_hi": hi}  # fmt: skip
+            row |= {f"{outcome}_pct": float(pct.mean()), f"{outcome}_lo": lo, f"{outcome}_hi": hi}
         rows.append(row)
     return pa.Table.from_pylist(rows)
 
@@ -247,18 +275,34 @@ def differences(per_seed: pa.Table, ours: str, rng: np.random.Generator) -> pa.T
     df = per_seed.to_pandas()
     mine = df[df.method == ours]
     rows = []
-    for (method, scenario), group in df[df.method != ours].groupby(["method", "scenario"],
-                                                                    sort=False):  # fmt: skip
+    for (method, scenario), group in df[df.method != ours].groupby(
+        ["method", "scenario"], sort=False
+    ):
         a = mine[mine.scenario == scenario].overtake_pct.to_numpy()
         b = group.overtake_pct.to_numpy()
         if min(len(a), len(b)) < 2:
             continue
         lo, hi = bootstrap_difference(a, b, rng)
-        rows.append({"method": ours, "against": method, "scenario": scenario,
-                     "difference_pct": float(a.mean() - b.mean()), "lo": lo, "hi": hi,
-                     "significant": bool(lo > 0 or hi < 0)})  # fmt: skip
-    schema = pa.schema([("method", pa.string()), ("against", pa.string()),
-                        ("scenario", pa.string()), ("difference_pct", pa.float64()),
-                        ("lo", pa.float64()), ("hi", pa.float64()),
-                        ("significant", pa.bool_())])  # fmt: skip
+        rows.append(
+            {
+                "method": ours,
+                "against": method,
+                "scenario": scenario,
+                "difference_pct": float(a.mean() - b.mean()),
+                "lo": lo,
+                "hi": hi,
+                "significant": bool(lo > 0 or hi < 0),
+            }
+        )
+    schema = pa.schema(
+        [
+            ("method", pa.string()),
+            ("against", pa.string()),
+            ("scenario", pa.string()),
+            ("difference_pct", pa.float64()),
+            ("lo", pa.float64()),
+            ("hi", pa.float64()),
+            ("significant", pa.bool_()),
+        ]
+    )
     return pa.Table.from_pylist(rows, schema)

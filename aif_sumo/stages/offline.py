@@ -24,8 +24,17 @@ from aif_sumo.stages import STAGES
 
 STAGE = STAGES["offline"]
 
-DEMO_COLUMNS = ["scenario", "demo", "step", "vehicle", "role", "road_width_m",
-                "lane_width_m", "z_s", "z_d"]
+DEMO_COLUMNS = [
+    "scenario",
+    "demo",
+    "step",
+    "vehicle",
+    "role",
+    "road_width_m",
+    "lane_width_m",
+    "z_s",
+    "z_d",
+]
 
 
 @dataclass(frozen=True)
@@ -35,12 +44,14 @@ class OfflineSummary:
 
     def lines(self) -> list[str]:
         return [
-            *(f"offline: {name}: " + ", ".join(f"{len(v)} {agent} clusters"
-                                               for agent, v in model.vocabularies.items())
-              + f", {len(model.configurations)} configurations"
-              for name, model in self.models.items()),
+            *(
+                f"offline: {name}: "
+                + ", ".join(f"{len(v)} {agent} clusters" for agent, v in model.vocabularies.items())
+                + f", {len(model.configurations)} configurations"
+                for name, model in self.models.items()
+            ),
             f"offline: written to {self.path}",
-        ]  # fmt: skip
+        ]
 
 
 def gng_params(config: Config) -> GNGUParams:

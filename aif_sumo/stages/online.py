@@ -4,8 +4,9 @@ One agent per object count (Table 1's difficulty I and II), each starting from t
 model of its object count. Training visits `start_positions` start states, cycling over the
 training scenarios (training seeds only), and tries each `attempts` times. Every episode's
 rows go to its agent's journals as it ends (`online/.parts-<inputs>/`, with the agents'
-checkpoints: a stopped stage resumes there), and are gathered into `steps.parquet` and
-`episodes.parquet` when the stage finishes. Then incremental learning turns the novel
+checkpoints: a stopped stage resumes there), and are gathered into `episodes.parquet` (each
+episode's summary, which the report reads) and `steps.parquet` (every step: a log for the
+reader, in no manifest) when the stage finishes. Then incremental learning turns the novel
 situations into new configurations, and each training run's learned models are saved as
 `online/seed-<k>/afp_single.npz` / `afp_multi.npz` (`AFPModel.load`), with the figures.
 """
@@ -38,26 +39,50 @@ STATE_FIELDS = ("s", "d", "speed_s", "speed_d")
 # what names an episode: the protocol numbers the episodes of all a training run's agents
 KEY = ["training_seed", "episode"]
 _KEY_COLUMNS = [
-    ("training_seed", pa.int64()), ("scenario", pa.string()), ("agent", pa.string()),
-    ("episode", pa.int64()), ("start_position", pa.int64()), ("attempt", pa.int64()),
+    ("training_seed", pa.int64()),
+    ("scenario", pa.string()),
+    ("agent", pa.string()),
+    ("episode", pa.int64()),
+    ("start_position", pa.int64()),
+    ("attempt", pa.int64()),
     ("seed", pa.int64()),
-]  # fmt: skip
+]
 # the schema has obj1 columns whether an episode has one object or two (null then)
-STEPS_SCHEMA = pa.schema([
-    *_KEY_COLUMNS, ("step", pa.int64()), ("time_s", pa.float64()),
-    ("configuration", pa.int64()), ("action", pa.string()), ("mode", pa.string()),
-    ("alpha", pa.float64()), ("epsilon", pa.float64()), ("free_energy", pa.float64()),
-    ("reward", pa.float64()),
-    *((f"{who}_{f}", pa.float64()) for who in ("learner", "obj0", "obj1") for f in STATE_FIELDS),
-])  # fmt: skip
-EPISODE_SCHEMA = pa.schema([
-    *_KEY_COLUMNS, ("outcome", pa.string()), ("steps", pa.int64()), ("actions", pa.int64()),
-    ("exploration_share", pa.float64()), ("mean_free_energy", pa.float64()),
-    ("duration_s", pa.float64()),
-    # the decisions (the steps with an ε), how many explored and their mean ε: what the
-    # report reads of the per-step log, which stays out of results/ (50 MB a run)
-    ("decisions", pa.int64()), ("explored", pa.int64()), ("mean_epsilon", pa.float64()),
-])  # fmt: skip
+STEPS_SCHEMA = pa.schema(
+    [
+        *_KEY_COLUMNS,
+        ("step", pa.int64()),
+        ("time_s", pa.float64()),
+        ("configuration", pa.int64()),
+        ("action", pa.string()),
+        ("mode", pa.string()),
+        ("alpha", pa.float64()),
+        ("epsilon", pa.float64()),
+        ("free_energy", pa.float64()),
+        ("reward", pa.float64()),
+        *(
+            (f"{who}_{f}", pa.float64())
+            for who in ("learner", "obj0", "obj1")
+            for f in STATE_FIELDS
+        ),
+    ]
+)
+EPISODE_SCHEMA = pa.schema(
+    [
+        *_KEY_COLUMNS,
+        ("outcome", pa.string()),
+        ("steps", pa.int64()),
+        ("actions", pa.int64()),
+        ("exploration_share", pa.float64()),
+        ("mean_free_energy", pa.float64()),
+        ("duration_s", pa.float64()),
+        # the decisions (the steps with an ε), how many explored and their mean ε: what the
+        # report reads of the per-step log, which stays out of results/ (50 MB a run)
+        ("decisions", pa.int64()),
+        ("explored", pa.int64()),
+        ("mean_epsilon", pa.float64()),
+    ]
+)
 
 
 @dataclass(frozen=True)
@@ -70,15 +95,18 @@ class OnlineSummary:
     def lines(self) -> list[str]:
         return [
             f"online: {self.episodes} training episodes, {self.overtake_share:.1%} overtakes",
-            *(f"online: {name}: {len(model.mean)} configurations after incremental learning "
-              f"({model.n_offline} from the demonstrations)"
-              for name, model in self.models.items()),
+            *(
+                f"online: {name}: {len(model.mean)} configurations after incremental learning "
+                f"({model.n_offline} from the demonstrations)"
+                for name, model in self.models.items()
+            ),
             f"online: written to {self.path}",
-        ]  # fmt: skip
+        ]
 
 
-def run(config: Config, executor: Executor = IN_PROCESS,
-        stale: set[str] | None = None) -> OnlineSummary:  # fmt: skip
+def run(
+    config: Config, executor: Executor = IN_PROCESS, stale: set[str] | None = None
+) -> OnlineSummary:
     """Train the agents (one per object count and training seed, each in a task of its own:
     they share nothing) named in `stale` (None: all), gather their rows with those of the
     others and draw the figures (of training run 0)."""
@@ -99,16 +127,27 @@ def run(config: Config, executor: Executor = IN_PROCESS,
     parts, meta = STAGE.work_folder(config, fingerprint), STAGE.meta(config, fingerprint)
     plan = STAGE.tasks(config)
     todo = [t for t in plan if stale is None or t.name in stale]
-    tasks = [(config, t.params["n_objects"], t.params["k"], str(parts), i)
-             for i, t in enumerate(todo)]  # fmt: skip
+    tasks = [
+        (config, t.params["n_objects"], t.params["k"], str(parts), i) for i, t in enumerate(todo)
+    ]
     executor.map(_train, tasks)
     # the rows of the runs up to date are kept
     keep = {training_run(t) for t in plan} - {training_run(t) for t in todo}
     for kind, schema in (("steps", STEPS_SCHEMA), ("episodes", EPISODE_SCHEMA)):
         path = out / f"{kind}.parquet"
-        kept = None if stale is None else store.read_kept(path, lambda t: [
-            r in keep for r in zip(t["training_seed"].to_pylist(), t["agent"].to_pylist(),
-                                   strict=True)])  # fmt: skip
+        kept = (
+            None
+            if stale is None
+            else store.read_kept(
+                path,
+                lambda t: [
+                    r in keep
+                    for r in zip(
+                        t["training_seed"].to_pylist(), t["agent"].to_pylist(), strict=True
+                    )
+                ],
+            )
+        )
         store.gather(parts, f"{kind}-*", path, schema, meta, KEY, kept=kept)
     shutil.rmtree(parts)
     episodes = pq.read_table(out / "episodes.parquet")
@@ -118,8 +157,11 @@ def run(config: Config, executor: Executor = IN_PROCESS,
     first = df[df.training_seed == 0]  # the paper's figures show one training run
     figures.fig3_training(first, out / "fig3.png")
     figures.fig5_learning(first, out / "fig5.png")
-    models = {methods.difficulty(t.params["n_objects"]): AFPModel.load(out.parent / t.outputs[0])
-              for t in plan if t.params["k"] == 0}  # fmt: skip
+    models = {
+        methods.difficulty(t.params["n_objects"]): AFPModel.load(out.parent / t.outputs[0])
+        for t in plan
+        if t.params["k"] == 0
+    }
     return OnlineSummary(len(df), float((df.outcome == "overtake").mean()), models, str(out))
 
 
@@ -139,9 +181,16 @@ def _train(config: Config, n_objects: int, k: int, parts: str, bar_position: int
         store.Journal(parts, f"episodes-{k:03d}-{name}", EPISODE_SCHEMA) as episodes,
     ):
         for ep, result in training.train(
-            config, n_objects, "online", agent, desc=f"online {k} {name}",
-            bar_position=bar_position, checkpoint=checkpoint, first=first, training_seed=k,
-        ):  # fmt: skip
+            config,
+            n_objects,
+            "online",
+            agent,
+            desc=f"online {k} {name}",
+            bar_position=bar_position,
+            checkpoint=checkpoint,
+            first=first,
+            training_seed=k,
+        ):
             rows, summary = _rows(ep.key(agent=name), result, agent, ep.scenario)
             steps.append(rows)
             episodes.append([summary])
@@ -166,8 +215,7 @@ def _start(config: Config, n_objects: int, k: int) -> AFPAgent:
     from the model that run's training run `k` learned, its configurations, counts and
     rows as they were (read, never written)."""
     if config.run.continue_from:
-        return AFPAgent.continued(AFP.model_path(config.continued, n_objects, k), config,
-                                  n_objects)  # fmt: skip
+        return AFPAgent.continued(AFP.model_path(config.continued, n_objects, k), config, n_objects)
     return AFPAgent.new(config, n_objects)
 
 

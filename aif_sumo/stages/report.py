@@ -28,9 +28,11 @@ FIGURES = [
     ("Fig. 4b — TM after incremental learning (single object)", "online/fig4b_single.png"),
     ("Fig. 4a — TM of the situation model (two objects)", "online/fig4a_multi.png"),
     ("Fig. 4b — TM after incremental learning (two objects)", "online/fig4b_multi.png"),
-    ("Fig. 5 — exploration, imitation cost, free energy and outcomes over training",
-     "online/fig5.png"),
-]  # fmt: skip
+    (
+        "Fig. 5 — exploration, imitation cost, free energy and outcomes over training",
+        "online/fig5.png",
+    ),
+]
 
 
 @dataclass(frozen=True)
@@ -43,14 +45,20 @@ class ReportSummary:
         return [self.heading, self.table, f"report: written to {self.path} and report.html"]
 
 
-GENERALIZATION = ("Generalization — safe overtake % on held-out scenarios, the mean over "
-                  "training runs (95% bootstrap interval over the runs; over test episodes, "
-                  "Wilson, for a method not trained), and the worst run")
-TABLE1 = ("Table 1 — safe overtake %, the mean over training runs (95% bootstrap interval "
-          "over the runs; over test episodes, Wilson, for a method not trained), the worst "
-          "run, [the paper's figure]")
-VALIDATION = ("Validation — safe overtake % on validation seeds, the mean over training runs "
-              "(95% bootstrap interval over the runs), and the worst run")
+GENERALIZATION = (
+    "Generalization — safe overtake % on held-out scenarios, the mean over "
+    "training runs (95% bootstrap interval over the runs; over test episodes, "
+    "Wilson, for a method not trained), and the worst run"
+)
+TABLE1 = (
+    "Table 1 — safe overtake %, the mean over training runs (95% bootstrap interval "
+    "over the runs; over test episodes, Wilson, for a method not trained), the worst "
+    "run, [the paper's figure]"
+)
+VALIDATION = (
+    "Validation — safe overtake % on validation seeds, the mean over training runs "
+    "(95% bootstrap interval over the runs), and the worst run"
+)
 
 
 def heading(config: Config) -> str:
@@ -73,7 +81,8 @@ def summary(config: Config):
     """eval's summary as a DataFrame, one row per method and scenario, with the worst
     training run's safe overtake % (`worst_pct`, NaN for a method not trained)."""
     columns = ["method", "scenario", "training_seeds", "episodes", "interval"] + [
-        f"{o}_{k}" for o in OUTCOMES for k in ("pct", "lo", "hi")]  # fmt: skip
+        f"{o}_{k}" for o in OUTCOMES for k in ("pct", "lo", "hi")
+    ]
     path = config.run_dir / "eval" / "summary.parquet"
     df = store.read_table(path, columns, stage="eval").to_pandas()
     runs = per_run(config)
@@ -83,8 +92,11 @@ def summary(config: Config):
 
 def per_run(config: Config):
     """eval's outcome shares per method, training run and scenario."""
-    return _eval_table(config, "seeds.parquet", ["method", "training_seed", "scenario",
-                                                 *(f"{o}_pct" for o in OUTCOMES)])  # fmt: skip
+    return _eval_table(
+        config,
+        "seeds.parquet",
+        ["method", "training_seed", "scenario", *(f"{o}_pct" for o in OUTCOMES)],
+    )
 
 
 def _eval_table(config: Config, name: str, columns: list[str]):
@@ -105,8 +117,11 @@ def difficulty(df) -> list[str]:
         if row["rule"] >= 99:
             easy.append(scenario)
     if easy:
-        lines += ["", f"The rule passes {', '.join(easy)} in 99% or more of the test episodes: "
-                      "these scenarios cannot tell a good learner from a perfect one."]
+        lines += [
+            "",
+            f"The rule passes {', '.join(easy)} in 99% or more of the test episodes: "
+            "these scenarios cannot tell a good learner from a perfect one.",
+        ]
     return lines
 
 
@@ -139,8 +154,11 @@ def outcome_mix_table(config: Config, method: str = "afp") -> str:
 
 
 def _differences(config: Config):
-    return _eval_table(config, "differences.parquet", ["against", "scenario", "difference_pct",
-                                                       "lo", "hi", "significant"])  # fmt: skip
+    return _eval_table(
+        config,
+        "differences.parquet",
+        ["against", "scenario", "difference_pct", "lo", "hi", "significant"],
+    )
 
 
 def at_a_glance(config: Config, df) -> list[str]:
@@ -158,22 +176,29 @@ def at_a_glance(config: Config, df) -> list[str]:
     diff = diff[diff.significant]
     lines = [f"![Safe overtakes [%] of every method in every scenario]({HEATMAP})", ""]
     if diff.empty:
-        return lines + ["AFP differs significantly from no other trained method in any "
-                        "scenario (95% bootstrap interval of the difference over training "
-                        "runs).", ""]  # fmt: skip
+        return lines + [
+            "AFP differs significantly from no other trained method in any "
+            "scenario (95% bootstrap interval of the difference over training "
+            "runs).",
+            "",
+        ]
     against = [m for m in labels if m in set(diff.against)]
     ahead, behind = int((diff.lo > 0).sum()), int((diff.hi < 0).sum())
-    lines += [f"AFP is significantly ahead in {ahead} comparisons with another trained method "
-              f"and behind in {behind} (the difference of their mean safe-overtake % in "
-              "points, where its 95% bootstrap interval over training runs excludes 0; behind "
-              "in bold; every comparison with its interval is under \"AFP against each "
-              "trained method\"):", "",
-              "| scenario | " + " | ".join(labels[m] for m in against) + " |",
-              "|---|" + "---|" * len(against)]  # fmt: skip
+    lines += [
+        f"AFP is significantly ahead in {ahead} comparisons with another trained method "
+        f"and behind in {behind} (the difference of their mean safe-overtake % in "
+        "points, where its 95% bootstrap interval over training runs excludes 0; behind "
+        'in bold; every comparison with its interval is under "AFP against each '
+        'trained method"):',
+        "",
+        "| scenario | " + " | ".join(labels[m] for m in against) + " |",
+        "|---|" + "---|" * len(against),
+    ]
     for scenario in (s for s in dict.fromkeys(df.scenario) if s in set(diff.scenario)):
-        cell = {r.against: (f"{r.difference_pct:+.1f}" if r.lo > 0 else
-                            f"**{r.difference_pct:+.1f}**")
-                for r in diff[diff.scenario == scenario].itertuples()}  # fmt: skip
+        cell = {
+            r.against: (f"{r.difference_pct:+.1f}" if r.lo > 0 else f"**{r.difference_pct:+.1f}**")
+            for r in diff[diff.scenario == scenario].itertuples()
+        }
         lines.append(f"| {scenario} | " + " | ".join(cell.get(m, "") for m in against) + " |")
     return lines + [""]
 
@@ -190,8 +215,10 @@ def differences_table(config: Config) -> str:
     lines = ["| scenario | against | AFP − it [points] | 95% interval | |", "|---|---|---|---|---|"]
     for r in df.itertuples():
         verdict = ("AFP ahead" if r.lo > 0 else "AFP behind") if r.significant else "no difference"
-        lines.append(f"| {r.scenario} | {_label(r.against)} | {r.difference_pct:+.2f} | "
-                     f"{r.lo:+.2f} to {r.hi:+.2f} | {verdict} |")  # fmt: skip
+        lines.append(
+            f"| {r.scenario} | {_label(r.against)} | {r.difference_pct:+.2f} | "
+            f"{r.lo:+.2f} to {r.hi:+.2f} | {verdict} |"
+        )
     return "\n".join(lines)
 
 
@@ -220,8 +247,13 @@ def safety_table(df) -> str:
     """Per method and scenario (in the order of `df`, eval's episodes): the median of each
     safety and comfort metric over the episodes where it has a value ("—" where none has),
     and the share of episodes that end inside a lane."""
-    head = ["method", "scenario", "episodes", *(title for _, title in SAFETY_COLUMNS),
-            "ends inside a lane %"]  # fmt: skip
+    head = [
+        "method",
+        "scenario",
+        "episodes",
+        *(title for _, title in SAFETY_COLUMNS),
+        "ends inside a lane %",
+    ]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for (method, scenario), group in df.groupby(["method", "scenario"], sort=False):
         cells = [_label(method), scenario, str(len(group))]
@@ -251,11 +283,14 @@ def safety(config: Config) -> list[str]:
         "(overtakes only), the largest lateral acceleration and jerk along the road of the "
         "learner car, its lane changes; and the share of episodes whose last step has the "
         f"learner's footprint inside one lane. SUMO's default minGapLat is "
-        f"{figures.SUMO_MIN_GAP_LAT_M} m, its minGap {figures.SUMO_MIN_GAP_M} m.", "",
-        safety_table(df), "",
+        f"{figures.SUMO_MIN_GAP_LAT_M} m, its minGap {figures.SUMO_MIN_GAP_M} m.",
+        "",
+        safety_table(df),
+        "",
         *comfort_lines(df),
-        f"![{title}]({SAFETY_FIGURE})", "",
-    ]  # fmt: skip
+        f"![{title}]({SAFETY_FIGURE})",
+        "",
+    ]
 
 
 def comfort_lines(df) -> list[str]:
@@ -268,14 +303,17 @@ def comfort_lines(df) -> list[str]:
     sumo = p95.get("sumo")
     lines = [
         "Comfort over the safe overtakes of every scenario: the episode's max \\|jerk\\| "
-        "along the road (the second difference of the learner's speed over the step).", "",
+        "along the road (the second difference of the learner's speed over the step).",
+        "",
         "| method | safe overtakes | median [m/s³] | 95th percentile [m/s³] | × SUMO's driver |",
         "|---|---|---|---|---|",
-    ]  # fmt: skip
+    ]
     for method in p95.index:
         ratio = "—" if sumo is None or not sumo else f"{p95[method] / sumo:.2f}"
-        lines.append(f"| {_label(method)} | {int((safe.method == method).sum())} | "
-                     f"{median[method]:.1f} | {p95[method]:.1f} | {ratio} |")  # fmt: skip
+        lines.append(
+            f"| {_label(method)} | {int((safe.method == method).sum())} | "
+            f"{median[method]:.1f} | {p95[method]:.1f} | {ratio} |"
+        )
     return [*lines, ""]
 
 
@@ -292,8 +330,11 @@ def learning(config: Config) -> list[str]:
     if logs.empty:
         return ["No training logs in this run."]
     rng = derive_rng(config.run.seed, "report", "curves")
-    figures.learning_curves(curves.success_curve(logs, rng), {m: _label(m) for m in learners},
-                            config.run_dir / CURVES_FIGURE)  # fmt: skip
+    figures.learning_curves(
+        curves.success_curve(logs, rng),
+        {m: _label(m) for m in learners},
+        config.run_dir / CURVES_FIGURE,
+    )
     reached = curves.episodes_to(logs, level=0.9, window=250)
     head = ["method", "agent", "training runs", "reached 90%", "median episodes to reach it"]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
@@ -306,9 +347,13 @@ def learning(config: Config) -> list[str]:
         "Each learner's share of safe overtakes over its own training episodes, per block of "
         "250, with its 95% bootstrap interval over the training runs; and the number of "
         "training episodes until a run's rolling share over the last 250 first reached 90% "
-        "(the paper's claim of faster learning, measured).", "",
-        f"![{title}]({CURVES_FIGURE})", "", *lines, "",
-    ]  # fmt: skip
+        "(the paper's claim of faster learning, measured).",
+        "",
+        f"![{title}]({CURVES_FIGURE})",
+        "",
+        *lines,
+        "",
+    ]
 
 
 DYNAMICS_FIGURE = "figures/afp_dynamics.png"
@@ -342,10 +387,11 @@ def afp_dynamics(config: Config) -> list[str]:
         lines.append(f"| {family} | " + " | ".join(cells) + " |")
     before = config.online.incremental_every or int(episodes.order.max()) + 1
     tables = {
-        f"first {before} episodes (before any learned configuration)":
-            dynamics.epsilon_auc(episodes, first=before),
+        f"first {before} episodes (before any learned configuration)": dynamics.epsilon_auc(
+            episodes, first=before
+        ),
         "last 250 episodes": dynamics.epsilon_auc(episodes, last=250),
-    }  # fmt: skip
+    }
     auc = ["| agent | " + " | ".join(tables) + " |", "|---" * (len(tables) + 1) + "|"]
     for agent in ("single", "multi"):
         cells = []
@@ -363,16 +409,22 @@ def afp_dynamics(config: Config) -> list[str]:
         "family and block of 500 of the agent's own training episodes, the share of its "
         "decisions that explore (ε ≥ ρ), its mean ε, the mean free energy of its episodes and "
         "the actions of its safe overtakes, each the mean over the training runs with a 95% "
-        "bootstrap interval over them.", "",
-        f"![AFP over training]({DYNAMICS_FIGURE})", "", *lines, "",
+        "bootstrap interval over them.",
+        "",
+        f"![AFP over training]({DYNAMICS_FIGURE})",
+        "",
+        *lines,
+        "",
         "Whether ε means something: the ROC AUC of an episode's mean ε at telling the "
         f"episodes of a family the expert never showed ({', '.join(unshown.values())}) from "
         f"those of its own ({', '.join(shown.values())}); 1 separates them perfectly, "
         "0.5 not at all. Once the agent has learned the unshown situations they are meant to "
         "look normal, so the AUC late in training measures how much of them it learned, not a "
-        "fault. Mean over the training runs with a 95% bootstrap interval.", "",
-        *auc, "",
-    ]  # fmt: skip
+        "fault. Mean over the training runs with a 95% bootstrap interval.",
+        "",
+        *auc,
+        "",
+    ]
 
 
 def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSummary:
@@ -387,62 +439,114 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
     table = table1(df)
     trained_here = not config.run.models_of
     validating = config.eval.split == "validation"
-    title = (f"# aif_sumo report — run `{config.run.name}`" if trained_here else
-             f"# aif_sumo report — run `{config.run.name}`: "
-             + ("validation" if validating else "generalization"))  # fmt: skip
-    played = ("" if trained_here else
-              f"The models trained by `{config.run.models_of}` ({config.models_dir}), as they "
-              f"are, on " + ("their own scenarios' validation seeds. " if validating else
-                             f"scenarios none of them trained or was demonstrated on "
-                             f"(`{config.run.scenarios_dir}`; only their validation seeds "
-                             "have checked choices of design). "))  # fmt: skip
-    seeds = ("validation seeds, the split every setting is chosen on (training draws from "
-             "neither it nor the test)" if validating else "test seeds that neither training "
-             "nor the choice of any setting draws from")  # fmt: skip
-    md = "\n".join([
-        title, "",
-        played + f"Learned agents played with learning frozen, on {seeds}. "
-        "An overtake counts only when it "
-        "is safe: the learner kept SUMO's own margins of its vType all the way (minGapLat to "
-        "a car alongside, minGap in line); breaking one is a near miss, touching a collision. "
-        f"{heading(config)}; {config.run.training_seeds} training "
-        "run(s) per learned method.", "",
-        *at_a_glance(config, df),
-        "## The full table", "",
-        table, "", *verdicts(df), "",
-        "## How hard the scenarios are", "", *difficulty(df), "",
-        "## All outcomes", "", outcomes_table(df), "",
-        "## Training run by training run", "", per_seed_table(config), "",
-        f"How {_label('afp')}'s episodes ended, run by run [% of episodes]:", "",
-        outcome_mix_table(config), "",
-        "## AFP against each trained method", "",
-        "The difference of the mean safe-overtake % over the training runs; significant when "
-        "its 95% bootstrap interval excludes 0.", "", differences_table(config), "",
-        "## Safety and comfort", "", *safety(config),
-        *(training_sections(config) if trained_here else []),
-        "## Replays", "",
-        "One test episode each method passed and one it did not (the first by scenario and "
-        "seed), played again headless; footprints every second, darker as time goes on. "
-        "Watch one in sumo-gui, or make a GIF of it, with the command under it.", "",
-        *replays(config),
-        "## How these numbers were made", "",
-        f"- command: `aif-sumo report --config {config.path}` after " + (
-            "`demos`, `offline`, `online`, `baselines` and `eval` with the same config"
-            if trained_here else f"`eval` with the same config, and the training stages "
-            f"with `{config.run.models_of}`"),
-        f"- run seed: {config.run.seed}",
-        "- package versions: " + ", ".join(f"{k} {v}" for k, v in store.versions().items()),
-        "", "Config:", "", "```toml", _config_text(config), "```", "",
-    ])  # fmt: skip
+    title = (
+        f"# aif_sumo report — run `{config.run.name}`"
+        if trained_here
+        else f"# aif_sumo report — run `{config.run.name}`: "
+        + ("validation" if validating else "generalization")
+    )
+    played = (
+        ""
+        if trained_here
+        else f"The models trained by `{config.run.models_of}` ({config.models_dir}), as they "
+        f"are, on "
+        + (
+            "their own scenarios' validation seeds. "
+            if validating
+            else f"scenarios none of them trained or was demonstrated on "
+            f"(`{config.run.scenarios_dir}`; only their validation seeds "
+            "have checked choices of design). "
+        )
+    )
+    seeds = (
+        "validation seeds, the split every setting is chosen on (training draws from "
+        "neither it nor the test)"
+        if validating
+        else "test seeds that neither training nor the choice of any setting draws from"
+    )
+    md = "\n".join(
+        [
+            title,
+            "",
+            played + f"Learned agents played with learning frozen, on {seeds}. "
+            "An overtake counts only when it "
+            "is safe: the learner kept SUMO's own margins of its vType all the way (minGapLat to "
+            "a car alongside, minGap in line); breaking one is a near miss, touching a collision. "
+            f"{heading(config)}; {config.run.training_seeds} training "
+            "run(s) per learned method.",
+            "",
+            *at_a_glance(config, df),
+            "## The full table",
+            "",
+            table,
+            "",
+            *verdicts(df),
+            "",
+            "## How hard the scenarios are",
+            "",
+            *difficulty(df),
+            "",
+            "## All outcomes",
+            "",
+            outcomes_table(df),
+            "",
+            "## Training run by training run",
+            "",
+            per_seed_table(config),
+            "",
+            f"How {_label('afp')}'s episodes ended, run by run [% of episodes]:",
+            "",
+            outcome_mix_table(config),
+            "",
+            "## AFP against each trained method",
+            "",
+            "The difference of the mean safe-overtake % over the training runs; significant when "
+            "its 95% bootstrap interval excludes 0.",
+            "",
+            differences_table(config),
+            "",
+            "## Safety and comfort",
+            "",
+            *safety(config),
+            *(training_sections(config) if trained_here else []),
+            "## Replays",
+            "",
+            "One test episode each method passed and one it did not (the first by scenario and "
+            "seed), played again headless; footprints every second, darker as time goes on. "
+            "Watch one in sumo-gui, or make a GIF of it, with the command under it.",
+            "",
+            *replays(config),
+            "## How these numbers were made",
+            "",
+            f"- command: `aif-sumo report --config {config.path}` after "
+            + (
+                "`demos`, `offline`, `online`, `baselines` and `eval` with the same config"
+                if trained_here
+                else f"`eval` with the same config, and the training stages "
+                f"with `{config.run.models_of}`"
+            ),
+            f"- run seed: {config.run.seed}",
+            "- package versions: " + ", ".join(f"{k} {v}" for k, v in store.versions().items()),
+            "",
+            "Config:",
+            "",
+            "```toml",
+            _config_text(config),
+            "```",
+            "",
+        ]
+    )
     store.write_text(out / "report.md", md)
     store.write_text(out / "report.html", to_html(md, out))
     return ReportSummary(table, str(out / "report.md"), heading(config))
 
 
-ADAPTATION = ("Adaptation — safe overtake % on each held-out family, learning on from the "
-              "trained models: on arrival, at the budget (mean over training runs, 95% "
-              "bootstrap interval, worst run), from scratch at the budget, and the episodes "
-              "each needs to reach 90% (—: not within the budget)")
+ADAPTATION = (
+    "Adaptation — safe overtake % on each held-out family, learning on from the "
+    "trained models: on arrival, at the budget (mean over training runs, 95% "
+    "bootstrap interval, worst run), from scratch at the budget, and the episodes "
+    "each needs to reach 90% (—: not within the budget)"
+)
 
 
 def _adapt_table(config: Config, name: str):
@@ -459,18 +563,28 @@ def _ci(mean: float, lo: float, hi: float, digits: int = 1) -> str:
 def adaptation_table(config: Config) -> str:
     """Per family and method: arrival, budget, scratch and episodes to 90%."""
     df = _adapt_table(config, "transfer")
-    head = ("| family | method | on arrival | after the budget | worst run | from scratch | "
-            "episodes to 90% (scratch) | forward transfer |")
+    head = (
+        "| family | method | on arrival | after the budget | worst run | from scratch | "
+        "episodes to 90% (scratch) | forward transfer |"
+    )
     lines = [head, "|" + "---|" * 8]
     for r in df.itertuples():
-        to = "—" if r.episodes_to_90 is None or math.isnan(r.episodes_to_90) else \
-            f"{int(r.episodes_to_90)}"  # fmt: skip
-        ref = ("—" if r.scratch_episodes_to_90 is None or math.isnan(r.scratch_episodes_to_90)
-               else f"{int(r.scratch_episodes_to_90)}")  # fmt: skip
-        lines.append(f"| {r.family} | {_label(r.method)} | {r.arrival_pct:.1f} | "
-                     f"{_ci(r.final_pct, r.final_lo, r.final_hi)} | {r.final_worst_pct:.1f} | "
-                     f"{r.scratch_final_pct:.1f} | {to} ({ref}) | "
-                     f"{_ci(r.forward_transfer, r.ft_lo, r.ft_hi, 2)} |")  # fmt: skip
+        to = (
+            "—"
+            if r.episodes_to_90 is None or math.isnan(r.episodes_to_90)
+            else f"{int(r.episodes_to_90)}"
+        )
+        ref = (
+            "—"
+            if r.scratch_episodes_to_90 is None or math.isnan(r.scratch_episodes_to_90)
+            else f"{int(r.scratch_episodes_to_90)}"
+        )
+        lines.append(
+            f"| {r.family} | {_label(r.method)} | {r.arrival_pct:.1f} | "
+            f"{_ci(r.final_pct, r.final_lo, r.final_hi)} | {r.final_worst_pct:.1f} | "
+            f"{r.scratch_final_pct:.1f} | {to} ({ref}) | "
+            f"{_ci(r.forward_transfer, r.ft_lo, r.ft_hi, 2)} |"
+        )
     return "\n".join(lines)
 
 
@@ -486,17 +600,25 @@ def adaptation_verdicts(transfer, forgetting, arrival, ours: str = "afp") -> lis
         return []
     rivals = transfer[transfer.method != ours]
     below = [f"{r.family} {r.final_pct:.1f}%" for r in mine.itertuples() if r.final_pct < 90]
-    slower = [f"{r.family} ({_label(x.method)} {_to_90(x.episodes_to_90):.0f} vs "
-              f"{_to_90(r.episodes_to_90):.0f})"
-              for r in mine.itertuples()
-              for x in rivals[rivals.family == r.family].itertuples()
-              if math.isfinite(_to_90(x.episodes_to_90))  # a rival that never gets there
-              and _to_90(x.episodes_to_90) <= _to_90(r.episodes_to_90)]  # fmt: skip
-    behind = [f"{r.family} ({r.final_pct:.1f} vs {r.scratch_final_pct:.1f})"
-              for r in mine.itertuples() if r.final_pct < r.scratch_final_pct]  # fmt: skip
+    slower = [
+        f"{r.family} ({_label(x.method)} {_to_90(x.episodes_to_90):.0f} vs "
+        f"{_to_90(r.episodes_to_90):.0f})"
+        for r in mine.itertuples()
+        for x in rivals[rivals.family == r.family].itertuples()
+        if math.isfinite(_to_90(x.episodes_to_90))  # a rival that never gets there
+        and _to_90(x.episodes_to_90) <= _to_90(r.episodes_to_90)
+    ]
+    behind = [
+        f"{r.family} ({r.final_pct:.1f} vs {r.scratch_final_pct:.1f})"
+        for r in mine.itertuples()
+        if r.final_pct < r.scratch_final_pct
+    ]
     lost = forgetting[forgetting.method == ours]
-    over = [f"{r.scenario} after {r.family}: {r.forgetting:.1f} (to {r.hi:.1f})"
-            for r in lost.itertuples() if r.forgetting > 2 or r.hi > 2]  # fmt: skip
+    over = [
+        f"{r.scenario} after {r.family}: {r.forgetting:.1f} (to {r.hi:.1f})"
+        for r in lost.itertuples()
+        if r.forgetting > 2 or r.hi > 2
+    ]
     auc = arrival[arrival.method == ours]
     low = [f"{r.family} {r.roc_auc:.3f}" for r in auc.itertuples() if r.roc_auc < 0.9]
     label = _label(ours)
@@ -505,14 +627,16 @@ def adaptation_verdicts(transfer, forgetting, arrival, ours: str = "afp") -> lis
         return f"- {claim}: " + ("yes." if not failures else "no: " + "; ".join(failures) + ".")
 
     return [
-        f"How {label} stands against the targets:", "",
+        f"How {label} stands against the targets:",
+        "",
         verdict("safe in at least 90% of every family's episodes after the budget", below),
-        verdict("90% in fewer episodes than every other learner, on every family (—: never)",
-                slower),
+        verdict(
+            "90% in fewer episodes than every other learner, on every family (—: never)", slower
+        ),
         verdict("at least as safe after the budget as itself learning from scratch", behind),
         verdict("forgetting at most 2 points on every row (mean and the interval's top)", over),
         verdict("ROC AUC of ε at arrival at least 0.9 on every family", low),
-    ]  # fmt: skip
+    ]
 
 
 def adaptation_report(config: Config) -> str:
@@ -523,70 +647,123 @@ def adaptation_report(config: Config) -> str:
     forgetting = _adapt_table(config, "forgetting")
     arrival = _adapt_table(config, "arrival")
     checkpoints = list(a.checkpoints)
-    steps = ["| family | method | start | " + " | ".join(f"{c}" for c in checkpoints) + " |",
-             "|" + "---|" * (3 + len(checkpoints))]
+    steps = [
+        "| family | method | start | " + " | ".join(f"{c}" for c in checkpoints) + " |",
+        "|" + "---|" * (3 + len(checkpoints)),
+    ]
     for (family, method, start), g in curves.groupby(["family", "method", "start"], sort=False):
         by = g.set_index("checkpoint")
-        steps.append(f"| {family} | {_label(method)} | {start} | " + " | ".join(
-            _ci(by.safe_pct[c], by.lo[c], by.hi[c]) if c in by.index else "" for c in checkpoints)
-            + " |")  # fmt: skip
-    lost = ["| method | family | row | before | after | forgetting [points] | worst run |",
-            "|" + "---|" * 7]
+        steps.append(
+            f"| {family} | {_label(method)} | {start} | "
+            + " | ".join(
+                _ci(by.safe_pct[c], by.lo[c], by.hi[c]) if c in by.index else ""
+                for c in checkpoints
+            )
+            + " |"
+        )
+    lost = [
+        "| method | family | row | before | after | forgetting [points] | worst run |",
+        "|" + "---|" * 7,
+    ]
     for r in forgetting.itertuples():
-        lost.append(f"| {_label(r.method)} | {r.family} | {r.scenario} | {r.before_pct:.1f} | "
-                    f"{r.after_pct:.1f} | {_ci(r.forgetting, r.lo, r.hi)} | {r.worst:.1f} |")
-    eps = ["| family | ROC AUC of ε at arrival | worst run | mean ε: family | mean ε: trained "
-           "rows |", "|---|---|---|---|---|"]
+        lost.append(
+            f"| {_label(r.method)} | {r.family} | {r.scenario} | {r.before_pct:.1f} | "
+            f"{r.after_pct:.1f} | {_ci(r.forgetting, r.lo, r.hi)} | {r.worst:.1f} |"
+        )
+    eps = [
+        "| family | ROC AUC of ε at arrival | worst run | mean ε: family | mean ε: trained rows |",
+        "|---|---|---|---|---|",
+    ]
     for r in arrival.itertuples():
-        eps.append(f"| {r.family} | {_ci(r.roc_auc, r.lo, r.hi, 3)} | {r.worst:.3f} | "
-                   f"{r.epsilon_family:.3f} | {r.epsilon_trained:.3f} |")
-    return "\n".join([
-        f"# aif_sumo report — run `{config.run.name}`: adaptation", "",
-        f"The models `{source.path}` trained ({config.run.training_seeds} training runs), each "
-        f"learning on, separately, on each held-out family of `{config.run.scenarios_dir}` "
-        f"for {checkpoints[-1]} episodes of its training seeds; beside each, the same learner "
-        f"from scratch (AFP from its offline model, a tabular learner from an empty table) "
-        f"with the same episodes. At each checkpoint a frozen copy plays "
-        f"{a.episodes} {a.split} seeds of the family; after the last, "
-        f"{a.forgetting_episodes} {a.split} seeds of each row of its object count that "
-        f"`{source.path}` tested on, against the models as they were on the same seeds. "
-        "Only a safe overtake counts (SUMO's vType margins kept all the way).", "",
-        ADAPTATION, "", adaptation_table(config), "",
-        *adaptation_verdicts(_adapt_table(config, "transfer"), forgetting, arrival), "",
-        "Forward transfer is (AUC − AUC_scratch) / (1 − AUC_scratch), the AUC the area under "
-        "the safe-share curve over the budget (Continual World, Wołczyk et al. 2021): 1, "
-        "safe from the start; 0, no better than learning from scratch.", "",
-        "## Safe share at every checkpoint", "",
-        "Safe overtake % after each number of adaptation episodes (mean over runs, 95% "
-        "bootstrap interval).", "", *steps, "",
-        "![Adaptation curves](adapt/curves.png)", "",
-        "## Forgetting", "",
-        "The safe overtake % on each row the models were tested on, before adaptation and "
-        "after it; forgetting is before − after (positive: forgotten), run by run, with its "
-        "95% bootstrap interval over runs and the worst run.", "", *lost, "",
-        "## AFP's ε: noticing the new road", "",
-        "How well AFP's mean ε per episode tells a family's episodes on arrival (its trained "
-        "models, frozen) from those of the rows it trained on, as the ROC AUC (1: every new "
-        "episode above every known one), per run; and its ε over each adaptation.", "",
-        *eps, "", "![AFP's ε over adaptation](adapt/epsilon.png)", "",
-        "## How these numbers were made", "",
-        f"- command: `aif-sumo adapt --config {config.path}`, then `aif-sumo report` with it "
-        f"(`make adapt`), on the models of `{source.path}`",
-        f"- run seed: {config.run.seed}",
-        "- package versions: " + ", ".join(f"{k} {v}" for k, v in store.versions().items()),
-        "", "Config:", "", "```toml", _config_text(config), "```", "",
-    ])  # fmt: skip
+        eps.append(
+            f"| {r.family} | {_ci(r.roc_auc, r.lo, r.hi, 3)} | {r.worst:.3f} | "
+            f"{r.epsilon_family:.3f} | {r.epsilon_trained:.3f} |"
+        )
+    return "\n".join(
+        [
+            f"# aif_sumo report — run `{config.run.name}`: adaptation",
+            "",
+            f"The models `{source.path}` trained ({config.run.training_seeds} training runs), each "
+            f"learning on, separately, on each held-out family of `{config.run.scenarios_dir}` "
+            f"for {checkpoints[-1]} episodes of its training seeds; beside each, the same learner "
+            f"from scratch (AFP from its offline model, a tabular learner from an empty table) "
+            f"with the same episodes. At each checkpoint a frozen copy plays "
+            f"{a.episodes} {a.split} seeds of the family; after the last, "
+            f"{a.forgetting_episodes} {a.split} seeds of each row of its object count that "
+            f"`{source.path}` tested on, against the models as they were on the same seeds. "
+            "Only a safe overtake counts (SUMO's vType margins kept all the way).",
+            "",
+            ADAPTATION,
+            "",
+            adaptation_table(config),
+            "",
+            *adaptation_verdicts(_adapt_table(config, "transfer"), forgetting, arrival),
+            "",
+            "Forward transfer is (AUC − AUC_scratch) / (1 − AUC_scratch), the AUC the area under "
+            "the safe-share curve over the budget (Continual World, Wołczyk et al. 2021): 1, "
+            "safe from the start; 0, no better than learning from scratch.",
+            "",
+            "## Safe share at every checkpoint",
+            "",
+            "Safe overtake % after each number of adaptation episodes (mean over runs, 95% "
+            "bootstrap interval).",
+            "",
+            *steps,
+            "",
+            "![Adaptation curves](adapt/curves.png)",
+            "",
+            "## Forgetting",
+            "",
+            "The safe overtake % on each row the models were tested on, before adaptation and "
+            "after it; forgetting is before − after (positive: forgotten), run by run, with its "
+            "95% bootstrap interval over runs and the worst run.",
+            "",
+            *lost,
+            "",
+            "## AFP's ε: noticing the new road",
+            "",
+            "How well AFP's mean ε per episode tells a family's episodes on arrival (its trained "
+            "models, frozen) from those of the rows it trained on, as the ROC AUC (1: every new "
+            "episode above every known one), per run; and its ε over each adaptation.",
+            "",
+            *eps,
+            "",
+            "![AFP's ε over adaptation](adapt/epsilon.png)",
+            "",
+            "## How these numbers were made",
+            "",
+            f"- command: `aif-sumo adapt --config {config.path}`, then `aif-sumo report` with it "
+            f"(`make adapt`), on the models of `{source.path}`",
+            f"- run seed: {config.run.seed}",
+            "- package versions: " + ", ".join(f"{k} {v}" for k, v in store.versions().items()),
+            "",
+            "Config:",
+            "",
+            "```toml",
+            _config_text(config),
+            "```",
+            "",
+        ]
+    )
 
 
 def training_sections(config: Config) -> list[str]:
     """What only a run that trained its learners has: how they learned, and the figures."""
     return [
-        "## Learning over training", "", *learning(config),
-        "## AFP's learning dynamics", "", *afp_dynamics(config),
-        "## Figures", "",
-        *[f"### {title}\n\n![{title}]({path})\n" for title, path in FIGURES
-          if (config.run_dir / path).is_file()],
-    ]  # fmt: skip
+        "## Learning over training",
+        "",
+        *learning(config),
+        "## AFP's learning dynamics",
+        "",
+        *afp_dynamics(config),
+        "## Figures",
+        "",
+        *[
+            f"### {title}\n\n![{title}]({path})\n"
+            for title, path in FIGURES
+            if (config.run_dir / path).is_file()
+        ],
+    ]
 
 
 def replays(config: Config) -> list[str]:
@@ -595,9 +772,11 @@ def replays(config: Config) -> list[str]:
     report go)."""
     from aif_sumo import figures, replay  # matplotlib: slow to import, so only where it draws
 
-    rows = store.read_table(config.run_dir / "eval" / "episodes.parquet",
-                            ["method", "training_seed", "scenario", "seed", "outcome"],
-                            stage="eval")  # fmt: skip
+    rows = store.read_table(
+        config.run_dir / "eval" / "episodes.parquet",
+        ["method", "training_seed", "scenario", "seed", "outcome"],
+        stage="eval",
+    )
     df = rows.to_pandas()
     df = df[df.training_seed.isna() | (df.training_seed == 0)]  # training run 0's
     order = {s: i for i, s in enumerate(config.eval.scenarios)}
@@ -618,8 +797,10 @@ def replays(config: Config) -> list[str]:
             still = f"replays/{method}-{scenario}-{seed}.png"
             figures.replay_still(episode, learner, title, config.run_dir / still)
             drawn.add(config.run_dir / still)
-            command = (f"aif-sumo replay --run {config.run_dir} --method {method} "  # run 0
-                       f"--scenario {scenario} --seed {seed} --gui")  # fmt: skip
+            command = (
+                f"aif-sumo replay --run {config.run_dir} --method {method} "  # run 0
+                f"--scenario {scenario} --seed {seed} --gui"
+            )
             lines += [f"### {title}", "", f"![{title}]({still})", "", f"`{command}`", ""]
     for old in (config.run_dir / "replays").glob("*.png"):
         if old not in drawn:
@@ -657,12 +838,15 @@ def table1(df) -> str:
 
 
 def outcomes_table(df) -> str:
-    lines = ["| method | scenario | episodes | " + " | ".join(f"{o} %" for o in OUTCOMES) + " |",
-             "|---" * (3 + len(OUTCOMES)) + "|"]  # fmt: skip
+    lines = [
+        "| method | scenario | episodes | " + " | ".join(f"{o} %" for o in OUTCOMES) + " |",
+        "|---" * (3 + len(OUTCOMES)) + "|",
+    ]
     for r in df.itertuples():
         cells = [f"{getattr(r, o + '_pct'):.2f}" for o in OUTCOMES]
-        lines.append(f"| {_label(r.method)} | {r.scenario} | {r.episodes} | "
-                     + " | ".join(cells) + " |")  # fmt: skip
+        lines.append(
+            f"| {_label(r.method)} | {r.scenario} | {r.episodes} | " + " | ".join(cells) + " |"
+        )
     return "\n".join(lines)
 
 
@@ -689,8 +873,9 @@ def verdicts(df) -> list[str]:
                     f"- {scenario}: AFP ({ours:.2f}%) is not ahead of {name} "
                     f"({other.overtake_pct:.2f}%)."
                 )
-    return lines or ["AFP is at or above the paper's figure and ahead of every learned "
-                     "baseline in every row."]  # fmt: skip
+    return lines or [
+        "AFP is at or above the paper's figure and ahead of every learned baseline in every row."
+    ]
 
 
 def _label(method: str) -> str:
@@ -716,11 +901,15 @@ def to_html(md: str, base: Path) -> str:
             if child.type == "image":
                 _check_image(str(child.attrGet("src")), base)
     body = parser.renderer.render(tokens, parser.options, {})
-    style = ("body{font-family:sans-serif;max-width:70em;margin:auto;padding:1em}"
-             "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:.2em .5em}"
-             "img{max-width:100%}pre{background:#f4f4f4;padding:.5em}")  # fmt: skip
-    return (f"<!doctype html><html><head><meta charset='utf-8'><title>aif_sumo report</title>"
-            f"<style>{style}</style></head><body>{body}</body></html>\n")  # fmt: skip
+    style = (
+        "body{font-family:sans-serif;max-width:70em;margin:auto;padding:1em}"
+        "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:.2em .5em}"
+        "img{max-width:100%}pre{background:#f4f4f4;padding:.5em}"
+    )
+    return (
+        f"<!doctype html><html><head><meta charset='utf-8'><title>aif_sumo report</title>"
+        f"<style>{style}</style></head><body>{body}</body></html>\n"
+    )
 
 
 def _check_image(src: str, base: Path) -> None:
@@ -730,5 +919,6 @@ def _check_image(src: str, base: Path) -> None:
         return
     path = (base / unquote(src)).resolve()  # markdown-it percent-encodes the link
     if not (path.is_file() and path.is_relative_to(base.resolve())):
-        raise FileNotFoundError(f"{base / unquote(src)}: an image of the report, not a file "
-                                f"inside {base}")
+        raise FileNotFoundError(
+            f"{base / unquote(src)}: an image of the report, not a file inside {base}"
+        )

@@ -34,10 +34,20 @@ def test_the_rule_overtakes_within_sumos_margins(family):
 
 def _car(vid: str, s: float, d: float, speed_s: float) -> VehicleState:
     return VehicleState(
-        id=vid, role="object" if vid != "ego" else "learner", x=s, y=d, s=s, d=d,
-        speed_s=speed_s, speed_d=0.0, lane=1, length=4.5, width=1.8, road_width_m=9.6,
+        id=vid,
+        role="object" if vid != "ego" else "learner",
+        x=s,
+        y=d,
+        s=s,
+        d=d,
+        speed_s=speed_s,
+        speed_d=0.0,
+        lane=1,
+        length=4.5,
+        width=1.8,
+        road_width_m=9.6,
         lane_width_m=3.2,
-    )  # fmt: skip
+    )
 
 
 def test_the_rule_passes_opposite_a_drift_until_committed_and_holds_back_until_clear():

@@ -51,9 +51,9 @@ def _pass_at(clearance_m: float):
 
 
 @pytest.mark.parametrize(
-    "clearance_m, outcome, broken", [(0.3, "near_miss", "minGapLat"), (0.7, "overtake", None),
-                                     (0.0, "collision", None)],
-)  # fmt: skip
+    "clearance_m, outcome, broken",
+    [(0.3, "near_miss", "minGapLat"), (0.7, "overtake", None), (0.0, "collision", None)],
+)
 def test_a_pass_is_judged_by_its_clearance_in_sumo(clearance_m, outcome, broken):
     scenario = find_scenario("", "single_left")
     with Simulation(scenario, seed=0) as sim:

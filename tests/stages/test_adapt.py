@@ -92,11 +92,24 @@ def source(tmp_path_factory):
     return results, config
 
 
-def _adapt_config(results, source, name="adapt", families='["cut_out_right"]',
-                  methods='["afp", "qlearning"]', checkpoints="[0, 2, 5]"):  # fmt: skip
-    return _write(results / f"{name}.toml", ADAPT, results=results, source=source.path,
-                  name=name, families=families, methods=methods,
-                  checkpoints=checkpoints)  # fmt: skip
+def _adapt_config(
+    results,
+    source,
+    name="adapt",
+    families='["cut_out_right"]',
+    methods='["afp", "qlearning"]',
+    checkpoints="[0, 2, 5]",
+):
+    return _write(
+        results / f"{name}.toml",
+        ADAPT,
+        results=results,
+        source=source.path,
+        name=name,
+        families=families,
+        methods=methods,
+        checkpoints=checkpoints,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -165,8 +178,7 @@ def test_it_never_writes_into_the_run_it_continues_from(source, adapted):
     assert {p: d for p, d in after.items() if p in before} == before
 
 
-def test_stopped_halfway_it_resumes_with_the_rows_of_an_unstopped_run(source, adapted,
-                                                                      monkeypatch):  # fmt: skip
+def test_stopped_halfway_it_resumes_with_the_rows_of_an_unstopped_run(source, adapted, monkeypatch):
     results, trained = source
     whole, _ = adapted
     # AFP alone: its tasks are those of the whole run, which share nothing with Q-learning's
@@ -201,10 +213,12 @@ def test_what_cannot_adapt_is_a_one_line_error(source, tmp_path):
 
 
 def test_the_summary_says_when_a_forward_transfer_is_undefined():
-    row = dict(method="afp", family="sensing_left", final_pct=99.2, budget=250,
-               scratch_final_pct=98.0)  # fmt: skip
-    table = pa.Table.from_pylist([{**row, "forward_transfer": None},
-                                  {**row, "forward_transfer": 1.5}])  # fmt: skip
+    row = dict(
+        method="afp", family="sensing_left", final_pct=99.2, budget=250, scratch_final_pct=98.0
+    )
+    table = pa.Table.from_pylist(
+        [{**row, "forward_transfer": None}, {**row, "forward_transfer": 1.5}]
+    )
     lines = adapt.AdaptSummary(table, "out").lines()
     assert lines[0].endswith("forward transfer undefined")
     assert lines[1].endswith("forward transfer +1.50")

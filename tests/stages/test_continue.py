@@ -66,8 +66,11 @@ def _write(path, text, **values):
 
 
 def _digests(folder):
-    return {p: hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}  # fmt: skip
+    return {
+        p: hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -81,8 +84,14 @@ def source(tmp_path_factory):
 
 
 def _continued(results, source_config, extra="", name="continued"):
-    path = _write(results / f"{name}.toml", CONTINUED, results=results, name=name,
-                  source=source_config.path, extra=extra)  # fmt: skip
+    path = _write(
+        results / f"{name}.toml",
+        CONTINUED,
+        results=results,
+        name=name,
+        source=source_config.path,
+        extra=extra,
+    )
     return load_config(path)
 
 
@@ -101,8 +110,9 @@ def test_afp_learns_on_from_the_trained_model_and_the_source_is_never_written(so
     config = _continued(results, trained)
     before = _digests(trained.run_dir)
     start = AFPModel.load(methods.get("afp").model_path(trained, 1, 0))
-    agent = methods.get("afp").agent.continued(methods.get("afp").model_path(trained, 1, 0),
-                                               config, 1)  # fmt: skip
+    agent = methods.get("afp").agent.continued(
+        methods.get("afp").model_path(trained, 1, 0), config, 1
+    )
     # it starts from the trained model's exact state, as a learner
     assert not agent.frozen
     for name in ("mean", "cov", "counts", "q"):
@@ -115,7 +125,8 @@ def test_afp_learns_on_from_the_trained_model_and_the_source_is_never_written(so
     assert np.array_equal(after.mean[:L], start.mean) and np.array_equal(after.cov[:L], start.cov)
     # and it learned on: its rows or its counts moved
     assert not np.array_equal(after.counts[:L, :L], start.counts) or not np.array_equal(
-        after.q[:L], start.q)
+        after.q[:L], start.q
+    )
     assert _digests(trained.run_dir) == before
 
 
@@ -142,8 +153,9 @@ def test_what_cannot_be_continued_is_a_one_line_error(source, tmp_path):
     with pytest.raises(InputError, match="'irl', which cannot learn on"):
         baselines.run(irl)
     # a source run whose models were never trained: the model file and the stage to run
-    untrained = _write(tmp_path / "untrained.toml", SOURCE.replace('"source"', '"untrained"'),
-                       results=tmp_path)  # fmt: skip
+    untrained = _write(
+        tmp_path / "untrained.toml", SOURCE.replace('"source"', '"untrained"'), results=tmp_path
+    )
     config = _continued(tmp_path, load_config(untrained))
     with pytest.raises(InputError, match="afp_single.npz: model file not found"):
         online.run(config)
@@ -177,8 +189,11 @@ def test_dqn_and_ppo_learn_on_from_the_weights_they_learned(source, method):
     text = text.replace('["qlearning"]', f'["{method}"]')
     trained = load_config(_write(results / f"source_{method}.toml", text, results=results))
     with pytest.raises(InputError, match=f"does not train {method}"):
-        baselines.run(_continued(results, source[1], name="nothing",
-                                 extra=f'\n[baselines]\nmethods = ["{method}"]\n'))  # fmt: skip
+        baselines.run(
+            _continued(
+                results, source[1], name="nothing", extra=f'\n[baselines]\nmethods = ["{method}"]\n'
+            )
+        )
     baselines.run(trained)
     before = _digests(trained.run_dir)
 
@@ -188,8 +203,9 @@ def test_dqn_and_ppo_learn_on_from_the_weights_they_learned(source, method):
 
     def learned_on(episodes: int):
         config = _continued(results, trained, name=f"continued_{method}_{episodes}")
-        config = dataclasses.replace(config, protocol=dataclasses.replace(
-            config.protocol, start_positions=episodes // 2))  # fmt: skip
+        config = dataclasses.replace(
+            config, protocol=dataclasses.replace(config.protocol, start_positions=episodes // 2)
+        )
         baselines.run(config)
         return weights(config)
 

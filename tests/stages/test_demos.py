@@ -107,16 +107,20 @@ def test_too_few_expert_overtakes_are_refused_and_nothing_is_written(tmp_path):
     scenarios = tmp_path / "scenarios"
     shutil.copytree(SCENARIOS, scenarios)
     routes = scenarios / "single_left" / "single_left.rou.xml"
-    routes.write_text(routes.read_text().replace('"aif.time_limit_s" value="40"',
-                                                 '"aif.time_limit_s" value="2"'))  # fmt: skip
+    routes.write_text(
+        routes.read_text().replace('"aif.time_limit_s" value="40"', '"aif.time_limit_s" value="2"')
+    )
     config = _config(tmp_path)
     config = dataclasses.replace(
         config,
         run=dataclasses.replace(config.run, scenarios_dir=str(scenarios)),
         demos=dataclasses.replace(config.demos, scenarios=("single_left",)),
     )
-    with pytest.raises(InputError, match=r"overtook in 0\.0% of 3 demonstrations, fewer than "
-                                         r"\[demos\] min_overtake_share = 95%"):  # fmt: skip
+    with pytest.raises(
+        InputError,
+        match=r"overtook in 0\.0% of 3 demonstrations, fewer than "
+        r"\[demos\] min_overtake_share = 95%",
+    ):
         demos.run(config)
     out = config.run_dir / "demos"
     assert not (out / "demos.parquet").exists() and not (out / "outcomes.parquet").exists()

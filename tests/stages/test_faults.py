@@ -27,9 +27,10 @@ def _workers(pid: int) -> list[int]:
     children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
     parent = Path(f"/proc/{pid}/cmdline").read_bytes()
     return [
-        int(c) for c in children
+        int(c)
+        for c in children
         if (cmd := Path(f"/proc/{c}/cmdline").read_bytes()) == parent or b"spawn_main" in cmd
-    ]  # fmt: skip
+    ]
 
 
 def test_a_stage_with_two_workers_leaves_no_process_behind(pipeline, tmp_path):
@@ -38,8 +39,14 @@ def test_a_stage_with_two_workers_leaves_no_process_behind(pipeline, tmp_path):
     (results / pipeline.run.name / "eval" / "episodes.parquet").unlink()
     config = smoke_config_file(tmp_path, results)
     cmd = [sys.executable, "-m", "aif_sumo.cli", "eval", "--config", str(config), "--workers", "2"]
-    run = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True, start_new_session=True)  # fmt: skip
+    run = subprocess.Popen(
+        cmd,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     _, stderr = run.communicate(timeout=300)
     assert run.returncode == 0, stderr
     # the stage's own session: its workers, trackers and SUMOs would still be in it
@@ -94,11 +101,19 @@ def _interrupt_after(monkeypatch, module, name, n):
 # be swallowed, and the stage would run to its end.
 INTERRUPTED = [
     ("online", ["episodes.parquet", "steps.parquet"], (training, "run_episode"), 2 * 24 - 5),
-    ("baselines", ["qlearning/episodes.parquet", "irl/episodes.parquet",
-                   "self_learning/episodes.parquet", "qlearning_masked/episodes.parquet"],
-     (training, "run_episode"), 2 * 96 - 5),
+    (
+        "baselines",
+        [
+            "qlearning/episodes.parquet",
+            "irl/episodes.parquet",
+            "self_learning/episodes.parquet",
+            "qlearning_masked/episodes.parquet",
+        ],
+        (training, "run_episode"),
+        2 * 96 - 5,
+    ),
     ("demos", ["demos.parquet", "outcomes.parquet"], (expert, "run_episode"), 10 - 5),
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize(
@@ -137,10 +152,15 @@ def test_an_interrupted_stage_run_again_finishes_with_every_episode_once(
 
 def _journaled(out: Path) -> pa.Table:
     """The online episodes journaled so far (none before the work folder is made)."""
-    return pa.concat_tables([
-        online.EPISODE_SCHEMA.empty_table(),
-        *(store.read_journal(f, online.EPISODE_SCHEMA, "episodes-*") for f in out.glob(".parts-*")),
-    ])  # fmt: skip
+    return pa.concat_tables(
+        [
+            online.EPISODE_SCHEMA.empty_table(),
+            *(
+                store.read_journal(f, online.EPISODE_SCHEMA, "episodes-*")
+                for f in out.glob(".parts-*")
+            ),
+        ]
+    )
 
 
 def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_path):
@@ -161,8 +181,14 @@ def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_pat
         "--workers",
         "2",
     ]
-    run = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True, start_new_session=True)  # fmt: skip
+    run = subprocess.Popen(
+        cmd,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     deadline = time.monotonic() + 120
     while _journaled(out).num_rows < 20 and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -182,9 +208,14 @@ def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_pat
     assert runs.apply(sorted).tolist() == [list(range(200))] * 2  # every episode exactly once
 
 
-@pytest.mark.parametrize("stop", [
-    signal.SIGTERM, pytest.param(signal.SIGHUP, marks=pytest.mark.slow)  # the same path
-], ids=["SIGTERM", "SIGHUP"])
+@pytest.mark.parametrize(
+    "stop",
+    [
+        signal.SIGTERM,
+        pytest.param(signal.SIGHUP, marks=pytest.mark.slow),  # the same path
+    ],
+    ids=["SIGTERM", "SIGHUP"],
+)
 def test_sigterm_or_sighup_to_a_stage_with_two_workers_is_ctrl_c(pipeline, tmp_path, stop):
     # what `timeout`, a batch scheduler or a container's stop sends: to the parent alone
     results = tmp_path / "results"
@@ -193,9 +224,24 @@ def test_sigterm_or_sighup_to_a_stage_with_two_workers_is_ctrl_c(pipeline, tmp_p
     shutil.rmtree(out)
     config = smoke_config_file(tmp_path, results)
     config.write_text(config.read_text().replace("start_positions = 12", "start_positions = 100"))
-    cmd = [sys.executable, "-m", "aif_sumo.cli", "online", "--config", str(config), "--workers", "2"]
-    run = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True, start_new_session=True)  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "aif_sumo.cli",
+        "online",
+        "--config",
+        str(config),
+        "--workers",
+        "2",
+    ]
+    run = subprocess.Popen(
+        cmd,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     deadline = time.monotonic() + 120
     while _journaled(out).num_rows < 20 and time.monotonic() < deadline:
         time.sleep(0.05)

@@ -65,7 +65,8 @@ def test_up_to_date_stages_do_nothing_and_a_change_reruns_what_follows(
     stale = [s for s in STAGES if not RECORDS[s].up_to_date(config)]
     assert stale == ["offline", "online", "eval", "report"]
     assert set(RECORDS["eval"].status(config)) == {
-        t.name for t in RECORDS["eval"].tasks(config) if t.params["method"] in AFP_MODELS}
+        t.name for t in RECORDS["eval"].tasks(config) if t.params["method"] in AFP_MODELS
+    }
 
 
 def _recorded(pipeline, tmp_path, extra=""):
@@ -87,8 +88,9 @@ def _eval_rows(config, methods):
     return rows[rows.method.isin(methods)].reset_index(drop=True)
 
 
-def test_a_change_to_an_afp_module_reruns_afp_and_no_baseline(pipeline, tmp_path, capsys,
-                                                              monkeypatch):  # fmt: skip
+def test_a_change_to_an_afp_module_reruns_afp_and_no_baseline(
+    pipeline, tmp_path, capsys, monkeypatch
+):
     config_file, config = _recorded(pipeline, tmp_path)
     baselines = _files(config.run_dir / "baselines")
     manifest = RECORDS["baselines"].manifest_path(config).read_bytes()
@@ -96,13 +98,17 @@ def test_a_change_to_an_afp_module_reruns_afp_and_no_baseline(pipeline, tmp_path
     rows, afp = _eval_rows(config, others), _eval_rows(config, ["afp"])
     # what one of the agent's modules does changes (its digest, as a real edit would)
     digest = plan._code_digest
-    monkeypatch.setattr(plan, "_code_digest", lambda p: digest(p) + (
-        "-edited" if p.name == "particle_filter.py" else ""))  # fmt: skip
+    monkeypatch.setattr(
+        plan,
+        "_code_digest",
+        lambda p: digest(p) + ("-edited" if p.name == "particle_filter.py" else ""),
+    )
     stale = {s: set(RECORDS[s].status(config)) for s in STAGES}
     assert stale["online"] == {t.name for t in RECORDS["online"].tasks(config)}
     assert not stale["baselines"] and not stale["demos"] and not stale["offline"]
-    assert stale["eval"] == {t.name for t in RECORDS["eval"].tasks(config)
-                             if t.params["method"] in AFP_MODELS}  # fmt: skip
+    assert stale["eval"] == {
+        t.name for t in RECORDS["eval"].tasks(config) if t.params["method"] in AFP_MODELS
+    }
     for stage in STAGES:
         _run(config_file, stage, capsys)
     assert _files(config.run_dir / "baselines") == baselines
@@ -121,8 +127,9 @@ def test_a_change_to_one_baselines_key_reruns_that_baseline_only(pipeline, tmp_p
     config = load_config(config_file)
     stale = {s: set(RECORDS[s].status(config)) for s in STAGES}
     assert not stale["online"] and not stale["offline"]
-    assert stale["baselines"] == {t.name for t in RECORDS["baselines"].tasks(config)
-                                  if t.params["method"] == "qlearning"}  # fmt: skip
+    assert stale["baselines"] == {
+        t.name for t in RECORDS["baselines"].tasks(config) if t.params["method"] == "qlearning"
+    }
     assert {t.split("-")[0] for t in stale["eval"]} == {"qlearning"}
     assert main(["status", "--config", str(config_file)]) == 0  # what would run, and why
     said = capsys.readouterr().out
@@ -172,8 +179,9 @@ def test_code_edited_while_a_stage_runs_is_not_recorded_as_what_made_its_files(
     assert RECORDS["offline"].manifest_path(config).read_bytes() == manifest
 
 
-def test_a_stage_is_refused_only_when_what_its_tasks_read_is_out_of_date(pipeline, tmp_path,
-                                                                          capsys):  # fmt: skip
+def test_a_stage_is_refused_only_when_what_its_tasks_read_is_out_of_date(
+    pipeline, tmp_path, capsys
+):
     config_file, config = _recorded(pipeline, tmp_path)
     config_file.write_text(config_file.read_text() + "\n[baselines.qlearning]\nalpha = 0.2\n")
     # Q-learning's test episodes read its models, which are out of date: refused

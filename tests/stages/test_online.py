@@ -103,8 +103,9 @@ def test_a_committed_training_run_trained_again_repeats_its_outcomes_steps_and_a
 
     paper = ROOT / "results" / "paper"
     config = load_config(ROOT / "pipelines" / "paper.toml")
-    config = dataclasses.replace(config, run=dataclasses.replace(
-        config.run, results_dir=str(tmp_path)))  # fmt: skip
+    config = dataclasses.replace(
+        config, run=dataclasses.replace(config.run, results_dir=str(tmp_path))
+    )
     shutil.copytree(paper / "offline", config.run_dir / "offline")
     parts = tmp_path / "parts"
     parts.mkdir()
@@ -113,8 +114,9 @@ def test_a_committed_training_run_trained_again_repeats_its_outcomes_steps_and_a
     again = store.read_journal(parts, online.EPISODE_SCHEMA, "episodes-*").to_pandas()[columns]
     committed = pq.read_table(paper / "online" / "episodes.parquet").to_pandas()
     committed = committed[(committed.training_seed == 0) & (committed.agent == "single")]
-    pd.testing.assert_frame_equal(again.reset_index(drop=True),
-                                  committed[columns].reset_index(drop=True))  # fmt: skip
+    pd.testing.assert_frame_equal(
+        again.reset_index(drop=True), committed[columns].reset_index(drop=True)
+    )
 
 
 def test_afp_learns_the_pass_the_expert_never_showed_within_a_small_budget(tmp_path):
@@ -128,10 +130,13 @@ def test_afp_learns_the_pass_the_expert_never_showed_within_a_small_budget(tmp_p
     from aif_sumo.sim import Simulation
 
     config = _config(tmp_path)
-    config = dataclasses.replace(config, run=dataclasses.replace(config.run, training_seeds=1),
-                                 protocol=dataclasses.replace(
-                                     config.protocol, scenarios=("single_right",),
-                                     start_positions=100, attempts=4))  # fmt: skip
+    config = dataclasses.replace(
+        config,
+        run=dataclasses.replace(config.run, training_seeds=1),
+        protocol=dataclasses.replace(
+            config.protocol, scenarios=("single_right",), start_positions=100, attempts=4
+        ),
+    )
     demos.run(config)
     offline.run(config)
     afp = methods.get("afp")
@@ -139,15 +144,19 @@ def test_afp_learns_the_pass_the_expert_never_showed_within_a_small_budget(tmp_p
 
     def safe_share(agent) -> float:
         with Simulation(scenario, seed=config.run.seed) as sim:
-            outcomes = [afp.test_episode(config, sim, agent, seed).outcome
-                        for seed in episode_seeds("validation", 20)]  # fmt: skip
+            outcomes = [
+                afp.test_episode(config, sim, agent, seed).outcome
+                for seed in episode_seeds("validation", 20)
+            ]
         return outcomes.count("overtake") / len(outcomes)
 
     untrained = offline_models(config.run_dir)[1]
-    params = dataclasses.replace(AFPParams.from_config(config, 1),
-                                 action_precision=config.eval.afp_precision)  # fmt: skip
-    before = safe_share(AFPAgent(AFPModel.from_situation(untrained, params.imitation_prior),
-                                 params, frozen=True))  # fmt: skip
+    params = dataclasses.replace(
+        AFPParams.from_config(config, 1), action_precision=config.eval.afp_precision
+    )
+    before = safe_share(
+        AFPAgent(AFPModel.from_situation(untrained, params.imitation_prior), params, frozen=True)
+    )
     online.run(config)
     after = safe_share(afp.frozen(config, 1, 0))
     assert after >= 0.8 and after >= before + 0.2, (before, after)

@@ -55,6 +55,7 @@ def test_the_report_leads_with_the_heatmap_and_the_significant_differences(pipel
     if significant.empty:
         assert not table and "differs significantly from no other trained method" in glance
     else:  # a row per scenario with a difference, a column per method, a lag in bold
+
         def cells(line: str) -> list[str]:  # empty cells kept, wherever they are
             return [c.strip() for c in line.split("|")[1:-1]]
 
@@ -64,8 +65,9 @@ def test_the_report_leads_with_the_heatmap_and_the_significant_differences(pipel
         assert sorted(rows) == sorted(set(significant.scenario))
         for r in significant.itertuples():
             cell = rows[r.scenario][columns.index(methods.get(r.against).label)]
-            assert cell == (f"{r.difference_pct:+.1f}" if r.lo > 0 else
-                            f"**{r.difference_pct:+.1f}**")  # fmt: skip
+            assert cell == (
+                f"{r.difference_pct:+.1f}" if r.lo > 0 else f"**{r.difference_pct:+.1f}**"
+            )
         assert sum(c != "" for cells in rows.values() for c in cells) == len(significant)
     assert "| scenario | AFP (ours) |" in full  # the full table follows
 
@@ -98,8 +100,10 @@ def test_afp_is_compared_with_every_trained_method_over_their_runs(pipeline):
     trained = [m for m in pipeline.eval.methods if methods.get(m).trained and m != "afp"]
     assert sorted(set(diff.against)) == sorted(trained)
     for r in diff.itertuples():
-        expected = (summary.overtake_pct[("afp", r.scenario)]
-                    - summary.overtake_pct[(r.against, r.scenario)])  # fmt: skip
+        expected = (
+            summary.overtake_pct[("afp", r.scenario)]
+            - summary.overtake_pct[(r.against, r.scenario)]
+        )
         assert r.difference_pct == pytest.approx(expected)
         assert r.lo <= r.difference_pct <= r.hi and r.significant == (r.lo > 0 or r.hi < 0)
 
@@ -164,8 +168,9 @@ EXECUTORS = [
 def test_the_same_seed_gives_the_same_rows_whatever_runs_the_tasks(pipeline, tmp_path, executor):
     if executor.kind == "ray":
         pytest.importorskip("ray", reason="the optional extra aif_sumo[ray] is not installed")
-    config = dataclasses.replace(pipeline, run=dataclasses.replace(pipeline.run,
-                                 results_dir=str(tmp_path)))  # fmt: skip
+    config = dataclasses.replace(
+        pipeline, run=dataclasses.replace(pipeline.run, results_dir=str(tmp_path))
+    )
     demos.run(config, executor)
     offline.run(config)  # one process: nothing to share out
     for stage in (online, baselines, evaluate):
@@ -209,6 +214,7 @@ def test_a_method_is_one_registration_away_from_eval_and_the_report(pipeline, tm
     mine = rows[rows.method == "hold"]
     assert len(mine) == len(config.eval.scenarios) * config.eval.episodes
     assert set(mine.outcome) <= set(OUTCOMES) and mine.actions.eq(mine.steps - 1).all()
+
     def afp(run_dir):
         table = pq.read_table(run_dir / "eval" / "episodes.parquet")
         return table.filter(pc.equal(table["method"], "afp")).replace_schema_metadata(None)
@@ -224,15 +230,29 @@ def test_a_method_is_one_registration_away_from_eval_and_the_report(pipeline, tm
 # anew after a change that is meant to change behaviour (say so in its commit).
 PINNED = Path(__file__).parent.parent / "data" / "smoke_rows.json"
 DECISIONS = {  # the file, the columns that say what happened (no float that CPUs round apart)
-    "online/episodes.parquet": ["training_seed", "agent", "episode", "outcome", "steps",
-                                "actions"],
-    "online/steps.parquet": ["training_seed", "agent", "episode", "step", "configuration",
-                             "action", "mode"],
+    "online/episodes.parquet": ["training_seed", "agent", "episode", "outcome", "steps", "actions"],
+    "online/steps.parquet": [
+        "training_seed",
+        "agent",
+        "episode",
+        "step",
+        "configuration",
+        "action",
+        "mode",
+    ],
     "eval/episodes.parquet": ["method", "training_seed", "scenario", "seed", "outcome", "steps"],
-    **{f"baselines/{m}/episodes.parquet": ["training_seed", "agent", "episode", "outcome",
-                                           "steps", "actions"]
-       for m in ("qlearning", "irl", "self_learning")},
-}  # fmt: skip
+    **{
+        f"baselines/{m}/episodes.parquet": [
+            "training_seed",
+            "agent",
+            "episode",
+            "outcome",
+            "steps",
+            "actions",
+        ]
+        for m in ("qlearning", "irl", "self_learning")
+    },
+}
 
 
 def _decisions(run_dir: Path) -> dict[str, str]:

@@ -47,8 +47,12 @@ def test_a_run_without_eval_is_refused(tmp_path, capsys):
 def _xvfb() -> str:
     """Xvfb's path, installed with apt if it is missing; skips the test if it cannot be."""
     if not shutil.which("Xvfb") and shutil.which("apt-get"):
-        subprocess.run(["apt-get", "install", "-y", "-q", "xvfb"], capture_output=True,
-                       timeout=180, check=False)  # fmt: skip
+        subprocess.run(
+            ["apt-get", "install", "-y", "-q", "xvfb"],
+            capture_output=True,
+            timeout=180,
+            check=False,
+        )
     path = shutil.which("Xvfb")
     if path is None:
         pytest.skip("no Xvfb, and apt-get could not install it: no display for sumo-gui")
@@ -58,8 +62,11 @@ def _xvfb() -> str:
 @pytest.fixture
 def display(monkeypatch):
     xvfb, number = _xvfb(), 90 + os.getpid() % 9
-    server = subprocess.Popen([xvfb, f":{number}", "-screen", "0", "1024x768x24"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    server = subprocess.Popen(
+        [xvfb, f":{number}", "-screen", "0", "1024x768x24"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     time.sleep(1)
     if server.poll() is not None:
         pytest.skip(f"Xvfb could not start display :{number}")

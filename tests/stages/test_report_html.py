@@ -31,14 +31,29 @@ def images_beside(html: str, folder: Path) -> list[str]:
 def test_the_page_has_the_markdown_and_links_every_image_beside_it(tmp_path):
     _png(tmp_path / "offline" / "fig2.png", "red")
     _png(tmp_path / "replays" / "afp one.png", "blue")
-    md = "\n".join([
-        "# aif_sumo report — run `smoke`", "",
-        "| method | single_left |", "|---|---:|", "| AFP (ours) | 97.42 <b>x</b> |", "",
-        "- command: `aif-sumo report --config x.toml`", "",
-        "```toml", "[run]", 'name = "a<b"', "```", "",
-        "## Figures", "", "![Fig. 2 — situation model](offline/fig2.png)", "",
-        "![replay](<replays/afp one.png>)", "",
-    ])  # fmt: skip
+    md = "\n".join(
+        [
+            "# aif_sumo report — run `smoke`",
+            "",
+            "| method | single_left |",
+            "|---|---:|",
+            "| AFP (ours) | 97.42 <b>x</b> |",
+            "",
+            "- command: `aif-sumo report --config x.toml`",
+            "",
+            "```toml",
+            "[run]",
+            'name = "a<b"',
+            "```",
+            "",
+            "## Figures",
+            "",
+            "![Fig. 2 — situation model](offline/fig2.png)",
+            "",
+            "![replay](<replays/afp one.png>)",
+            "",
+        ]
+    )
     html = report.to_html(md, tmp_path)
 
     assert html.startswith("<!doctype html>") and "<style>" in html

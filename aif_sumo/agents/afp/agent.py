@@ -127,8 +127,9 @@ class AFPAgent(Agent):
         self.q = QTable(model.q)
         self.R_m2 = np.asarray(model.R_m2, dtype=float)  # what the agent assumes of its sensor
         M, n = model.n_offline, model.n_objects
-        self.imitation = Imitation(model.expert_actions, model.mean[:M], model.cov[:M], n,
-                                   model.dt_s, params)  # fmt: skip
+        self.imitation = Imitation(
+            model.expert_actions, model.mean[:M], model.cov[:M], n, model.dt_s, params
+        )
         # relative positions carry the noise of two sensors, the edges that of one
         self.R_obs = np.concatenate([np.tile(2 * self.R_m2, n), [self.R_m2[1]] * EDGE_DIMS])
         self.novel = NovelSituations(
@@ -152,8 +153,9 @@ class AFPAgent(Agent):
     def load(cls, path, config: Config, n_objects: int) -> AFPAgent:
         """The trained agent, frozen, acting on a situation new to it with the test's action
         precision ([eval] afp_precision)."""
-        params = replace(AFPParams.from_config(config, n_objects),
-                         action_precision=config.eval.afp_precision)  # fmt: skip
+        params = replace(
+            AFPParams.from_config(config, n_objects), action_precision=config.eval.afp_precision
+        )
         return cls(AFPModel.load(path), params, frozen=True)
 
     @classmethod
@@ -190,16 +192,20 @@ class AFPAgent(Agent):
     def action_name(self, a: int) -> str:
         return f"E{a}" if a < self.model.n_offline else COMPASS[a - self.model.n_offline]
 
-    def velocity(self, a: int, speed_mps: float, room: tuple[float, float],
-                 z_tilde: np.ndarray | None = None,
-                 lane_width_m: float = observation.REFERENCE_LANE_M,
-                 last_accel_s: float = 0.0):  # fmt: skip
+    def velocity(
+        self,
+        a: int,
+        speed_mps: float,
+        room: tuple[float, float],
+        z_tilde: np.ndarray | None = None,
+        lane_width_m: float = observation.REFERENCE_LANE_M,
+        last_accel_s: float = 0.0,
+    ):
         """The target road-frame velocity (speed_s, speed_d) [m/s] of action a at the current
         speed and room to the road's edges, the last step's acceleration along the road
         `last_accel_s`: the expert's (`Imitation.velocity`) or a compass direction."""
         if a < self.model.n_offline:
-            return self.imitation.velocity(a, speed_mps, room, z_tilde, lane_width_m,
-                                           last_accel_s)
+            return self.imitation.velocity(a, speed_mps, room, z_tilde, lane_width_m, last_accel_s)
         p = self.params
         return compass.velocity(
             a - self.model.n_offline, speed_mps, p.speed_step_mps, p.lateral_mps
@@ -268,8 +274,7 @@ class AFPAgent(Agent):
         # its speed, lane and the objects' velocities as last delivered, the room as the
         # particles predict it
         seen = preference.moving_as_delivered(z_tilde, self._closing)
-        return Inference(self._me, z_tilde, seen, self._stops, belief, row, explore,
-                         observed=False)  # fmt: skip
+        return Inference(self._me, z_tilde, seen, self._stops, belief, row, explore, observed=False)
 
     def perceive(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
         """(z, z̃): the objects' positions relative to the learner and its room to the road's
@@ -282,8 +287,7 @@ class AFPAgent(Agent):
             self.nff = NullForceFilter(rel, 2 * self.R_m2, self.params.nff_Q_m2, self._nff_gains)
             return z, perception.generalized(z, rel, np.zeros_like(rel), self.model.dt_s)
         since_s = self.model.dt_s * (1 + self._unseen)
-        z, z_tilde, self.nff.x = perception.sense(seen, road, self.nff.x, self.nff.gain(),
-                                                  since_s)  # fmt: skip
+        z, z_tilde, self.nff.x = perception.sense(seen, road, self.nff.x, self.nff.gain(), since_s)
         return z, z_tilde
 
     def infer_states(self, z: np.ndarray, z_tilde: np.ndarray) -> Belief:
@@ -297,15 +301,24 @@ class AFPAgent(Agent):
             cos = abnormality.cosine_similarity(z_tilde, z_tilde[None], self.model.scale)[0]
         else:
             fs = self.pf.step(z, z_tilde, self.last_velocity, self.configs, typical)
-            active, kl, cos = _assess(z, z_tilde, fs.predicted, fs.configuration,
-                                      fs.log_weight, fs.pi_mean, fs.pi_cov, self.R_obs,
-                                      self.model.scale)  # fmt: skip
+            active, kl, cos = _assess(
+                z,
+                z_tilde,
+                fs.predicted,
+                fs.configuration,
+                fs.log_weight,
+                fs.pi_mean,
+                fs.pi_cov,
+                self.R_obs,
+                self.model.scale,
+            )
             F = free_energy.normalised(kl, self.params.fe_scale_nats)
         alpha = abnormality.alpha(cos, typical[active])
         return Belief(active, alpha, 1.0 - alpha, F)
 
-    def infer_policy(self, belief: Belief, z_tilde: np.ndarray,
-                     grow: bool = True) -> tuple[int, bool]:  # fmt: skip
+    def infer_policy(
+        self, belief: Belief, z_tilde: np.ndarray, grow: bool = True
+    ) -> tuple[int, bool]:
         """(row, explore): Eq. 6's test. A normal situation is acted on from the active
         configuration's row; an abnormal one (ε ≥ ρ) from the row of its D^+ (a new one only
         if `grow` and learning)."""
@@ -329,8 +342,17 @@ class AFPAgent(Agent):
             self.novel_pairs.append((len(self.records), now.row, a))
         b, mode = now.belief, "explore" if now.explore else "exploit"
         F = b.free_energy if now.observed else None
-        self.records.append(StepRecord(now.row, self.action_name(a), mode, b.alpha, b.epsilon,
-                                       F, None if F is None else 1.0 - F))  # fmt: skip
+        self.records.append(
+            StepRecord(
+                now.row,
+                self.action_name(a),
+                mode,
+                b.alpha,
+                b.epsilon,
+                F,
+                None if F is None else 1.0 - F,
+            )
+        )
         self.last = (now.row, a)
         self.last_velocity = velocity
         self._accel_s = (velocity[0] - now.me.speed_s) / self.model.dt_s
@@ -349,23 +371,31 @@ class AFPAgent(Agent):
 
     def _velocity(self, a: int, now: Inference) -> tuple[float, float]:
         room = tuple(now.z_tilde[OBJECT_DIMS * self.model.n_objects :])
-        return self.velocity(a, now.me.speed_s, room, now.z_tilde, now.me.lane_width_m,
-                             self._accel_s)
+        return self.velocity(
+            a, now.me.speed_s, room, now.z_tilde, now.me.lane_width_m, self._accel_s
+        )
 
     def _risk(self, velocity: tuple[float, float], now: Inference) -> int:
         """The predicted broken steps of holding `velocity` (`preference.risk`): the objects
         where its filters put them, moving as the sensors delivered their velocities."""
         me = now.me
         steps = round(self.params.preference_horizon_s / self.model.dt_s)
-        return preference.risk(now.seen, np.array([me.speed_s, me.speed_d]),
-                               np.asarray(velocity, dtype=float), *self._bodies, now.stops,
-                               observation.REFERENCE_LANE_M / me.lane_width_m,
-                               self.model.dt_s, steps)  # fmt: skip
+        return preference.risk(
+            now.seen,
+            np.array([me.speed_s, me.speed_d]),
+            np.asarray(velocity, dtype=float),
+            *self._bodies,
+            now.stops,
+            observation.REFERENCE_LANE_M / me.lane_width_m,
+            self.model.dt_s,
+            steps,
+        )
 
     def _roughness(self, speeds_s, now: Inference) -> np.ndarray:
         """How far each target speed breaks the preference for smooth controls."""
-        return comfort.roughness(speeds_s, now.me.speed_s, self._accel_s, self.model.dt_s,
-                                 self.params.speed_step_mps)  # fmt: skip
+        return comfort.roughness(
+            speeds_s, now.me.speed_s, self._accel_s, self.model.dt_s, self.params.speed_step_mps
+        )
 
     def _dispreferred(self, velocity: tuple[float, float], now: Inference) -> bool:
         if self.params.comfort_weight and self._roughness([velocity[0]], now)[0] > 0:

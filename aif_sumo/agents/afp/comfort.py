@@ -13,8 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def roughness(speeds_s: np.ndarray, speed_s: float, accel_s: float, dt_s: float,
-              speed_step_mps: float) -> np.ndarray:  # fmt: skip
+def roughness(
+    speeds_s: np.ndarray, speed_s: float, accel_s: float, dt_s: float, speed_step_mps: float
+) -> np.ndarray:
     """How far holding each target speed along the road (speeds_s, (A,) [m/s]) from the
     current `speed_s` [m/s] breaks the preference, the last step's acceleration having been
     `accel_s` [m/s²]: by how many speed steps the change of speed over the step, |Δa| · dt,

@@ -24,8 +24,15 @@ class Imitation:
     expert_actions: (M, 2) as [accel_s [m/s²], speed_d [m/s]]; mean: (M, D), cov: (M, D, D)
     the configurations' FP state."""
 
-    def __init__(self, expert_actions: np.ndarray, mean: np.ndarray, cov: np.ndarray,
-                 n_objects: int, dt_s: float, params: AFPParams):  # fmt: skip
+    def __init__(
+        self,
+        expert_actions: np.ndarray,
+        mean: np.ndarray,
+        cov: np.ndarray,
+        n_objects: int,
+        dt_s: float,
+        params: AFPParams,
+    ):
         self.n_objects, self.dt_s, self.params = n_objects, dt_s, params
         self.actions = [tuple(map(float, a)) for a in expert_actions]
         # the expert's room to the road's edges in each of its configurations, and how fast
@@ -34,10 +41,15 @@ class Imitation:
         self.closing = mean[:, [OBJECT_DIMS * i + 2 for i in range(n_objects)]]
         self.offset_given_gap = conditional_offset(mean, cov, n_objects)
 
-    def velocity(self, a: int, speed_mps: float, room: tuple[float, float],
-                 z_tilde: np.ndarray | None = None,
-                 lane_width_m: float = observation.REFERENCE_LANE_M,
-                 last_accel_s: float = 0.0):  # fmt: skip
+    def velocity(
+        self,
+        a: int,
+        speed_mps: float,
+        room: tuple[float, float],
+        z_tilde: np.ndarray | None = None,
+        lane_width_m: float = observation.REFERENCE_LANE_M,
+        last_accel_s: float = 0.0,
+    ):
         """The target road-frame velocity (speed_s, speed_d) [m/s] of the expert's action in
         configuration a at the current speed and room to the road's edges
         (`observation.room`, on lanes `lane_width_m` wide), closing on the object nearest
@@ -51,8 +63,7 @@ class Imitation:
         offset = 0.5 * ((right - to_right) - (left - to_left))
         if z_tilde is not None and p.gap_conditioning:
             mu, beta, lo, hi = self.offset_given_gap
-            gaps = np.clip(z_tilde[0 : OBJECT_DIMS * self.n_objects : OBJECT_DIMS],
-                           lo[a], hi[a])  # fmt: skip
+            gaps = np.clip(z_tilde[0 : OBJECT_DIMS * self.n_objects : OBJECT_DIMS], lo[a], hi[a])
             offset += p.gap_conditioning * float(beta[a] @ (gaps - mu[a]))
         # the room is told in reference-lane metres: the road's own metres for the move
         speed_d += p.position_gain_per_s * offset * lane_width_m / observation.REFERENCE_LANE_M
@@ -64,9 +75,9 @@ class Imitation:
             rel = z_tilde[OBJECT_DIMS * ahead + 2]
             speed += p.closing_gain_per_s * self.dt_s * (rel - self.closing[a, ahead])
         if p.imitation_speed_steps:
-            # no further from its own speed than compass steps go, and speeding up no faster
-            # than the speed the last step's acceleration held on would give allows: as
-            # smooth as `comfort` prefers (a brake is never put off)
+            # within `imitation_speed_steps` compass steps of its own speed, and at most that
+            # above where holding the last step's acceleration would take it (holding none
+            # after speeding up): as smooth as `comfort` prefers; a brake is never put off
             reach = p.imitation_speed_steps * p.speed_step_mps
             on = speed_mps + last_accel_s * self.dt_s
             speed = min(max(speed, speed_mps - reach), min(speed_mps, on) + reach)

@@ -101,13 +101,24 @@ class AFPModel:
         # the counts as (from, to, count) triples: with a configuration per D^+ the matrix is
         # thousands wide and nearly empty
         i, j = np.nonzero(self.counts)
-        store.write_model(path, SCHEMA, SCHEMA_VERSION, {
-            "n_objects": self.n_objects, "dt_s": self.dt_s, "R_m2": list(self.R_m2),
-            "n_offline": self.n_offline, "mean": self.mean, "cov": self.cov,
-            "object_velocity": self.object_velocity,
-            "transitions": np.column_stack([i, j, self.counts[i, j]]), "q": self.q,
-            "expert_actions": self.expert_actions, "scale": self.scale,
-        })  # fmt: skip
+        store.write_model(
+            path,
+            SCHEMA,
+            SCHEMA_VERSION,
+            {
+                "n_objects": self.n_objects,
+                "dt_s": self.dt_s,
+                "R_m2": list(self.R_m2),
+                "n_offline": self.n_offline,
+                "mean": self.mean,
+                "cov": self.cov,
+                "object_velocity": self.object_velocity,
+                "transitions": np.column_stack([i, j, self.counts[i, j]]),
+                "q": self.q,
+                "expert_actions": self.expert_actions,
+                "scale": self.scale,
+            },
+        )
 
     @classmethod
     def load(cls, path) -> AFPModel:
@@ -117,7 +128,11 @@ class AFPModel:
         counts = np.zeros((M, M))
         i, j, n = data.pop("transitions").T
         counts[i.astype(int), j.astype(int)] = n
-        return cls(counts=counts, **{
-            k: (data[k] if k in scalars else tuple(data[k]) if k == "R_m2" else data[k])
-            for k in cls.__dataclass_fields__ if k != "counts"
-        })  # fmt: skip
+        return cls(
+            counts=counts,
+            **{
+                k: (data[k] if k in scalars else tuple(data[k]) if k == "R_m2" else data[k])
+                for k in cls.__dataclass_fields__
+                if k != "counts"
+            },
+        )

@@ -59,9 +59,13 @@ class AFPParams:
         c, p = config.online, config.protocol
         names = {f.name for f in dataclasses.fields(cls)} - {"novel_radius"}
         values = {k: v for k, v in dataclasses.asdict(c).items() if k in names}
-        return cls(**values, novel_radius=c.novel_radius[n_objects - 1],
-                   nff_Q_m2=config.offline.nff_Q_m2, speed_step_mps=p.speed_step_mps,
-                   lateral_mps=p.lateral_mps)  # fmt: skip
+        return cls(
+            **values,
+            novel_radius=c.novel_radius[n_objects - 1],
+            nff_Q_m2=config.offline.nff_Q_m2,
+            speed_step_mps=p.speed_step_mps,
+            lateral_mps=p.lateral_mps,
+        )
 
     def floor(self, n_objects: int) -> np.ndarray:
         """The floor per observed dimension (see `observation_indices`)."""

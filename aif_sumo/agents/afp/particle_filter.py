@@ -40,8 +40,26 @@ def dynamics(n_objects: int) -> np.ndarray:
 
 
 @njit(cache=True)
-def _filter_step(m, x, u, TM_cumulative, object_velocity, own, dt_s, obs, z, z_tilde, S, S_inv,
-                 K, mean, cov_inv, logdet, injection, typical):  # fmt: skip
+def _filter_step(
+    m,
+    x,
+    u,
+    TM_cumulative,
+    object_velocity,
+    own,
+    dt_s,
+    obs,
+    z,
+    z_tilde,
+    S,
+    S_inv,
+    K,
+    mean,
+    cov_inv,
+    logdet,
+    injection,
+    typical,
+):
     """One prediction, update and resampling over all particles, compiled: at 256 particles
     the same steps as numpy array expressions cost several times the SUMO step they drive.
 
@@ -201,10 +219,25 @@ class ParticleFilter:
         observation's typicality under each configuration."""
         K, S, S_inv, P_post = self._kalman(z)
         self.m, self.x, m_predicted, predicted, log_w, pi_mean, pi_cov = _filter_step(
-            self.m, self.x, self.rng.random(3 * self.N + 1), configs.TM_cumulative,
-            configs.object_velocity, own_velocity, self.dt_s, self.obs, z, z_tilde, S, S_inv,
-            K, configs.position_mean, configs.cov_inv, configs.logdet, self.injection, typical,
-        )  # fmt: skip
+            self.m,
+            self.x,
+            self.rng.random(3 * self.N + 1),
+            configs.TM_cumulative,
+            configs.object_velocity,
+            own_velocity,
+            self.dt_s,
+            self.obs,
+            z,
+            z_tilde,
+            S,
+            S_inv,
+            K,
+            configs.position_mean,
+            configs.cov_inv,
+            configs.logdet,
+            self.injection,
+            typical,
+        )
         self.P = P_post
         return FilterStep(predicted, m_predicted, log_w, pi_mean, pi_cov)
 
@@ -215,10 +248,23 @@ class ParticleFilter:
         its covariance would grow by one prediction)."""
         D, n_obs = self.x.shape[1], len(self.obs)
         self.m, self.x, m_predicted, predicted, log_w, pi_mean, pi_cov = _filter_step(
-            self.m, self.x, self.rng.random(3 * self.N + 1), configs.TM_cumulative,
-            configs.object_velocity, own_velocity, self.dt_s, self.obs, np.zeros(n_obs),
-            np.zeros(D), np.zeros((n_obs, n_obs)), np.zeros((n_obs, n_obs)),
-            np.zeros((D, n_obs)), configs.position_mean, configs.cov_inv, configs.logdet, 0.0,
+            self.m,
+            self.x,
+            self.rng.random(3 * self.N + 1),
+            configs.TM_cumulative,
+            configs.object_velocity,
+            own_velocity,
+            self.dt_s,
+            self.obs,
+            np.zeros(n_obs),
+            np.zeros(D),
+            np.zeros((n_obs, n_obs)),
+            np.zeros((n_obs, n_obs)),
+            np.zeros((D, n_obs)),
+            configs.position_mean,
+            configs.cov_inv,
+            configs.logdet,
+            0.0,
             np.ones(len(configs.logdet)),
-        )  # fmt: skip
+        )
         return FilterStep(predicted, m_predicted, log_w, pi_mean, pi_cov)

@@ -32,9 +32,14 @@ from aif_sumo.sim import VehicleState
 def bodies(me: VehicleState, objects: list[VehicleState]) -> tuple:
     """What `risk` needs of the cars' sizes and vType margins (half_length, half_width,
     gap_ahead, gap_behind, gap_lat, edge_m), from their states."""
-    return (np.array([(me.length + o.length) / 2 for o in objects]),
-            np.array([(me.width + o.width) / 2 for o in objects]), me.min_gap_m,
-            np.array([o.min_gap_m for o in objects]), me.min_gap_lat_m, me.width / 2)  # fmt: skip
+    return (
+        np.array([(me.length + o.length) / 2 for o in objects]),
+        np.array([(me.width + o.width) / 2 for o in objects]),
+        me.min_gap_m,
+        np.array([o.min_gap_m for o in objects]),
+        me.min_gap_lat_m,
+        me.width / 2,
+    )
 
 
 ON_CENTRE_M = 0.05  # nearer its lane's centre than this, a car is on it
@@ -54,8 +59,9 @@ def lane_stops(me: VehicleState) -> np.ndarray:
 def relative_velocities(me: VehicleState, objects: list[VehicleState]) -> np.ndarray:
     """(n, 2): each object's velocity relative to the learner's (along, across) [m/s], as
     delivered."""
-    return np.array([(o.speed_s - me.speed_s, o.speed_d - me.speed_d) for o in objects],
-                    dtype=float).reshape(len(objects), 2)  # fmt: skip
+    return np.array(
+        [(o.speed_s - me.speed_s, o.speed_d - me.speed_d) for o in objects], dtype=float
+    ).reshape(len(objects), 2)
 
 
 def moving_as_delivered(z_tilde: np.ndarray, closing: np.ndarray) -> np.ndarray:
@@ -67,8 +73,14 @@ def moving_as_delivered(z_tilde: np.ndarray, closing: np.ndarray) -> np.ndarray:
     return z
 
 
-def risks(me: VehicleState, objects: list[VehicleState], velocities, dt_s: float,
-          steps: int, stops: np.ndarray) -> np.ndarray:  # fmt: skip
+def risks(
+    me: VehicleState,
+    objects: list[VehicleState],
+    velocities,
+    dt_s: float,
+    steps: int,
+    stops: np.ndarray,
+) -> np.ndarray:
     """`risk` of each of `velocities`, predicted from the states themselves (positions and
     speeds as delivered, not an agent's estimates), the move across ending `stops` (right,
     left) [m] away (`lane_stops`, or never before the road's edge): (len(velocities),)."""
@@ -77,13 +89,30 @@ def risks(me: VehicleState, objects: list[VehicleState], velocities, dt_s: float
     z = np.concatenate([seen, observation.room_of(me)])
     own, b = np.array([me.speed_s, me.speed_d]), bodies(me, objects)
     scale = observation.REFERENCE_LANE_M / me.lane_width_m
-    return np.array([risk(z, own, np.asarray(v, dtype=float), *b, stops, scale, dt_s, steps)
-                     for v in velocities])  # fmt: skip
+    return np.array(
+        [
+            risk(z, own, np.asarray(v, dtype=float), *b, stops, scale, dt_s, steps)
+            for v in velocities
+        ]
+    )
 
 
 @njit(cache=True)
-def risk(z_tilde, own, velocity, half_length, half_width, gap_ahead, gap_behind, gap_lat,
-         edge_m, stops, room_scale, dt_s, steps):  # fmt: skip
+def risk(
+    z_tilde,
+    own,
+    velocity,
+    half_length,
+    half_width,
+    gap_ahead,
+    gap_behind,
+    gap_lat,
+    edge_m,
+    stops,
+    room_scale,
+    dt_s,
+    steps,
+):
     """How many of the next `steps` steps of `dt_s` break a preference if the learner holds
     `velocity` (speed_s, speed_d) [m/s] from now, its current velocity being `own`, its move
     across ending `stops` (right, left) [m] from where it is (`lane_stops`).

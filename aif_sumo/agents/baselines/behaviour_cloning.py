@@ -35,8 +35,12 @@ SCHEMA_VERSION = 3  # 2: the observation ends with the room to the edges; 3: an 
 
 def mlp_settings(b: BaselinesConfig) -> dict:
     """[baselines] bc_* as MLPClassifier's arguments."""
-    return {"hidden_layer_sizes": (b.bc_hidden,) * 2, "alpha": b.bc_l2,
-            "learning_rate_init": b.bc_learning_rate, "max_iter": b.bc_epochs}  # fmt: skip
+    return {
+        "hidden_layer_sizes": (b.bc_hidden,) * 2,
+        "alpha": b.bc_l2,
+        "learning_rate_init": b.bc_learning_rate,
+        "max_iter": b.bc_epochs,
+    }
 
 
 class BehaviourCloning(LastDelivered):
@@ -45,9 +49,17 @@ class BehaviourCloning(LastDelivered):
 
     method = "bc"
 
-    def __init__(self, n_objects: int, speed_step_mps: float, lateral_mps: float,
-                 mean: np.ndarray, scale: np.ndarray, weights: list[np.ndarray],
-                 biases: list[np.ndarray], classes: np.ndarray):  # fmt: skip
+    def __init__(
+        self,
+        n_objects: int,
+        speed_step_mps: float,
+        lateral_mps: float,
+        mean: np.ndarray,
+        scale: np.ndarray,
+        weights: list[np.ndarray],
+        biases: list[np.ndarray],
+        classes: np.ndarray,
+    ):
         self.n_objects = n_objects
         self.speed_step_mps, self.lateral_mps = speed_step_mps, lateral_mps
         self.mean, self.scale = np.asarray(mean, float), np.asarray(scale, float)
@@ -56,8 +68,15 @@ class BehaviourCloning(LastDelivered):
         self.classes = np.asarray(classes, int)
 
     @classmethod
-    def from_demos(cls, demos: pd.DataFrame, n_objects: int, speed_step_mps: float,
-                   lateral_mps: float, seed: int, **mlp) -> BehaviourCloning:  # fmt: skip
+    def from_demos(
+        cls,
+        demos: pd.DataFrame,
+        n_objects: int,
+        speed_step_mps: float,
+        lateral_mps: float,
+        seed: int,
+        **mlp,
+    ) -> BehaviourCloning:
         """Fitted on the demonstrations in `demos` (the demos stage's rows) with `n_objects`
         objects, `mlp` the classifier's settings (`mlp_settings`), its weights drawn and its
         batches shuffled with `seed`."""
@@ -67,16 +86,31 @@ class BehaviourCloning(LastDelivered):
         with warnings.catch_warnings():  # a fit stopped by max_iter: its model says so
             warnings.simplefilter("ignore", ConvergenceWarning)
             mlp.fit(scaler.transform(X), y)
-        return cls(n_objects, speed_step_mps, lateral_mps, scaler.mean_, scaler.scale_,
-                   mlp.coefs_, mlp.intercepts_, mlp.classes_)  # fmt: skip
+        return cls(
+            n_objects,
+            speed_step_mps,
+            lateral_mps,
+            scaler.mean_,
+            scaler.scale_,
+            mlp.coefs_,
+            mlp.intercepts_,
+            mlp.classes_,
+        )
 
     @classmethod
-    def new(cls, config: Config, n_objects: int, demos: pd.DataFrame,
-            seed: int) -> BehaviourCloning:  # fmt: skip
+    def new(
+        cls, config: Config, n_objects: int, demos: pd.DataFrame, seed: int
+    ) -> BehaviourCloning:
         """Fitted on `demos` as [baselines] and [protocol] set it."""
         p = config.protocol
-        return cls.from_demos(demos, n_objects, p.speed_step_mps, p.lateral_mps, seed,
-                              **mlp_settings(config.baselines))  # fmt: skip
+        return cls.from_demos(
+            demos,
+            n_objects,
+            p.speed_step_mps,
+            p.lateral_mps,
+            seed,
+            **mlp_settings(config.baselines),
+        )
 
     def choose(self, X: np.ndarray) -> np.ndarray:
         """The action index for each observation row of X: the network's argmax."""
@@ -102,17 +136,35 @@ class BehaviourCloning(LastDelivered):
     # --- files ---------------------------------------------------------------------------
 
     def save(self, path) -> None:
-        store.write_model(path, self.method, SCHEMA_VERSION, {
-            "n_objects": self.n_objects, "speed_step_mps": self.speed_step_mps,
-            "lateral_mps": self.lateral_mps, "mean": self.mean, "scale": self.scale,
-            "weights": self.weights, "biases": self.biases, "classes": self.classes,
-        })  # fmt: skip
+        store.write_model(
+            path,
+            self.method,
+            SCHEMA_VERSION,
+            {
+                "n_objects": self.n_objects,
+                "speed_step_mps": self.speed_step_mps,
+                "lateral_mps": self.lateral_mps,
+                "mean": self.mean,
+                "scale": self.scale,
+                "weights": self.weights,
+                "biases": self.biases,
+                "classes": self.classes,
+            },
+        )
 
     @classmethod
     def load(cls, path, config: Config | None = None, n_objects: int | None = None):
         d = store.read_model(path, cls.method, SCHEMA_VERSION, stage="baselines")
-        return cls(d["n_objects"], d["speed_step_mps"], d["lateral_mps"], d["mean"],
-                   d["scale"], d["weights"], d["biases"], d["classes"])  # fmt: skip
+        return cls(
+            d["n_objects"],
+            d["speed_step_mps"],
+            d["lateral_mps"],
+            d["mean"],
+            d["scale"],
+            d["weights"],
+            d["biases"],
+            d["classes"],
+        )
 
 
 def fitting_set(demos: pd.DataFrame, n_objects: int) -> tuple[np.ndarray, np.ndarray]:

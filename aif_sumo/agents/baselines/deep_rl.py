@@ -54,12 +54,16 @@ class ProtocolEnv(gymnasium.Env):
         run_seed = seeds.training_seed(config.run.seed, k)
         attempts = config.protocol.attempts
         self.plan = [
-            (training.TrainingEpisode(position * attempts + a, position, a, scenario, seed, k),
-             start)
-            for position, scenario, seed, start in training.start_positions(config, scenarios,
-                                                                             run_seed)
-            if len(scenario.objects) == n_objects for a in range(attempts)
-        ]  # fmt: skip
+            (
+                training.TrainingEpisode(position * attempts + a, position, a, scenario, seed, k),
+                start,
+            )
+            for position, scenario, seed, start in training.start_positions(
+                config, scenarios, run_seed
+            )
+            if len(scenario.objects) == n_objects
+            for a in range(attempts)
+        ]
         self.config, self.on_episode = config, on_episode
         self.done = 0  # episodes ended
         self.env = OvertakeEnv(self.plan[0][0].scenario.name, config)
@@ -80,8 +84,9 @@ class ProtocolEnv(gymnasium.Env):
             self.env.close()
             self.env = OvertakeEnv(episode.scenario.name, self.config)
         run_seed = seeds.training_seed(self.config.run.seed, episode.training_seed)
-        sensor = episode_sensor(self.config, episode.scenario, False, run_seed, episode.seed,
-                                episode.attempt)  # fmt: skip
+        sensor = episode_sensor(
+            self.config, episode.scenario, False, run_seed, episode.seed, episode.attempt
+        )
         return self.env.reset(options={"start": start, "sensor": sensor})
 
     def step(self, action):
@@ -95,8 +100,9 @@ class ProtocolEnv(gymnasium.Env):
         self.env.close()
 
 
-def train(config: Config, method: str, n_objects: int, k: int, parts, schema, name: str,
-          path) -> None:  # fmt: skip
+def train(
+    config: Config, method: str, n_objects: int, k: int, parts, schema, name: str, path
+) -> None:
     """Training run `k` of DQN or PPO for `n_objects` objects (the agent `name`d), each
     episode's row journaled in `parts` as it ends (`schema`: the baselines stage's); saves
     the model at `path`."""
@@ -109,14 +115,22 @@ def train(config: Config, method: str, n_objects: int, k: int, parts, schema, na
         epsilon = [1.0]
 
         def on_episode(ep: training.TrainingEpisode, outcome: str, result: Episode):
-            journal.append([{
-                # as the other learners count them: every observation, one action fewer
-                "method": method, **ep.key(agent=name), "outcome": outcome,
-                "steps": len(result.steps), "actions": len(result.steps) - 1,
-                # Stable-Baselines3 keeps no record of which steps explored: null
-                "exploration_share": None, "epsilon": epsilon[0] if method == "dqn" else None,
-                "duration_s": result.duration_s,
-            }])  # fmt: skip
+            journal.append(
+                [
+                    {
+                        # as the other learners count them: every observation, one action fewer
+                        "method": method,
+                        **ep.key(agent=name),
+                        "outcome": outcome,
+                        "steps": len(result.steps),
+                        "actions": len(result.steps) - 1,
+                        # Stable-Baselines3 keeps no record of which steps explored: null
+                        "exploration_share": None,
+                        "epsilon": epsilon[0] if method == "dqn" else None,
+                        "duration_s": result.duration_s,
+                    }
+                ]
+            )
 
         env = ProtocolEnv(config, n_objects, k, on_episode)
 
@@ -127,23 +141,36 @@ def train(config: Config, method: str, n_objects: int, k: int, parts, schema, na
         protocol = config.protocol.start_positions * config.protocol.attempts
 
         def schedule(_progress):  # DQN's ε by the protocol's episode, as the tabular learners'
-            epsilon[0] = qlearning.epsilon(env.current.episode, protocol, b.explore_share,
-                                           b.epsilon_min)  # fmt: skip
+            epsilon[0] = qlearning.epsilon(
+                env.current.episode, protocol, b.explore_share, b.epsilon_min
+            )
             return epsilon[0]
 
-        seed = int(seeds.derive_rng(seeds.training_seed(config.run.seed, k), method,
-                                    n_objects).integers(2**31))  # fmt: skip
+        seed = int(
+            seeds.derive_rng(seeds.training_seed(config.run.seed, k), method, n_objects).integers(
+                2**31
+            )
+        )
         if config.run.continue_from:  # the weights that run learned, learning on here
             source = config.continued.models_dir / Path(path).relative_to(config.models_dir)
-            model = _load(method, source, env=env, custom_objects={
-                "learning_rate": b.rl_learning_rate, "gamma": b.gamma})  # fmt: skip
+            model = _load(
+                method,
+                source,
+                env=env,
+                custom_objects={"learning_rate": b.rl_learning_rate, "gamma": b.gamma},
+            )
             model.set_random_seed(seed)
         else:
             model = _algorithm(method)(
-                "MlpPolicy", env, learning_rate=b.rl_learning_rate, gamma=b.gamma,
-                policy_kwargs={"net_arch": [b.rl_hidden] * 2}, seed=seed, device="cpu",
+                "MlpPolicy",
+                env,
+                learning_rate=b.rl_learning_rate,
+                gamma=b.gamma,
+                policy_kwargs={"net_arch": [b.rl_hidden] * 2},
+                seed=seed,
+                device="cpu",
                 verbose=0,
-            )  # fmt: skip
+            )
         if method == "dqn":
             model.exploration_schedule = schedule
         model.learn(total_timesteps=10**12, callback=Budget())  # Budget ends it
@@ -166,8 +193,10 @@ def _load(method: str, path, **kwargs):
     model = _algorithm(method).load(path, device="cpu", **kwargs)
     seen = getattr(model, "aif_observation", None)
     if seen != OBSERVATION_VERSION:
-        raise InputError(f"{path}: a {method} model of observation version {seen!r}, "
-                         f"expected {OBSERVATION_VERSION}; rerun `aif-sumo baselines`")
+        raise InputError(
+            f"{path}: a {method} model of observation version {seen!r}, "
+            f"expected {OBSERVATION_VERSION}; rerun `aif-sumo baselines`"
+        )
     return model
 
 
@@ -196,8 +225,12 @@ class DeepRLAgent(LastDelivered):
         states = self.seen
         me = states[self.learner]
         seen = observation.vector(me, [states.get(o) for o in self.objects])
-        return compass.velocity(self.choice(np.clip(seen, self.low, self.high)), me.speed_s,
-                                self.speed_step_mps, self.lateral_mps)  # fmt: skip
+        return compass.velocity(
+            self.choice(np.clip(seen, self.low, self.high)),
+            me.speed_s,
+            self.speed_step_mps,
+            self.lateral_mps,
+        )
 
     def choice(self, seen: np.ndarray) -> int:
         """The greedy action: `predict(seen, deterministic=True)`'s own computation (its

@@ -144,9 +144,16 @@ class Fit:
     gradient_norm: float  # the largest component of the last gradient
 
 
-def maxent_irl(mdp: MDP, mu_expert: np.ndarray, gamma: float, horizon: int,
-               learning_rate: float, max_steps: int, tolerance: float,
-               theta: np.ndarray | None = None) -> Fit:  # fmt: skip
+def maxent_irl(
+    mdp: MDP,
+    mu_expert: np.ndarray,
+    gamma: float,
+    horizon: int,
+    learning_rate: float,
+    max_steps: int,
+    tolerance: float,
+    theta: np.ndarray | None = None,
+) -> Fit:
     """θ that makes the soft-optimal policy's feature expectations the expert's `mu_expert`
     (MaxEnt IRL's gradient, followed with Adam from `theta`, zeros by default), stopping
     once the gradient's largest component is below `tolerance` or after `max_steps`."""
@@ -268,8 +275,16 @@ class MaxEntIRL(TabularAgent):
         index = {s: i for i, s in enumerate(states)}
         demos = [[index[s] for s in (*log.states, outcome)] for log, outcome in self.expert]
         mu_expert = expert_features(mdp, demos, p.irl_gamma)
-        fit = maxent_irl(mdp, mu_expert, p.irl_gamma, p.irl_horizon_steps, p.irl_learning_rate,
-                         p.irl_gradient_steps, p.irl_tolerance, self.theta)  # fmt: skip
+        fit = maxent_irl(
+            mdp,
+            mu_expert,
+            p.irl_gamma,
+            p.irl_horizon_steps,
+            p.irl_learning_rate,
+            p.irl_gradient_steps,
+            p.irl_tolerance,
+            self.theta,
+        )
         self.theta = fit.theta
         Q = np.where(np.isfinite(fit.Q), fit.Q, UNTRIED)
         acted = ~mdp.leaf
@@ -291,4 +306,3 @@ class MaxEntIRL(TabularAgent):
             self._known = (keys, np.array(keys))
         keys, bins = self._known
         return self.Q[keys[int(np.argmax((bins == np.array(state)).sum(axis=1)))]]
-

@@ -31,8 +31,11 @@ class MarginMaskedQLearning(QLearning):
         me = self.seen[self.learner]
         objects = [self.seen[o] for o in self.objects]
         p = self.params
-        velocities = [compass.velocity(a, me.speed_s, p.speed_step_mps, p.lateral_mps)
-                      for a in range(len(compass.COMPASS))]  # fmt: skip
-        risks = preference.risks(me, objects, velocities, STEP_S,
-                                 round(p.margin_horizon_s / STEP_S), HELD)  # fmt: skip
+        velocities = [
+            compass.velocity(a, me.speed_s, p.speed_step_mps, p.lateral_mps)
+            for a in range(len(compass.COMPASS))
+        ]
+        risks = preference.risks(
+            me, objects, velocities, STEP_S, round(p.margin_horizon_s / STEP_S), HELD
+        )
         return np.flatnonzero(risks == risks.min())

@@ -143,8 +143,9 @@ class TabularAgent(LastDelivered):
         if not self.log.states:
             return
         if outcome is None:
-            self._learn(self.log.states[-1], self.log.actions[-1], -self.params.step_cost,
-                        self.state)  # fmt: skip
+            self._learn(
+                self.log.states[-1], self.log.actions[-1], -self.params.step_cost, self.state
+            )
         elif outcome != "error":
             reward = TERMINAL_REWARD[outcome] - self.params.step_cost
             self._learn(self.log.states[-1], self.log.actions[-1], reward, None)
@@ -159,8 +160,11 @@ class TabularAgent(LastDelivered):
         q = self.row(self.state)
         allowed = self.allowed()
         if allowed is not None:  # explore among the allowed, or the best of them
-            a = (int(allowed[self.rng.integers(len(allowed))]) if explore else
-                 int(allowed[greedy(q[allowed], self.rng)]))  # fmt: skip
+            a = (
+                int(allowed[self.rng.integers(len(allowed))])
+                if explore
+                else int(allowed[greedy(q[allowed], self.rng)])
+            )
         elif explore:
             a = int(self.rng.integers(len(q)))
         else:
@@ -169,8 +173,7 @@ class TabularAgent(LastDelivered):
         self.log.actions.append(a)
         self.log.explored.append(explore)
         p = self.params
-        return compass.velocity(a, self.seen[self.learner].speed_s, p.speed_step_mps,
-                                p.lateral_mps)  # fmt: skip
+        return compass.velocity(a, self.seen[self.learner].speed_s, p.speed_step_mps, p.lateral_mps)
 
     # --- learning: Q-learning by default -------------------------------------------------
 
@@ -191,10 +194,17 @@ class TabularAgent(LastDelivered):
 
     def save(self, path) -> None:
         keys = sorted(self.Q)
-        store.write_model(path, self.method, SCHEMA_VERSION, {
-            "n_objects": self.n_objects, "params": self.params.__dict__,
-            "states": np.array(keys, dtype=np.int64), "q": np.array([self.Q[k] for k in keys]),
-        })  # fmt: skip
+        store.write_model(
+            path,
+            self.method,
+            SCHEMA_VERSION,
+            {
+                "n_objects": self.n_objects,
+                "params": self.params.__dict__,
+                "states": np.array(keys, dtype=np.int64),
+                "q": np.array([self.Q[k] for k in keys]),
+            },
+        )
 
     @classmethod
     def load(cls, path, config: Config | None = None, n_objects: int | None = None):

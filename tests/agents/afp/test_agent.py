@@ -89,9 +89,13 @@ def test_a_lost_observation_is_a_prediction_step_that_learns_nothing(smoke):
     rows = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
     demo = rows[(rows.scenario == "single_left") & (rows.demo == 0)]
     ego, obj = demo[demo.vehicle == "ego"], demo[demo.vehicle == "obj0"]
-    steps = [{"ego": _vehicle("ego", "learner", e.s, e.d, e.speed_s, e.speed_d),
-              "obj0": _vehicle("obj0", "object", o.s, o.d, o.speed_s)}
-             for e, o in zip(ego.itertuples(), obj.itertuples(), strict=True)][:10]  # fmt: skip
+    steps = [
+        {
+            "ego": _vehicle("ego", "learner", e.s, e.d, e.speed_s, e.speed_d),
+            "obj0": _vehicle("obj0", "object", o.s, o.d, o.speed_s),
+        }
+        for e, o in zip(ego.itertuples(), obj.itertuples(), strict=True)
+    ][:10]
     agent.begin("ego", ["obj0"], np.random.default_rng(0))
     drive = learning(agent)
     for k, states in enumerate(steps):
@@ -124,8 +128,10 @@ def test_a_lost_step_in_a_novel_situation_makes_no_new_novel_situation(smoke):
     agent.begin("ego", ["obj0"], np.random.default_rng(0))
     drive = learning(agent)
     for k in range(8):  # passing on the right, never demonstrated: every step explores
-        states = {"ego": _vehicle("ego", "learner", 100 + 2.6 * k, 1.6, 13.0),
-                  "obj0": _vehicle("obj0", "object", 98 + 1.4 * k, 4.8, 7.0)}  # fmt: skip
+        states = {
+            "ego": _vehicle("ego", "learner", 100 + 2.6 * k, 1.6, 13.0),
+            "obj0": _vehicle("obj0", "object", 98 + 1.4 * k, 4.8, 7.0),
+        }
         before = len(agent.novel)
         drive(None if k in (4, 5, 6) else states)
         if k in (4, 5, 6):
@@ -138,13 +144,20 @@ def test_a_lost_step_in_a_novel_situation_makes_no_new_novel_situation(smoke):
 def _alongside(jitter_m: float, closing_mps: float) -> list[dict]:
     """An object alongside in the next lane at the learner's speed, seen at positions off by
     ±jitter_m across the road in turn, its delivered lateral speed `closing_mps` towards it."""
-    return [{"ego": _vehicle("ego", "learner", 100 + 2.6 * k, 1.6, 13.0),
-             "obj0": _vehicle("obj0", "object", 100 + 2.6 * k, 4.8 + jitter_m * (-1) ** k,
-                              13.0, -closing_mps)} for k in range(6)]  # fmt: skip
+    return [
+        {
+            "ego": _vehicle("ego", "learner", 100 + 2.6 * k, 1.6, 13.0),
+            "obj0": _vehicle(
+                "obj0", "object", 100 + 2.6 * k, 4.8 + jitter_m * (-1) ** k, 13.0, -closing_mps
+            ),
+        }
+        for k in range(6)
+    ]
 
 
-@pytest.mark.parametrize(("jitter_m", "closing_mps", "broken"), [(0.3, 0.0, False),
-                                                                 (0.0, 2.0, True)])  # fmt: skip
+@pytest.mark.parametrize(
+    ("jitter_m", "closing_mps", "broken"), [(0.3, 0.0, False), (0.0, 2.0, True)]
+)
 def test_the_preference_moves_the_objects_as_their_velocities_are_delivered(
     smoke, jitter_m, closing_mps, broken
 ):
@@ -331,23 +344,30 @@ def test_an_expert_action_stays_within_its_speed_steps_of_the_learners_speed(smo
     for m in range(free.model.n_offline):
         speed, _ = free.velocity(m, 15.0, room, z_tilde)
         kept, _ = bounded.velocity(m, 15.0, room, z_tilde)
-        assert kept == pytest.approx(min(max(speed, 15.0 - params.speed_step_mps),
-                                         15.0 + params.speed_step_mps))  # fmt: skip
-    assert any(abs(free.velocity(m, 15.0, room, z_tilde)[0] - 15.0) > params.speed_step_mps
-               for m in range(free.model.n_offline))  # fmt: skip
+        assert kept == pytest.approx(
+            min(max(speed, 15.0 - params.speed_step_mps), 15.0 + params.speed_step_mps)
+        )
+    assert any(
+        abs(free.velocity(m, 15.0, room, z_tilde)[0] - 15.0) > params.speed_step_mps
+        for m in range(free.model.n_offline)
+    )
 
 
-@pytest.mark.parametrize(("closing_mps", "last_steps", "kept_steps"), [
-    (+12.0, -1.0, 0.0),  # pulling away, a step after slowing down: it holds its speed first
-    (+12.0, 0.0, +1.0),  # from holding its speed: a whole step faster
-    (-12.0, +1.0, -1.0),  # closing fast, a step after speeding up: the brake is not put off
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("closing_mps", "last_steps", "kept_steps"),
+    [
+        (+12.0, -1.0, 0.0),  # pulling away, a step after slowing down: it holds its speed first
+        (+12.0, 0.0, +1.0),  # from holding its speed: a whole step faster
+        (-12.0, +1.0, -1.0),  # closing fast, a step after speeding up: the brake is not put off
+    ],
+)
 def test_an_expert_action_speeds_up_no_sharper_than_smooth_controls_allow(
     smoke, closing_mps, last_steps, kept_steps
 ):
     config, situation = smoke
-    params = replace(AFPParams.from_config(config, 1), closing_gain_per_s=2.0,
-                     imitation_speed_steps=1.0)  # fmt: skip
+    params = replace(
+        AFPParams.from_config(config, 1), closing_gain_per_s=2.0, imitation_speed_steps=1.0
+    )
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     room = tuple(agent.model.mean[0, 4:])
     z_tilde = np.array([8.0, 0.0, closing_mps, 0.0, *room])
@@ -370,6 +390,7 @@ def test_experience_pickles_as_arrays_and_comes_back_the_same():
     assert back.episode == e.episode and back.row == e.row and back.explored == e.explored
     for name in ("z_tilde", "object_velocity"):
         assert len(getattr(back, name)) == 50
-        assert all(np.array_equal(a, b) for a, b in zip(getattr(back, name), getattr(e, name),
-                                                        strict=True))  # fmt: skip
+        assert all(
+            np.array_equal(a, b) for a, b in zip(getattr(back, name), getattr(e, name), strict=True)
+        )
     assert pickle.loads(pickle.dumps(Experience())).z_tilde == []

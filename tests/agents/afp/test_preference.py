@@ -6,15 +6,28 @@ from aif_sumo.agents.afp import preference
 from aif_sumo.sim import VehicleState
 
 DT_S, STEPS = 0.2, 5  # a second ahead
-CAR = dict(half_length=np.array([4.5]), half_width=np.array([1.8]), gap_ahead=2.5,
-           gap_behind=np.array([2.5]), gap_lat=0.6, edge_m=0.9)  # fmt: skip
+CAR = dict(
+    half_length=np.array([4.5]),
+    half_width=np.array([1.8]),
+    gap_ahead=2.5,
+    gap_behind=np.array([2.5]),
+    gap_lat=0.6,
+    edge_m=0.9,
+)
 FREE = (np.inf, np.inf)  # no lane centre stops the move across
 
 
 def _risk(z_tilde, own, velocity, stops=FREE):
-    return preference.risk(np.array(z_tilde, float), np.array(own, float),
-                           np.array(velocity, float), *CAR.values(), np.array(stops, float),
-                           1.0, DT_S, STEPS)  # fmt: skip
+    return preference.risk(
+        np.array(z_tilde, float),
+        np.array(own, float),
+        np.array(velocity, float),
+        *CAR.values(),
+        np.array(stops, float),
+        1.0,
+        DT_S,
+        STEPS,
+    )
 
 
 def test_closing_in_line_breaks_min_gap_once_the_gap_falls_below_it():
@@ -63,8 +76,9 @@ def test_a_move_across_lasts_a_whole_step_however_near_the_centre():
 
 
 def _state(d, road_width_m=7.2, lane_width_m=3.6):
-    return VehicleState("ego", "learner", 0.0, 0.0, 0.0, d, 10.0, 0.0, 0, 4.5, 1.8,
-                        road_width_m, lane_width_m)  # fmt: skip
+    return VehicleState(
+        "ego", "learner", 0.0, 0.0, 0.0, d, 10.0, 0.0, 0, 4.5, 1.8, road_width_m, lane_width_m
+    )
 
 
 def test_the_stops_are_the_next_lane_centres_each_way():

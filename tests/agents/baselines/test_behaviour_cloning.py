@@ -28,8 +28,9 @@ def demonstrations(tmp_path_factory):
 
 
 def _clone(demonstrations, n_objects=1, seed=0):
-    return BehaviourCloning.from_demos(demonstrations, n_objects, 1.0, 1.0, seed,
-                                       **mlp_settings(BaselinesConfig()))  # fmt: skip
+    return BehaviourCloning.from_demos(
+        demonstrations, n_objects, 1.0, 1.0, seed, **mlp_settings(BaselinesConfig())
+    )
 
 
 def test_the_experts_steps_are_read_as_its_compass_actions(demonstrations):
@@ -63,12 +64,19 @@ def test_a_saved_clone_loads_with_the_same_choices_and_drives(demonstrations, tm
     bc = _clone(demonstrations, n_objects=2)
     bc.save(tmp_path / "bc.npz")
     loaded = BehaviourCloning.load(tmp_path / "bc.npz")
-    pairs = [(loaded.mean, bc.mean), (loaded.scale, bc.scale), (loaded.classes, bc.classes),
-             *zip(loaded.weights + loaded.biases, bc.weights + bc.biases, strict=True)]  # fmt: skip
+    pairs = [
+        (loaded.mean, bc.mean),
+        (loaded.scale, bc.scale),
+        (loaded.classes, bc.classes),
+        *zip(loaded.weights + loaded.biases, bc.weights + bc.biases, strict=True),
+    ]
     for a, b in pairs:
         assert a.dtype == b.dtype and np.array_equal(a, b)  # exactly, float64 kept
-    assert (loaded.n_objects, loaded.speed_step_mps, loaded.lateral_mps) == \
-        (bc.n_objects, bc.speed_step_mps, bc.lateral_mps)  # fmt: skip
+    assert (loaded.n_objects, loaded.speed_step_mps, loaded.lateral_mps) == (
+        bc.n_objects,
+        bc.speed_step_mps,
+        bc.lateral_mps,
+    )
     X, _ = fitting_set(demonstrations, 2)
     assert np.array_equal(loaded.choose(X), bc.choose(X))
     with Simulation(find_scenario("", "multi_left")) as sim:

@@ -27,10 +27,14 @@ def _short(results, method):
     return dataclasses.replace(
         config,
         run=dataclasses.replace(config.run, training_seeds=1),
-        protocol=dataclasses.replace(config.protocol, scenarios=("single_left", "single_right"),
-                                   start_positions=4, attempts=2),
+        protocol=dataclasses.replace(
+            config.protocol,
+            scenarios=("single_left", "single_right"),
+            start_positions=4,
+            attempts=2,
+        ),
         baselines=dataclasses.replace(config.baselines, methods=(method,)),
-    )  # fmt: skip
+    )
 
 
 @pytest.mark.parametrize("method", ["dqn", "ppo"])
@@ -44,8 +48,10 @@ def test_a_deep_rl_learner_trains_on_the_protocol_and_plays_frozen(tmp_path, met
     df = rows[0]
     # the protocol's 8 episodes, its start positions alternating over the two scenarios
     assert list(df.episode) == list(range(8))
-    assert list(df.scenario) == ["single_left"] * 2 + ["single_right"] * 2 + \
-        ["single_left"] * 2 + ["single_right"] * 2  # fmt: skip
+    assert (
+        list(df.scenario)
+        == ["single_left"] * 2 + ["single_right"] * 2 + ["single_left"] * 2 + ["single_right"] * 2
+    )
     assert rows[0].equals(rows[1])  # one seed, the same rows (NaN where SB3 keeps no record)
     with zipfile.ZipFile(methods.get(method).model_path(config, 1, 0)) as saved:
         # the optimizer's state, which continue_from learns on with; not DQN's ε schedule
@@ -71,8 +77,9 @@ def test_forked_workers_run_torch_once_this_process_has(tmp_path):
         "    total(1000)  # large enough to run on the thread pool\n"
         "    print(Executor(workers=2).map(total, [(1000,), (1000,)]))\n"
     )
-    with subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True,
-                          start_new_session=True) as run:  # fmt: skip
+    with subprocess.Popen(
+        [sys.executable, str(script)], stdout=subprocess.PIPE, text=True, start_new_session=True
+    ) as run:
         try:
             out, _ = run.communicate(timeout=120)
         except subprocess.TimeoutExpired:

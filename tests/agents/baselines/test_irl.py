@@ -54,8 +54,15 @@ def _demonstrations(mdp: MDP, pi: np.ndarray, n: int, rng) -> list[list[int]]:
 def test_maxent_irl_recovers_the_experts_visitation_from_its_feature_expectations():
     mdp, reward = _gridworld()
     expert_visits = visitation(mdp, _expert(mdp, reward), GAMMA, HORIZON)
-    fit = maxent_irl(mdp, expert_visits @ mdp.phi, GAMMA, HORIZON, learning_rate=0.1,
-                     max_steps=2000, tolerance=1e-4)  # fmt: skip
+    fit = maxent_irl(
+        mdp,
+        expert_visits @ mdp.phi,
+        GAMMA,
+        HORIZON,
+        learning_rate=0.1,
+        max_steps=2000,
+        tolerance=1e-4,
+    )
     assert fit.gradient_norm < 1e-4 and fit.steps < 2000  # it converged, and said so
     learned = visitation(mdp, fit.pi, GAMMA, HORIZON)
     assert np.abs(learned - expert_visits).sum() < 0.01 * expert_visits.sum()
@@ -65,8 +72,15 @@ def test_maxent_irl_recovers_the_experts_visitation_from_sampled_demonstrations(
     mdp, reward = _gridworld()
     pi = _expert(mdp, reward)
     demos = _demonstrations(mdp, pi, 2000, np.random.default_rng(0))
-    fit = maxent_irl(mdp, expert_features(mdp, demos, GAMMA), GAMMA, HORIZON,
-                     learning_rate=0.1, max_steps=2000, tolerance=1e-3)  # fmt: skip
+    fit = maxent_irl(
+        mdp,
+        expert_features(mdp, demos, GAMMA),
+        GAMMA,
+        HORIZON,
+        learning_rate=0.1,
+        max_steps=2000,
+        tolerance=1e-3,
+    )
     expert_visits = visitation(mdp, pi, GAMMA, HORIZON)
     learned = visitation(mdp, fit.pi, GAMMA, HORIZON)
     # sampling noise: 2,000 demonstrations match the expert's visits to within a few %

@@ -13,8 +13,21 @@ from aif_sumo.sim import VehicleState
 
 
 def _car(vid, s, d, speed_s=10.0):
-    return VehicleState(vid, "learner" if vid == "ego" else "object", s, d, s, d, speed_s, 0.0,
-                        0, 4.5, 1.8, 6.4, 3.2)  # fmt: skip
+    return VehicleState(
+        vid,
+        "learner" if vid == "ego" else "object",
+        s,
+        d,
+        s,
+        d,
+        speed_s,
+        0.0,
+        0,
+        4.5,
+        1.8,
+        6.4,
+        3.2,
+    )
 
 
 def _allowed(states):
@@ -26,7 +39,8 @@ def _allowed(states):
 
 def test_open_road_masks_nothing():
     assert _allowed({"ego": _car("ego", 0.0, 3.2), "obj0": _car("obj0", 100.0, 1.6)}) == set(
-        compass.COMPASS)
+        compass.COMPASS
+    )
 
 
 def test_the_edge_and_a_car_alongside_are_masked():

@@ -56,17 +56,22 @@ def test_a_saved_baseline_loads_frozen_with_the_same_table(tmp_path):
     loaded = MaxEntIRL.load(tmp_path / "irl.npz")
     assert loaded.frozen and set(loaded.Q) == set(irl.Q) and loaded.params == irl.params
     assert all(type(x) is int for s in loaded.Q for x in s)  # the keys discretise makes
-    assert all(loaded.Q[s].dtype == np.float64 and np.array_equal(loaded.Q[s], irl.Q[s])
-               for s in irl.Q)  # fmt: skip
+    assert all(
+        loaded.Q[s].dtype == np.float64 and np.array_equal(loaded.Q[s], irl.Q[s]) for s in irl.Q
+    )
     empty = MaxEntIRL(1, irl.params)  # a table that learned nothing
     empty.save(tmp_path / "empty.npz")
     assert MaxEntIRL.load(tmp_path / "empty.npz").Q == {}
 
 
-@pytest.mark.parametrize("method", [  # Q-learning in the default suite: learning works
-    m if m == "qlearning" else pytest.param(m, marks=pytest.mark.slow)
-    for m in methods.trained_by("baselines") if methods.get(m).in_sumo
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "method",
+    [  # Q-learning in the default suite: learning works
+        m if m == "qlearning" else pytest.param(m, marks=pytest.mark.slow)
+        for m in methods.trained_by("baselines")
+        if methods.get(m).in_sumo
+    ],
+)
 def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
     config = _config(tmp_path)
     config = dataclasses.replace(
@@ -74,8 +79,9 @@ def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
         protocol=dataclasses.replace(
             config.protocol, scenarios=("single_left",), start_positions=60, attempts=5
         ),
-        baselines=dataclasses.replace(config.baselines, methods=(method,), irl_demos=5,
-                                      irl_refit_every=50),  # a fit within 300 episodes
+        baselines=dataclasses.replace(
+            config.baselines, methods=(method,), irl_demos=5, irl_refit_every=50
+        ),  # a fit within 300 episodes
     )
     baselines.run(config)
     df = pq.read_table(config.run_dir / "baselines" / method / "episodes.parquet").to_pandas()
@@ -96,11 +102,13 @@ def test_irl_trained_twice_with_one_seed_gives_the_same_rows_and_model(tmp_path)
         config = _config(tmp_path / name)
         config = dataclasses.replace(
             config,
-            protocol=dataclasses.replace(config.protocol, scenarios=("single_left",),
-                                       start_positions=6, attempts=5),
-            baselines=dataclasses.replace(config.baselines, methods=("irl",), irl_demos=3,
-                                          irl_refit_every=10),
-        )  # fmt: skip
+            protocol=dataclasses.replace(
+                config.protocol, scenarios=("single_left",), start_positions=6, attempts=5
+            ),
+            baselines=dataclasses.replace(
+                config.baselines, methods=("irl",), irl_demos=3, irl_refit_every=10
+            ),
+        )
         baselines.run(config)
         rows = pq.read_table(config.run_dir / "baselines" / "irl" / "episodes.parquet")
         model = methods.get("irl").model_path(config, 1, 0).read_bytes()
@@ -114,14 +122,19 @@ def test_a_baseline_trains_with_its_own_settings(tmp_path):
     config = _config(tmp_path)
     config = dataclasses.replace(
         config,
-        protocol=dataclasses.replace(config.protocol, scenarios=("single_left",),
-                                   start_positions=2, attempts=1),
+        protocol=dataclasses.replace(
+            config.protocol, scenarios=("single_left",), start_positions=2, attempts=1
+        ),
         baselines=dataclasses.replace(
-            config.baselines, methods=("qlearning", "self_learning"), alpha=0.3,
+            config.baselines,
+            methods=("qlearning", "self_learning"),
+            alpha=0.3,
             per_method=(("self_learning", (("alpha", 0.7),)),),
         ),
-    )  # fmt: skip
+    )
     baselines.run(config)
-    saved = {m: methods.get(m).agent.load(methods.get(m).model_path(config, 1, 0)).params.alpha
-             for m in ("qlearning", "self_learning")}  # fmt: skip
+    saved = {
+        m: methods.get(m).agent.load(methods.get(m).model_path(config, 1, 0)).params.alpha
+        for m in ("qlearning", "self_learning")
+    }
     assert saved == {"qlearning": 0.3, "self_learning": 0.7}
