@@ -5,6 +5,7 @@ BIN    := $(VENV)/bin
 CONFIG ?= pipelines/paper.toml
 STAMP  := $(VENV)/.installed
 RL     := $(VENV)/.installed-rl
+RAY    := $(VENV)/.installed-ray
 
 GENERALIZE := pipelines/generalize.toml
 VALIDATE   := pipelines/validate.toml
@@ -21,9 +22,15 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[dev]'
 	touch $@
 
-# The protocol's DQN and PPO baselines need the rl extra (torch); the tests do not.
+# The protocol's DQN and PPO baselines need the rl extra (torch); the fast tests do not.
 $(RL): $(STAMP)
 	$(BIN)/pip install --quiet -e '.[dev,rl]'
+	touch $@
+
+# The slow tests need both extras: they train DQN and PPO (rl) and run the stages on Ray,
+# locally and on a two-node cluster (ray).
+$(RAY): $(RL)
+	$(BIN)/pip install --quiet -e '.[dev,rl,ray]'
 	touch $@
 
 # The whole protocol, stage by stage; the report prints Table 1 at the end.
@@ -74,8 +81,10 @@ test: $(STAMP)
 	$(BIN)/ruff format --check aif_sumo tests bench
 	$(BIN)/python -m pytest -q --durations=15
 
-test-all: $(STAMP)
-	$(BIN)/python -m pytest -q -m ''
+# Every test: `make test`, then the slow ones (pyproject's default deselects them) with the
+# extras they need. CI runs this.
+test-all: test $(RAY)
+	$(BIN)/python -m pytest -q -m slow --durations=20
 
 bench: $(STAMP)  # with the Ray extra, for the cluster run
 	$(BIN)/pip install --quiet -e '.[dev,ray]'

@@ -165,9 +165,12 @@ EXECUTORS = [
 
 
 @pytest.mark.parametrize("executor", EXECUTORS)
-def test_the_same_seed_gives_the_same_rows_whatever_runs_the_tasks(pipeline, tmp_path, executor):
+def test_the_same_seed_gives_the_same_rows_whatever_runs_the_tasks(
+    pipeline, tmp_path, executor, request
+):
     if executor.kind == "ray":
-        pytest.importorskip("ray", reason="the optional extra aif_sumo[ray] is not installed")
+        ray = pytest.importorskip("ray", reason="the optional extra aif_sumo[ray] is not installed")
+        request.addfinalizer(ray.shutdown)  # the local Ray the stages start ends with the test
     config = dataclasses.replace(
         pipeline, run=dataclasses.replace(pipeline.run, results_dir=str(tmp_path))
     )
