@@ -35,11 +35,15 @@ from aif_sumo.stages import report
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGURATION = "docs/configuration.md"
-BLOCK = re.compile(r"(<!-- generated: (?P<name>[a-z0-9_]+) -->\n)(?P<body>.*?)"
-                   r"(<!-- /generated -->)", re.S)  # fmt: skip
+BLOCK = re.compile(
+    r"(<!-- generated: (?P<name>[a-z0-9_]+) -->\n)(?P<body>.*?)"
+    r"(<!-- /generated -->)",
+    re.S,
+)
 # the runs whose results the blocks show, by their configs (paths from the repository)
 PAPER, GENERALIZE, VALIDATE, VALIDATE_SENSING, ADAPT = (
-    f"pipelines/{n}.toml" for n in ("paper", "generalize", "validate", "validate_sensing", "adapt"))
+    f"pipelines/{n}.toml" for n in ("paper", "generalize", "validate", "validate_sensing", "adapt")
+)
 
 
 def _config(path: str) -> Config:
@@ -69,13 +73,21 @@ def table1() -> str:
     for method in dict.fromkeys(df.method):
         mine = df[df.method == method].set_index("scenario")
         worst = mine.worst_pct.min()
-        lines.append(f"| {_label(method)} | "
-                     + " | ".join(f"{mine.overtake_pct[r]:.1f}" for r in rows)
-                     + f" | {mine.overtake_pct.mean():.1f} | "
-                     + ("—" if pd.isna(worst) else f"{worst:.1f}") + " |")  # fmt: skip
-    return "\n".join([_source(PAPER) + " Safe overtake % on the test seeds, the mean over "
-                      "training runs; worst run: the lowest of any row (— : not trained).", "",
-                      *lines])  # fmt: skip
+        lines.append(
+            f"| {_label(method)} | "
+            + " | ".join(f"{mine.overtake_pct[r]:.1f}" for r in rows)
+            + f" | {mine.overtake_pct.mean():.1f} | "
+            + ("—" if pd.isna(worst) else f"{worst:.1f}")
+            + " |"
+        )
+    return "\n".join(
+        [
+            _source(PAPER) + " Safe overtake % on the test seeds, the mean over "
+            "training runs; worst run: the lowest of any row (— : not trained).",
+            "",
+            *lines,
+        ]
+    )
 
 
 def generalization() -> str:
@@ -83,14 +95,24 @@ def generalization() -> str:
     many it reaches 90%, and its worst family."""
     df = report.summary(_config(GENERALIZE))
     n = df.scenario.nunique()
-    lines = ["| method | mean over the families | families at 90% or more | worst family |",
-             "|---|---|---|---|"]
+    lines = [
+        "| method | mean over the families | families at 90% or more | worst family |",
+        "|---|---|---|---|",
+    ]
     for method in dict.fromkeys(df.method):
         mine = df[df.method == method].set_index("scenario").overtake_pct
-        lines.append(f"| {_label(method)} | {mine.mean():.1f} | {(mine >= 90).sum()} "
-                     f"of {n} | {mine.idxmin()} {mine.min():.1f} |")  # fmt: skip
-    return "\n".join([_source(GENERALIZE) + " Safe overtake % on held-out roads no learner "
-                      "trained on, the mean over training runs.", "", *lines])
+        lines.append(
+            f"| {_label(method)} | {mine.mean():.1f} | {(mine >= 90).sum()} "
+            f"of {n} | {mine.idxmin()} {mine.min():.1f} |"
+        )
+    return "\n".join(
+        [
+            _source(GENERALIZE) + " Safe overtake % on held-out roads no learner "
+            "trained on, the mean over training runs.",
+            "",
+            *lines,
+        ]
+    )
 
 
 def validation() -> str:
@@ -102,8 +124,10 @@ def validation_sensing() -> str:
     """The validation table with a worse sensor than training's."""
     sensor = _config(VALIDATE_SENSING).eval
     noise = " and ".join(f"{r**0.5:g}" for r in dict.fromkeys(sensor.sensor_R_m2))
-    return _validation(VALIDATE_SENSING, f", with a sensor of {noise} m noise that loses "
-                       f"{100 * sensor.sensor_drop:g}% of its steps")  # fmt: skip
+    return _validation(
+        VALIDATE_SENSING,
+        f", with a sensor of {noise} m noise that loses {100 * sensor.sensor_drop:g}% of its steps",
+    )
 
 
 def _validation(path: str, sensor: str) -> str:
@@ -112,11 +136,21 @@ def _validation(path: str, sensor: str) -> str:
     lines = ["| method | " + " | ".join(rows) + " | mean |", "|---" * (len(rows) + 2) + "|"]
     for method in dict.fromkeys(df.method):
         mine = df[df.method == method].set_index("scenario")
-        lines.append(f"| {_label(method)} | " + " | ".join(
-            f"{mine.overtake_pct[r]:.1f} (worst {mine.worst_pct[r]:.0f})" for r in rows)
-            + f" | {mine.overtake_pct.mean():.2f} |")  # fmt: skip
-    return "\n".join([_source(path) + f" Safe overtake % on validation seeds{sensor}, the "
-                      "mean over training runs and the worst run.", "", *lines])
+        lines.append(
+            f"| {_label(method)} | "
+            + " | ".join(
+                f"{mine.overtake_pct[r]:.1f} (worst {mine.worst_pct[r]:.0f})" for r in rows
+            )
+            + f" | {mine.overtake_pct.mean():.2f} |"
+        )
+    return "\n".join(
+        [
+            _source(path) + f" Safe overtake % on validation seeds{sensor}, the "
+            "mean over training runs and the worst run.",
+            "",
+            *lines,
+        ]
+    )
 
 
 def adaptation() -> str:
@@ -128,20 +162,27 @@ def safety() -> str:
     """How AFP's test episodes ended beyond a safe overtake, and the jerk of its safe ones
     against SUMO's driver's."""
     df = report.episodes(_config(PAPER))
-    lines = ["| method | near miss % | off road % | collision % | timeout % | 95th percentile "
-             "max \\|jerk\\| [m/s³] |", "|---|---|---|---|---|---|"]
+    lines = [
+        "| method | near miss % | off road % | collision % | timeout % | 95th percentile "
+        "max \\|jerk\\| [m/s³] |",
+        "|---|---|---|---|---|---|",
+    ]
     for method in ("afp", "afp_no_preference", "qlearning_masked", "rule", "sumo"):
         mine = df[df.method == method]
         if mine.empty:
             continue
-        share = {o: 100 * (mine.outcome == o).mean() for o in
-                 ("near_miss", "off_road", "collision", "timeout")}  # fmt: skip
+        share = {
+            o: 100 * (mine.outcome == o).mean()
+            for o in ("near_miss", "off_road", "collision", "timeout")
+        }
         safe = mine[mine.outcome == "overtake"].max_abs_jerk_mps3.dropna()
         jerk = f"{safe.quantile(0.95):.1f}" if len(safe) else "—"
-        lines.append(f"| {_label(method)} | " + " | ".join(
-            f"{v:.2f}" for v in share.values()) + f" | {jerk} |")  # fmt: skip
-    return "\n".join([_source(PAPER) + " Over every test episode of the six rows.", "",
-                      *lines])
+        lines.append(
+            f"| {_label(method)} | "
+            + " | ".join(f"{v:.2f}" for v in share.values())
+            + f" | {jerk} |"
+        )
+    return "\n".join([_source(PAPER) + " Over every test episode of the six rows.", "", *lines])
 
 
 def bench() -> str:
@@ -150,25 +191,62 @@ def bench() -> str:
     rows = [
         ("SUMO steps per second, libsumo", f"{b['backends']['libsumo_steps_per_s']:.0f}"),
         ("traci's speed over libsumo's", f"{b['backends']['traci_over_libsumo']:.2f}"),
-        ("AFP's step over a bare SUMO step (speed)",
-         f"{b['afp_step_cost']['afp_over_bare']['median']:.2f}"),
-        ("training, 2 workers over 1 (episodes per second)",
-         f"{b['training_workers']['b_over_a']['median']:.2f}"),
-        ("eval, 2 workers over 1 (episodes per second)",
-         f"{b['eval_workers']['b_over_a']['median']:.2f}"),
-        ("a decision with the learned configurations over the expert's alone (time)",
-         f"{b['afp_growth_cost']['cost_learned_over_expert']['median']:.2f}"),
-    ]  # fmt: skip
+        (
+            "AFP's step over a bare SUMO step (speed)",
+            f"{b['afp_step_cost']['afp_over_bare']['median']:.2f}",
+        ),
+        (
+            "training, 2 workers over 1 (episodes per second)",
+            f"{b['training_workers']['b_over_a']['median']:.2f}",
+        ),
+        (
+            "eval, 2 workers over 1 (episodes per second)",
+            f"{b['eval_workers']['b_over_a']['median']:.2f}",
+        ),
+        (
+            "a decision with the learned configurations over the expert's alone (time)",
+            f"{b['afp_growth_cost']['cost_learned_over_expert']['median']:.2f}",
+        ),
+    ]
+    f = b.get("sumo_floor")
+    if f and "floor_with_gradients_s" in f:
+        rows += [
+            ("the protocol's wall time over its SUMO floor", f"{f['wall_over_floor']:.2f}"),
+            (
+                "the protocol's wall time over its floor of SUMO and the deep-RL updates",
+                f"{f['wall_over_floor_with_gradients']:.2f}",
+            ),
+        ]
     machine = b["machine"]
-    return "\n".join([
+    lines = [
         f"*From `results/bench.json` (`make bench`; {machine['cpus']} cores, Python "
-        f"{machine['python']}, medians of paired runs).*", "",
-        "| measure | value |", "|---|---|", *(f"| {k} | {v} |" for k, v in rows),
-    ])  # fmt: skip
+        f"{machine['python']}, medians of paired runs; the code timed: "
+        f"{b.get('code', 'not recorded')}).*",
+        "",
+        "| measure | value |",
+        "|---|---|",
+        *(f"| {k} | {v} |" for k, v in rows),
+    ]
+    if f:
+        rl = {
+            m: v["floor_s"] for m, v in b.get("gradient_floor", {}).items() if isinstance(v, dict)
+        }
+        lines += [
+            "",
+            "| stage (last `make run`) | wall [s] | SUMO floor [s] | deep-RL updates [s] |",
+            "|---|---|---|---|",
+        ]
+        for name, st in f["stages"].items():
+            updates = sum(rl.values()) if name == "paper/baselines" else 0
+            timed = f"{updates:.0f}" if rl else "not timed"
+            lines.append(f"| {name} | {st['wall_s'] or 0:.0f} | {st['floor_s']:.0f} | {timed} |")
+    return "\n".join(lines)
 
 
-BLOCKS = {f.__name__: f for f in (table1, generalization, validation, validation_sensing,
-                                  adaptation, safety, bench)}  # fmt: skip
+BLOCKS = {
+    f.__name__: f
+    for f in (table1, generalization, validation, validation_sensing, adaptation, safety, bench)
+}
 
 
 # --- the configuration page --------------------------------------------------------------
@@ -178,9 +256,11 @@ def _comments(source: str) -> dict[tuple[str, str], str]:
     """(class, field) → what the config module's source says of the field: the comment
     lines right above it and the one on its line. A field right below another, with no
     comment of its own, is of that one's group (the comment above says both)."""
-    comments = {t.start[0]: t.string.lstrip("#").strip() for t in
-                tokenize.generate_tokens(io.StringIO(source).readline)
-                if t.type == tokenize.COMMENT}  # fmt: skip
+    comments = {
+        t.start[0]: t.string.lstrip("#").strip()
+        for t in tokenize.generate_tokens(io.StringIO(source).readline)
+        if t.type == tokenize.COMMENT
+    }
     out: dict[tuple[str, str], str] = {}
     pending: list[str] = []
     cls = head = None  # the class, and the first field of the group the last field is in
@@ -220,23 +300,33 @@ def configuration() -> str:
     from the config's own fields."""
     source = Path(config_module.__file__).read_text()
     comments = _comments(source)
-    out = ["# Configuration", "",
-           "Every key of every table of a pipeline config (TOML), with its default, its allowed "
-           "values and what it means. Written by `python -m aif_sumo.docs` from "
-           "`aif_sumo/config.py` (its fields, their range metadata and the comments above "
-           "them): this page cannot disagree with the code. An unknown key, a wrong type or "
-           "an out-of-range value is refused with one line naming the file and the key "
-           "([errors](errors.md)).", ""]  # fmt: skip
+    out = [
+        "# Configuration",
+        "",
+        "Every key of every table of a pipeline config (TOML), with its default, its allowed "
+        "values and what it means. Written by `python -m aif_sumo.docs` from "
+        "`aif_sumo/config.py` (its fields, their range metadata and the comments above "
+        "them): this page cannot disagree with the code. An unknown key, a wrong type or "
+        "an out-of-range value is refused with one line naming the file and the key "
+        "([errors](errors.md)).",
+        "",
+    ]
     for section in dataclasses.fields(Config):
         if section.name == "path":
             continue
         cls = type(section.default)
-        out += [f"## [{section.name}]", "", "| key | default | allowed | meaning |",
-                "|---|---|---|---|"]
+        out += [
+            f"## [{section.name}]",
+            "",
+            "| key | default | allowed | meaning |",
+            "|---|---|---|---|",
+        ]
         for f in dataclasses.fields(cls):
             if f.name == "per_method":
-                meaning = ("a method's own settings, from its table "
-                           "`[baselines.<method>]` (any key above but `methods`)")
+                meaning = (
+                    "a method's own settings, from its table "
+                    "`[baselines.<method>]` (any key above but `methods`)"
+                )
                 out.append(f"| `[baselines.<method>]` | | | {meaning} |")
                 continue
             default = f.default
@@ -254,8 +344,13 @@ def configuration() -> str:
 
 def keys() -> set[str]:
     """Every key the config has, as `[table] key`."""
-    return {f"[{s.name}] {f.name}" for s in dataclasses.fields(Config) if s.name != "path"
-            for f in dataclasses.fields(type(s.default)) if f.name != "per_method"}  # fmt: skip
+    return {
+        f"[{s.name}] {f.name}"
+        for s in dataclasses.fields(Config)
+        if s.name != "path"
+        for f in dataclasses.fields(type(s.default))
+        if f.name != "per_method"
+    }
 
 
 # --- pages -------------------------------------------------------------------------------
@@ -273,8 +368,9 @@ def render(text: str, blocks: dict[str, str]) -> str:
     def fill(match: re.Match) -> str:
         name = match["name"]
         if name not in BLOCKS:
-            raise ValueError(f"unknown generated block {name!r} (expected one of: "
-                             f"{', '.join(BLOCKS)})")
+            raise ValueError(
+                f"unknown generated block {name!r} (expected one of: {', '.join(BLOCKS)})"
+            )
         if name not in blocks:
             return match[0]
         return f"{match[1]}\n{blocks[name]}\n\n{match[4]}"
@@ -284,12 +380,19 @@ def render(text: str, blocks: dict[str, str]) -> str:
 
 def _blocks() -> dict[str, str]:
     """Every block whose results are here (a fresh clone has every committed run)."""
-    needs = {"table1": PAPER, "safety": PAPER, "generalization": GENERALIZE,
-             "validation": VALIDATE, "validation_sensing": VALIDATE_SENSING,
-             "adaptation": ADAPT}  # fmt: skip
+    needs = {
+        "table1": PAPER,
+        "safety": PAPER,
+        "generalization": GENERALIZE,
+        "validation": VALIDATE,
+        "validation_sensing": VALIDATE_SENSING,
+        "adaptation": ADAPT,
+    }
     # a run's report is written last, from its tables: with it, they are all there
-    here = {name: (ROOT / "results" / _config(path).run.name / "report.md").is_file()
-            for name, path in needs.items()}  # fmt: skip
+    here = {
+        name: (ROOT / "results" / _config(path).run.name / "report.md").is_file()
+        for name, path in needs.items()
+    }
     here["bench"] = (ROOT / "results" / "bench.json").is_file()
     return {name: f() for name, f in BLOCKS.items() if here[name]}
 
@@ -348,8 +451,11 @@ def write() -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m aif_sumo.docs", description=__doc__)
-    parser.add_argument("--check", action="store_true",
-                        help="change nothing; exit 1 naming every page that disagrees")
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="change nothing; exit 1 naming every page that disagrees",
+    )
     args = parser.parse_args(argv)
     if args.check:
         found = stale()

@@ -13,7 +13,7 @@ import platform
 from pathlib import Path
 
 from aif_sumo import store
-from bench import afp, floor, reset, scale
+from bench import afp, digest, floor, gradients, reset, scale
 
 RUN = Path("results") / "paper"
 LEARNED = RUN / "online" / "seed-0" / "afp_single.npz"  # training run 0
@@ -36,6 +36,7 @@ def main() -> None:
     results = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
         "versions": store.versions(),
+        "code": digest.package_digest(),  # the code timed: a test checks it is today's
         "reset": reset.run(),
     }
     r = results["reset"]
@@ -109,6 +110,23 @@ def main() -> None:
         )
         for name, st in f["stages"].items():
             print(f"  {name}: {st['wall_s'] or 0:.0f} s against a floor of {st['floor_s']:.0f} s")
+        workers = f["stages"].get("paper/baselines", {}).get("workers", 1)
+        g = results["gradient_floor"] = gradients.floor(workers)
+        with_rl = f["floor_s"] + g["floor_s"]
+        f["floor_with_gradients_s"], f["wall_over_floor_with_gradients"] = (
+            with_rl,
+            f["wall_s"] / with_rl,
+        )
+        print(
+            "the deep-RL learners' own updates, timed alone: "
+            + ", ".join(
+                f"{m} {v['updates']:,} updates, {v['floor_s'] / 60:.1f} min"
+                for m, v in g.items()
+                if isinstance(v, dict)
+            )
+            + f"; the protocol took {f['wall_over_floor_with_gradients']:.2f}x its floor of "
+            f"SUMO plus those ({with_rl / 60:.1f} min)"
+        )
     out = Path("results") / "bench.json"
     store.write_text(out, json.dumps(results, indent=2) + "\n")
     print(f"written to {out}")
