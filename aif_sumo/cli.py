@@ -250,6 +250,7 @@ COMMANDS = {"status": _status, "scenario": _scenario, "replay": _replay}
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     command = COMMANDS.get(args.stage, _stage)
+    previous = {s: signal.getsignal(s) for s in interrupts.STOPS}
     interrupts.like_ctrl_c()
     try:
         return command(args)
@@ -279,6 +280,9 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+    finally:  # as they were: main() may be called in a process that goes on
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _crash_log(run_dir: Path | None, command: str) -> Path:

@@ -190,3 +190,13 @@ def test_no_input_to_any_command_ends_in_a_traceback(tmp_path, capsys):
         err = capsys.readouterr().err
         assert status == 2 and "Traceback" not in err, (name, err)
         assert len(err.strip().splitlines()) == 1, (name, err)
+
+
+def test_a_command_leaves_the_signal_handlers_as_they_were(tmp_path):
+    import signal
+
+    from aif_sumo.cli import main
+
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    main(["status", "--config", str(tmp_path / "missing.toml")])
+    assert {s: signal.getsignal(s) for s in before} == before
