@@ -21,7 +21,7 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 
-from aif_sumo import observation, seeds, store, training
+from aif_sumo import interrupts, observation, seeds, store, training
 from aif_sumo.agents import compass
 from aif_sumo.agents.base import LastDelivered
 from aif_sumo.agents.baselines import qlearning
@@ -134,9 +134,9 @@ def train(
 
         env = ProtocolEnv(config, n_objects, k, on_episode)
 
-        class Budget(BaseCallback):  # stop when the protocol's episodes are spent
+        class Budget(BaseCallback):  # stop when the protocol's episodes are spent, or Ctrl-C
             def _on_step(self) -> bool:
-                return not env.spent
+                return not env.spent and not interrupts.requested()
 
         protocol = config.protocol.start_positions * config.protocol.attempts
 
@@ -175,6 +175,7 @@ def train(
             model.exploration_schedule = schedule
         model.learn(total_timesteps=10**12, callback=Budget())  # Budget ends it
         env.close()
+    interrupts.check()  # stopped halfway: the run is lost, not saved (it starts again)
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_name(f".{path.stem}.partial.zip")  # written whole, then renamed
     model.aif_observation = OBSERVATION_VERSION

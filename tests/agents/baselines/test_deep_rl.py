@@ -87,3 +87,17 @@ def test_forked_workers_run_torch_once_this_process_has(tmp_path):
             raise
     assert run.returncode == 0
     assert out.split() == ["[1000000.0,", "1000000.0]"]
+
+
+@pytest.mark.parametrize("method", ["dqn", "ppo"])
+def test_a_deep_rl_run_stops_at_ctrl_c_and_saves_nothing(tmp_path, method, monkeypatch):
+    from aif_sumo import interrupts
+    from aif_sumo.agents.baselines import deep_rl
+
+    # Ctrl-C came: in a worker process the flag is all a signal does
+    monkeypatch.setattr(interrupts, "_requested", True)
+    path = tmp_path / f"{method}.zip"
+    config = _short(tmp_path, method)
+    with pytest.raises(KeyboardInterrupt):
+        deep_rl.train(config, method, 1, 0, tmp_path, baselines.EPISODE_SCHEMA, "single", path)
+    assert not path.exists()  # the run starts again from its first episode
