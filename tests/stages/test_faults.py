@@ -163,8 +163,9 @@ def _journaled(out: Path) -> pa.Table:
     )
 
 
-def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_path):
-    # a terminal's Ctrl-C: SIGINT to the whole process group, the pool's workers included
+def _online_under_way(pipeline, tmp_path):
+    """(its folder, its command, its process): `aif-sumo online` with 2 workers in a session
+    of its own, from scratch on a copy of the smoke run, once 20 episodes are journaled."""
     results = tmp_path / "results"
     shutil.copytree(pipeline.run_dir, results / pipeline.run.name)
     out = results / pipeline.run.name / "online"
@@ -192,6 +193,20 @@ def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_pat
     deadline = time.monotonic() + 120
     while _journaled(out).num_rows < 20 and time.monotonic() < deadline:
         time.sleep(0.05)
+    return out, cmd, run
+
+
+def _run_again_gives_every_episode_once(out, cmd) -> None:
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    episodes = pq.read_table(out / "episodes.parquet", columns=["training_seed", "episode"])
+    runs = episodes.to_pandas().groupby("training_seed").episode
+    assert runs.apply(sorted).tolist() == [list(range(200))] * 2  # every episode exactly once
+
+
+def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_path):
+    # a terminal's Ctrl-C: SIGINT to the whole process group, the pool's workers included
+    out, cmd, run = _online_under_way(pipeline, tmp_path)
     os.killpg(run.pid, signal.SIGINT)
     _, stderr = run.communicate(timeout=120)
     assert run.returncode == 130, stderr
@@ -201,11 +216,7 @@ def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_pat
     trained = {f"{r['training_seed']}-{r['agent']}" for r in kept.to_pylist()}
     saved = {p.stem.removeprefix("agent-") for p in out.glob(".parts-*/agent-*.pickle")}
     assert 20 <= kept.num_rows < 400 and saved == trained
-    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert again.returncode == 0, again.stderr
-    episodes = pq.read_table(out / "episodes.parquet", columns=["training_seed", "episode"])
-    runs = episodes.to_pandas().groupby("training_seed").episode
-    assert runs.apply(sorted).tolist() == [list(range(200))] * 2  # every episode exactly once
+    _run_again_gives_every_episode_once(out, cmd)
 
 
 @pytest.mark.parametrize(
@@ -218,33 +229,7 @@ def test_ctrl_c_to_a_stage_with_two_workers_keeps_its_episodes(pipeline, tmp_pat
 )
 def test_sigterm_or_sighup_to_a_stage_with_two_workers_is_ctrl_c(pipeline, tmp_path, stop):
     # what `timeout`, a batch scheduler or a container's stop sends: to the parent alone
-    results = tmp_path / "results"
-    shutil.copytree(pipeline.run_dir, results / pipeline.run.name)
-    out = results / pipeline.run.name / "online"
-    shutil.rmtree(out)
-    config = smoke_config_file(tmp_path, results)
-    config.write_text(config.read_text().replace("start_positions = 12", "start_positions = 100"))
-    cmd = [
-        sys.executable,
-        "-m",
-        "aif_sumo.cli",
-        "online",
-        "--config",
-        str(config),
-        "--workers",
-        "2",
-    ]
-    run = subprocess.Popen(
-        cmd,
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
-    deadline = time.monotonic() + 120
-    while _journaled(out).num_rows < 20 and time.monotonic() < deadline:
-        time.sleep(0.05)
+    out, cmd, run = _online_under_way(pipeline, tmp_path)
     run.send_signal(stop)
     _, stderr = run.communicate(timeout=120)
     assert run.returncode == 128 + stop, stderr
@@ -252,8 +237,4 @@ def test_sigterm_or_sighup_to_a_stage_with_two_workers_is_ctrl_c(pipeline, tmp_p
     time.sleep(5)
     assert procs.session(run.pid) == []  # its workers ended with it
     assert _journaled(out).num_rows >= 20
-    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert again.returncode == 0, again.stderr
-    episodes = pq.read_table(out / "episodes.parquet", columns=["training_seed", "episode"])
-    runs = episodes.to_pandas().groupby("training_seed").episode
-    assert runs.apply(sorted).tolist() == [list(range(200))] * 2  # every episode exactly once
+    _run_again_gives_every_episode_once(out, cmd)
