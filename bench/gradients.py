@@ -63,7 +63,6 @@ def _ppo_epoch_s(path: Path) -> float:
         buffer.add(obs, action.numpy(), np.zeros(1), np.zeros(1, dtype=bool), value, log_prob)
     buffer.compute_returns_and_advantage(value, np.zeros(1, dtype=bool))
     model.train()  # warm-up
-    buffer.generator_ready = False
     start = time.perf_counter()
     model.train()
     return (time.perf_counter() - start) / model.n_epochs
