@@ -62,7 +62,7 @@ def _ppo_epoch_s(path: Path) -> float:
             action, value, log_prob = model.policy(torch.as_tensor(obs))
         buffer.add(obs, action.numpy(), np.zeros(1), np.zeros(1, dtype=bool), value, log_prob)
     buffer.compute_returns_and_advantage(value, np.zeros(1, dtype=bool))
-    model.train()  # warm-up
+    model.train()  # warm-up; its first pass flattened the buffer, which the timed pass reads
     start = time.perf_counter()
     model.train()
     return (time.perf_counter() - start) / model.n_epochs
