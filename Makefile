@@ -11,9 +11,11 @@ GENERALIZE := pipelines/generalize.toml
 VALIDATE   := pipelines/validate.toml
 VALIDATE_SENSING := pipelines/validate_sensing.toml
 ADAPT      := pipelines/adapt.toml
+ONCOMING   := pipelines/oncoming.toml
+ONCOMING_VALIDATE := pipelines/oncoming_validate.toml
 
 .PHONY: run test test-all bench lint networks demos offline online baselines eval report \
-	generalize validate adapt docs status clean
+	generalize validate adapt oncoming docs status clean
 
 # The virtual environment is rebuilt whenever pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -53,6 +55,14 @@ generalize: $(RL)
 adapt: $(RL)
 	$(BIN)/aif-sumo adapt --config $(ADAPT)
 	$(BIN)/aif-sumo report --config $(ADAPT)
+
+# The oncoming tier (sumo_scenarios/oncoming): its validation table first, where the tier
+# and the rule were set, then the test seeds' report.
+oncoming: $(RL)
+	$(BIN)/aif-sumo eval --config $(ONCOMING_VALIDATE)
+	$(BIN)/aif-sumo report --config $(ONCOMING_VALIDATE)
+	$(BIN)/aif-sumo eval --config $(ONCOMING)
+	$(BIN)/aif-sumo report --config $(ONCOMING)
 
 # README's and docs/'s results tables, written from results/, and docs/configuration.md from
 # the config's fields (`make test` fails when a committed page disagrees with them).

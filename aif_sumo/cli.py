@@ -18,7 +18,7 @@ import time
 import traceback
 from pathlib import Path
 
-from aif_sumo import interrupts, lock, store
+from aif_sumo import interrupts, lock, plan, store
 from aif_sumo.config import load_config
 from aif_sumo.errors import InputError, SimulationError, WorkerError
 from aif_sumo.executor import Executor, default_workers
@@ -163,6 +163,11 @@ def _status(args) -> int:
             shown = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
             reasons = "; ".join(why[:3]) + (f"; and {len(why) - 3} more" if len(why) > 3 else "")
             print(f"  {shown}: {reasons}")
+    bench = Path("results/bench.json")
+    if bench.is_file() and (timed := json.loads(bench.read_text()).get("code")) != (
+        today := plan.package_digest()
+    ):
+        print(f"bench: {bench} timed code {timed}, today's is {today}: `make bench` times it")
     return 0
 
 
@@ -171,9 +176,11 @@ def _scenario(args) -> int:
 
     route = [e for e in args.route.split(",") if e]
     scenario = new_scenario(Path(args.net), route, args.objects, args.side, Path(args.out))
-    side = "either side" if args.side == "both" else f"the {args.side}"
+    side = {"both": "on either side", "opposite": "through the oncoming traffic's lane"}.get(
+        args.side, f"on the {args.side}"
+    )
     print(
-        f"scenario: {scenario.name}: {len(scenario.objects)} object(s) to pass on {side} "
+        f"scenario: {scenario.name}: {len(scenario.objects)} object(s) to pass {side} "
         f"along {' '.join(route)}; written to {scenario.sumocfg}"
     )
     return 0
@@ -226,7 +233,9 @@ def _parser() -> argparse.ArgumentParser:
     new.add_argument("--net", required=True, help="NET.net.xml")
     new.add_argument("--route", required=True, help="EDGE[,EDGE...], in driving order")
     new.add_argument("--objects", type=int, default=1, help="1 or 2 slower objects")
-    new.add_argument("--side", default="left", help="left, right or both")
+    new.add_argument(
+        "--side", default="left", help="left, right, both, or opposite: on a two-way road"
+    )
     new.add_argument("--out", required=True, help="DIR: writes DIR/<DIR's name>.sumocfg")
     replay = sub.add_parser("replay", help="play a test episode of a run again")
     replay.add_argument("--run", required=True, help="results/<run> (or the run's name)")

@@ -181,6 +181,19 @@ def _file_digest_cached(path: Path, mtime_ns: int, size: int) -> str:
         return hashlib.file_digest(f, "sha256").hexdigest()[:16]
 
 
+PACKAGE = Path(__file__).resolve().parent
+
+
+def package_digest() -> str:
+    """The digest of the whole package's behaviour, module by module (`code_digest`): what
+    `results/bench.json` records as the code `make bench` timed, so `status` can say when
+    the figures describe other code."""
+    h = hashlib.sha256()
+    for path in sorted(PACKAGE.rglob("*.py")):
+        h.update(f"{path.relative_to(PACKAGE)} {code_digest(path.read_text())}\n".encode())
+    return h.hexdigest()[:16]
+
+
 def code_digest(source: str) -> str:
     """The digest of a module's behaviour: its syntax tree without docstrings (comments and
     layout are not in the tree). The tree is Python's own, so it may differ between Python

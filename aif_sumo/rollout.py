@@ -11,8 +11,9 @@ from aif_sumo.sim import Collision, Simulation, VehicleState, safety
 
 # How an episode ends. "near_miss": the learner broke one of SUMO's margins (minGapLat to a
 # car alongside, minGap in line: `Episode.broken_margin` says which) and its pass would have
-# crowded the other car. "error": SUMO failed inside it (the reason is in `Episode.error`);
-# no learner learns from it.
+# crowded the other car, or back from the opposite lane it left an oncoming car less than
+# `safety.CLEARANCE_S` ("clearance"). "error": SUMO failed inside it (the reason is in
+# `Episode.error`); no learner learns from it.
 OUTCOMES = ("overtake", "near_miss", "collision", "off_road", "timeout", "error")
 # What each outcome a learner learns from is worth at the episode's end (the baselines' and
 # the Gym environment's reward; the AFP agent's prior preference scores the same ones)
@@ -39,7 +40,8 @@ class Episode:
     # steps[k]: time since the start [s] and the road-frame state of every vehicle after step k
     steps: list[tuple[float, dict[str, VehicleState]]] = field(default_factory=list)
     error: str | None = None  # why SUMO failed, when the outcome is "error"
-    broken_margin: str | None = None  # "minGapLat" | "minGap", when the outcome is "near_miss"
+    # "minGapLat" | "minGap" | "clearance", when the outcome is "near_miss"
+    broken_margin: str | None = None
 
 
 def judge(
@@ -53,9 +55,9 @@ def judge(
     """The episode's outcome after this step, or None while it goes on.
 
     Overtake: the learner car's rear is `success_margin_m` ahead of every object's front
-    (but traffic's, `Scenario.to_pass`),
-    on the road, without a collision (touching is one) and without ever breaking SUMO's
-    margins (`broken_margin`: the one broken this step, which makes it a near miss).
+    (but traffic's, `Scenario.to_pass`), back in its own direction's lanes on a two-way
+    road, on the road, without a collision (touching is one) and without ever breaking
+    SUMO's margins (`broken_margin`: the one broken this step, which makes it a near miss).
     Running out of road counts as a timeout.
     """
     if collisions:
@@ -68,7 +70,7 @@ def judge(
         return "timeout"
     me = states[scenario.learner.id]
     rear = me.s - me.length / 2
-    if all(
+    if not safety.over_centre_line(me) and all(
         rear - (states[o.id].s + states[o.id].length / 2) >= scenario.success_margin_m
         for o in scenario.to_pass
     ):
@@ -126,9 +128,19 @@ class Rollout:
         if me is not None:
             others = [v for vid, v in states.items() if vid != me.id]
             self.broken_margin = safety.broken_margin(me, others, sim.margins)
+            if self.broken_margin is None and self._back_in_lane(me):
+                oncoming = [v for v in others if v.role == "oncoming"]
+                if safety.oncoming_time_gap_s(me, oncoming) < safety.CLEARANCE_S:
+                    self.broken_margin = "clearance"
         self.outcome = judge(
             sim.scenario, states, self.collisions, sim.learner_off_road, time_s, self.broken_margin
         )
+
+    def _back_in_lane(self, me: VehicleState) -> bool:
+        """Whether the learner came back from the opposite lane in the last step."""
+        if len(self.steps) < 2 or (before := self.steps[-2][1].get(me.id)) is None:
+            return False
+        return safety.over_centre_line(before) and not safety.over_centre_line(me)
 
     def episode(self) -> Episode:
         duration_s = self.steps[-1][0] if self.steps else 0.0

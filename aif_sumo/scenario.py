@@ -4,7 +4,11 @@ Roles (`aif.role`) sit on a vehicle or on its vType:
 - `expert`: the vType the demonstrator drives (SUMO's own SL2015 driver);
 - `learner`: the ego vehicle, driven by the expert in demos and by an agent online;
 - `object`: a dynamic vehicle the learner sees (one or more): a slower one to overtake, or
-  with `aif.pass` "no" traffic it need not pass (a faster car from behind).
+  with `aif.pass` "no" traffic it need not pass (a faster car from behind);
+- `oncoming`: the vType of a `<flow>` of SUMO drivers in the opposite direction of a two-way
+  road (`traffic`): its rate (`vehsPerHour`, `period` or `probability`, each read as a
+  Poisson stream) and its vType's `speedFactor` distribution, realised from each episode's
+  seed.
 
 Everything per scenario is a `<param>` too, never Python: on the learner vehicle
 `aif.success_margin_m` and `aif.time_limit_s`, and optionally the world's sensor
@@ -12,7 +16,8 @@ Everything per scenario is a `<param>` too, never Python: on the learner vehicle
 vehicle its start ranges `aif.start.*` (see `sample_start`), and an object's optional lane
 change during the episode (`aif.lane_change.time_s` "LO HI" after the start, into lane
 `aif.lane_change.lane`) and a speed that fluctuates about its drawn one
-(`aif.speed.fluctuation_mps`, the standard deviation: see `sim.adapter`).
+(`aif.speed.fluctuation_mps`, the standard deviation: see `sim.adapter`). On the learner
+vehicle of a two-way road, `aif.sight_m`: how far ahead its sensor sees (`sight`).
 """
 
 from __future__ import annotations
@@ -30,7 +35,10 @@ import sumolib
 
 from aif_sumo.errors import InputError
 
-ROLES = ("expert", "learner", "object")
+ROLES = ("expert", "learner", "object", "oncoming")
+# SUMO's default speedFactor distribution (mean, deviation, lowest, highest): norm(1, 0.1)
+# cut at 0.2 and 2
+SPEED_FACTOR = (1.0, 0.1, 0.2, 2.0)
 
 
 @dataclass(frozen=True)
@@ -52,6 +60,19 @@ class VehicleSpec:
 
 
 @dataclass(frozen=True)
+class OncomingFlow:
+    """A `<flow>` of oncoming SUMO drivers: a Poisson stream at `rate_per_s` on `route`,
+    each car's speed factor drawn from `speed_factor` (mean, deviation, lowest, highest)."""
+
+    id: str
+    type: str
+    route: str
+    rate_per_s: float
+    speed_factor: tuple[float, float, float, float] = SPEED_FACTOR
+    source: str = field(default="", compare=False)
+
+
+@dataclass(frozen=True)
 class VehicleStart:
     """One vehicle's state at the start of an episode."""
 
@@ -64,6 +85,7 @@ class VehicleStart:
     lat_alignment: str | None = None  # SUMO latAlignment the vehicle drifts towards
     lane_change: tuple[float, int] | None = None  # (time after the start [s], lane) to move to
     fluctuation: tuple[float, int] | None = None  # (its standard deviation [m/s], a seed)
+    traffic_seed: int | None = None  # the learner's: the seed of the episode's oncoming traffic
 
 
 @dataclass(frozen=True)
@@ -80,6 +102,8 @@ class Scenario:
     step_length_s: float
     sensor_R_m2: tuple[float, float] | None = None  # the world's sensor, if the scenario sets it
     sensor_drop: float = 0.0
+    oncoming: tuple[OncomingFlow, ...] = ()  # the flows of oncoming traffic (a two-way road)
+    sight_m: float | None = None  # how far ahead the learner sees (None: no limit)
 
     @property
     def vehicles(self) -> tuple[VehicleSpec, ...]:
@@ -103,6 +127,8 @@ class Scenario:
         ego_type = self.expert_type if driver == "expert" else self.learner.type
         pos = ego = _uniform(rng, self, self.learner, "aif.start.pos_m")
         starts = [self._start(rng, self.learner, ego_type, pos)]
+        if self.oncoming:
+            starts[0] = dataclasses.replace(starts[0], traffic_seed=int(rng.integers(2**31)))
         for obj in self.objects:
             if "aif.start.behind_m" in obj.params:
                 starts.append(
@@ -135,14 +161,17 @@ class Scenario:
         return start
 
 
-def bundled() -> Path:
-    """The folder of the scenarios this package ships (the six families and their
-    networks): the wheel's package data wherever it is installed, else the checkout's
-    `sumo_scenarios/paper`, from which the wheel maps them (pyproject.toml)."""
-    installed = importlib.resources.files("aif_sumo") / "scenarios"
+def bundled(tier: str = "paper") -> Path:
+    """The folder of the scenarios this package ships: the paper's six families and their
+    networks, or the oncoming tier's (`tier` "oncoming"): the wheel's package data wherever
+    it is installed, else the checkout's `sumo_scenarios/<tier>`, from which the wheel maps
+    them (pyproject.toml)."""
+    installed = importlib.resources.files("aif_sumo") / (
+        "scenarios" if tier == "paper" else f"scenarios_{tier}"
+    )
     if installed.is_dir():
         return Path(str(installed))
-    return Path(__file__).resolve().parent.parent / "sumo_scenarios" / "paper"
+    return Path(__file__).resolve().parent.parent / "sumo_scenarios" / tier
 
 
 def scenarios_dir(folder: str | Path) -> Path:
@@ -163,6 +192,12 @@ def find_scenario(folder: str | Path, name: str) -> Scenario:
     return load_scenario(path)
 
 
+def route_files(sumocfg: Path) -> list[Path]:
+    """The route files a SUMO configuration names."""
+    cfg, _ = _parse(sumocfg)
+    return _input_files(sumocfg, cfg.find("input"), "route-files")
+
+
 def load_scenario(sumocfg: str | Path) -> Scenario:
     sumocfg = Path(sumocfg)
     cfg, _ = _parse(sumocfg)
@@ -177,12 +212,15 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
     vtypes: dict[str, dict[str, str]] = {}
     vtype_lines: dict[str, dict[str, str]] = {}
     routes: dict[str, tuple[str, ...]] = {}
+    speed_factors: dict[str, tuple[float, float, float, float]] = {}
+    flows: list[tuple[str, ElementTree.Element]] = []
     vehicles: list[tuple[str, ElementTree.Element, dict[str, str]]] = []
     for path in route_files:
         root, lines = _parse(path)
         for el in root.iter("vType"):
             vtypes[el.get("id")] = _params(el)
             _check_margins(f"{path}:{lines[el]}", el)
+            speed_factors[el.get("id")] = _speed_factor(f"{path}:{lines[el]}", el)
             vtype_lines[el.get("id")] = _param_lines(path, el, lines)
         for el in root.iter("route"):
             if el.get("id"):
@@ -191,6 +229,7 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
             (f"{path}:{lines[el]}", el, _param_lines(path, el, lines))
             for el in root.iter("vehicle")
         ]
+        flows += [(f"{path}:{lines[el]}", el) for el in root.iter("flow")]
 
     specs = [
         _vehicle_spec(source, el, own, vtypes, vtype_lines, routes) for source, el, own in vehicles
@@ -211,6 +250,11 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
     if not objects:
         raise InputError(f"{files}: expected at least one vehicle with role 'object' (aif.role)")
     learner = learners[0]
+    oncoming = tuple(
+        _flow(source, el, routes, speed_factors)
+        for source, el in flows
+        if vtypes.get(el.get("type", ""), {}).get("aif.role") == "oncoming"
+    )
     scenario = Scenario(
         name=sumocfg.stem,
         sumocfg=sumocfg,
@@ -223,6 +267,12 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
         time_limit_s=_number(files, learner, "aif.time_limit_s", positive=True),
         step_length_s=_option(sumocfg, cfg, "time/step-length", default=1.0),
         **_sensor(files, learner),
+        oncoming=oncoming,
+        sight_m=(
+            _number(files, learner, "aif.sight_m", positive=True)
+            if "aif.sight_m" in learner.params
+            else None
+        ),
     )
     if _option(sumocfg, cfg, "processing/lateral-resolution", default=0.0) <= 0:
         raise InputError(
@@ -243,6 +293,12 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
                 f"{where}: vehicle {spec.id!r} aif.pass = "
                 f'{spec.params["aif.pass"]!r}: expected "yes" or "no"'
             )
+    for spec in specs:
+        if spec.role == "oncoming":
+            raise InputError(
+                f"{spec.source}: vehicle {spec.id!r} has aif.role 'oncoming': oncoming "
+                "traffic is a <flow> of a vType with that role"
+            )
     if not scenario.to_pass:
         raise InputError(f'{files}: every object has aif.pass "no": expected one to overtake')
     _check_network(scenario, files)
@@ -262,11 +318,41 @@ def _read_net(path: Path, mtime_ns: int):
     return sumolib.net.readNet(str(path))
 
 
+def opposite_edges(net, edges: tuple[str, ...]) -> tuple[str, ...] | None:
+    """The edges opposite the route `edges` (their leftmost lanes' `<neigh>` lanes), in the
+    order oncoming traffic drives them; None if an edge has no opposite lane."""
+    back = []
+    for e in edges:
+        neigh = net.getEdge(e).getLanes()[-1].getNeigh()
+        if neigh is None:
+            return None
+        back.append((net.getLane(neigh) if isinstance(neigh, str) else neigh).getEdge().getID())
+    return tuple(reversed(back))
+
+
 def _check_network(scenario: Scenario, files: str) -> None:
     """The role vehicles' routes exist in the network, lead from edge to edge and have the
-    lanes the vehicles depart on; the start ranges fit on the learner's route."""
+    lanes the vehicles depart on; the start ranges fit on the learner's route; oncoming
+    traffic drives the opposite lanes of the learner's route."""
     net_file = scenario.net_file
     net = read_net(net_file)
+    route = scenario.route_edges[scenario.learner.route]
+    for flow in scenario.oncoming:
+        if any(not net.hasEdge(e) for e in route):
+            break  # said below
+        back = opposite_edges(net, route)
+        if back is None:
+            raise InputError(
+                f"{flow.source}: oncoming flow {flow.id!r}, but the learner's route "
+                f"{scenario.learner.route!r} has no opposite lane in {net_file} (expected "
+                "<neigh> lanes: netconvert --opposites.guess)"
+            )
+        if scenario.route_edges[flow.route] != back:
+            raise InputError(
+                f"{flow.source}: oncoming flow {flow.id!r} drives {flow.route!r} "
+                f"({' '.join(scenario.route_edges[flow.route])}); expected the learner's "
+                f"route's opposite lanes ({' '.join(back)})"
+            )
     for spec in scenario.vehicles:
         edges = scenario.route_edges[spec.route]
         if not edges:
@@ -318,6 +404,54 @@ def _check_network(scenario: Scenario, files: str) -> None:
 def _placed_by(spec: VehicleSpec) -> str:
     """The start key that places an object: behind the learner, or ahead of the one before."""
     return "aif.start.behind_m" if "aif.start.behind_m" in spec.params else "aif.start.gap_m"
+
+
+def _flow(source: str, el, routes: dict, speed_factors: dict) -> OncomingFlow:
+    """An oncoming `<flow>`: its route and its rate as a Poisson stream [1/s]."""
+    fid = el.get("id")
+    if el.get("route") not in routes:
+        raise InputError(f"{source}: flow {fid!r} needs a route defined in the route files")
+    rate = None
+    raw = next((el.get(k) for k in ("vehsPerHour", "period", "probability") if el.get(k)), None)
+    try:
+        if el.get("vehsPerHour"):
+            rate = float(raw) / 3600
+        elif el.get("period"):
+            rate = float(raw[4:-1]) if raw.startswith("exp(") else 1 / float(raw)
+        elif el.get("probability"):
+            rate = float(raw)  # per second of the default 1 s step of a flow's draw
+    except (ValueError, ZeroDivisionError):
+        rate = None
+    if rate is None or not rate >= 0:
+        raise InputError(
+            f"{source}: flow {fid!r} rate {raw!r}: expected vehsPerHour, period or "
+            "probability, a number >= 0 (a density below 0 is none)"
+        )
+    return OncomingFlow(
+        fid, el.get("type"), el.get("route"), rate, speed_factors[el.get("type")], source
+    )
+
+
+def _speed_factor(where: str, vtype) -> tuple[float, float, float, float]:
+    """A vType's speedFactor distribution: "norm(m,sd)", "normc(m,sd,lo,hi)" or a number,
+    with `speedDev` (SUMO's defaults otherwise)."""
+    mean, sd, lo, hi = SPEED_FACTOR
+    raw = vtype.get("speedFactor")
+    try:
+        if raw and raw.startswith(("norm(", "normc(")):
+            values = [float(x) for x in raw[raw.index("(") + 1 : -1].split(",")]
+            mean, sd = values[:2]
+            lo, hi = values[2:4] if len(values) == 4 else (lo, hi)
+        elif raw:
+            mean = float(raw)
+        if vtype.get("speedDev") is not None:
+            sd = float(vtype.get("speedDev"))
+    except (ValueError, IndexError):
+        raise InputError(
+            f"{where}: vType {vtype.get('id')!r} speedFactor={raw!r}: expected a number, "
+            '"norm(MEAN,DEV)" or "normc(MEAN,DEV,MIN,MAX)"'
+        ) from None
+    return mean, sd, lo, hi
 
 
 def _lane_change_lane(scenario: Scenario, spec: VehicleSpec) -> int:

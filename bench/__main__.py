@@ -12,8 +12,8 @@ import os
 import platform
 from pathlib import Path
 
-from aif_sumo import store
-from bench import afp, digest, floor, gradients, reset, scale
+from aif_sumo import plan, store
+from bench import afp, floor, gradients, reset, scale
 
 RUN = Path("results") / "paper"
 LEARNED = RUN / "online" / "seed-0" / "afp_single.npz"  # training run 0
@@ -36,7 +36,7 @@ def main() -> None:
     results = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
         "versions": store.versions(),
-        "code": digest.package_digest(),  # the code timed: a test checks it is today's
+        "code": plan.package_digest(),  # the code timed: `status` says when it is not today's
         "reset": reset.run(),
     }
     r = results["reset"]

@@ -31,6 +31,7 @@ LAYERS = {
     "aif_sumo.authoring": 1,
     "aif_sumo.executor": 1,
     "aif_sumo.metrics": 1,
+    "aif_sumo.oncoming": 1,
     "aif_sumo.curves": 1,
     "aif_sumo.dynamics": 1,
     "aif_sumo.adaptation": 1,

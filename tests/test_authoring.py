@@ -136,3 +136,51 @@ def test_the_written_files_validate_against_sumos_schemas(net, tmp_path):
     cmd = [sumo, "-c", str(out / "curvy_left.sumocfg"), "--end", "1", "--xml-validation", "always"]
     run = subprocess.run(cmd, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
+
+
+ONCOMING_NETS = ROOT / "sumo_scenarios" / "oncoming" / "networks"
+
+
+@pytest.mark.parametrize("objects", [1, 2])
+def test_a_two_way_route_gets_its_oncoming_flow_on_the_opposite_edges(tmp_path, objects):
+    out = tmp_path / "mine"
+    assert _new(ONCOMING_NETS / "winding.net.xml", out, "road", objects, "opposite") == 0
+    scenario = load_scenario(out / "mine.sumocfg")
+    assert len(scenario.objects) == objects and scenario.oncoming
+    assert scenario.route_edges["back"] == ("-road",)
+    with Simulation(scenario) as sim:
+        episode = run_episode(sim, scenario.sample_start(episode_rng(0, 0, 0)))
+    assert episode.outcome in OUTCOMES and episode.outcome != "error"
+
+
+def test_a_route_without_an_opposite_lane_is_refused_in_one_line(tmp_path, capsys):
+    (tmp_path / "a.nod.xml").write_text(
+        '<nodes><node id="a" x="0" y="0"/><node id="b" x="500" y="0"/></nodes>'
+    )
+    (tmp_path / "a.edg.xml").write_text(
+        '<edges><edge id="road" from="a" to="b" numLanes="1" speed="20"/></edges>'
+    )
+    net = tmp_path / "one_way.net.xml"
+    netconvert = Path(sumo_binary()).with_name("netconvert")
+    subprocess.run(
+        [
+            str(netconvert),
+            "-n",
+            str(tmp_path / "a.nod.xml"),
+            "-e",
+            str(tmp_path / "a.edg.xml"),
+            "-o",
+            str(net),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    assert _new(net, tmp_path / "bad", "road", 1, "opposite") == 2
+    err = capsys.readouterr().err
+    assert "edge 'road' has no opposite lane" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "bad").exists()
+    assert (
+        _new(SCENARIOS / "networks" / "two_lane.net.xml", tmp_path / "bad", "road", 1, "opposite")
+        == 2
+    )
+    assert "passing through the opposite lane needs one lane each way" in capsys.readouterr().err

@@ -108,8 +108,8 @@ def test_steps_without_the_learner_are_skipped_and_no_steps_give_no_values():
     assert m["max_abs_jerk_mps3"] is None  # two of the learner's steps: no second difference
     empty = episode_metrics(episode([]), "L", lanes=2)
     assert set(empty) == set(METRICS)
-    assert empty["lane_changes"] == 0
-    assert all(empty[k] is None for k in METRICS if k != "lane_changes")
+    assert empty["lane_changes"] == empty["ttc_conflicts"] == 0  # counts
+    assert all(empty[k] is None for k in METRICS if k not in ("lane_changes", "ttc_conflicts"))
 
 
 def test_the_report_table_has_the_medians_per_method_and_scenario():

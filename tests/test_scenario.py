@@ -56,8 +56,12 @@ def test_the_wheel_lists_every_package_of_the_source_tree():
     setup = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     inits = ROOT.glob("aif_sumo/**/__init__.py")
     found = [".".join(p.parent.relative_to(ROOT).parts) for p in inits]
-    assert sorted(setup["packages"]) == sorted([*found, "aif_sumo.scenarios"])
-    assert setup["package-dir"] == {"aif_sumo.scenarios": "sumo_scenarios/paper"}
+    mapped = {
+        "aif_sumo.scenarios": "sumo_scenarios/paper",
+        "aif_sumo.scenarios_oncoming": "sumo_scenarios/oncoming",
+    }
+    assert sorted(setup["packages"]) == sorted([*found, *mapped])
+    assert setup["package-dir"] == mapped
 
 
 NETWORKS = [SCENARIOS / "networks", HELD_OUT / "networks"]

@@ -6,6 +6,10 @@ picks the side with more room beside it and moves across to pass it there, keepi
 margins, which are wider than SUMO's defaults (minGapLat 0.6 m, minGap 2.5 m): a lateral
 clearance target to every object beside it, and a gap target behind an object it is not yet
 laterally clear of. Only once laterally clear does it speed up to pass.
+
+On a two-way road the side is the opposite lane, and the rule passes only on a gap it sees
+(`two_way`): it pulls out to look past what it follows, passes when the oncoming gap it sees
+covers its pass and the 1 s clearance, and aborts, back behind, when the gap closes first.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import numpy as np
 from aif_sumo.agents.base import Agent
 from aif_sumo.config import Config
 from aif_sumo.sim import VehicleState
+from aif_sumo.sim.safety import CLEARANCE_S
 
 LEFT, RIGHT = 1, -1  # a side of an object: towards larger d (left) or smaller d (right)
 COMMITTED_M = 0.5  # moved this far across the road: the learner has started moving out
@@ -30,6 +35,12 @@ LOOKAHEAD_S = 2.0  # how far ahead the rule sees a car moving across into its wa
 # from the last estimate and the reported speeds (an α filter: sensor noise of 0.3 m becomes
 # about 0.1 m)
 READING_SHARE = 0.2
+# On a two-way road. What it assumes of an oncoming car it cannot see, just beyond what it
+# sees: the road's limit (the bundled roads' 20 m/s), the fastest a lawful car comes.
+ASSUMED_ONCOMING_MPS = 20.0
+SPARE_S = 0.5  # the time it keeps in hand beyond the clearance, for what its estimate misses
+PEEK_M = 0.6  # how far its eye moves out past the edge of what it follows, to look
+LOOK_S = 4.0  # it does not look while an oncoming car it sees is this close in time
 
 
 def room_m(o: VehicleState, side: int) -> float:
@@ -94,6 +105,7 @@ class OvertakingRule(Agent):
         dt_s: float = 0.2,
         clearance_target_m: float = 1.0,
         gap_target_m: float = 6.0,
+        look_gap_m: float = 15.0,
         top_speed_mps: float = 15.0,
         accel_mps2: float = 2.0,
         decel_mps2: float = 4.0,
@@ -103,6 +115,7 @@ class OvertakingRule(Agent):
         self.reading_share = reading_share
         self.clearance_target_m = clearance_target_m
         self.gap_target_m = gap_target_m
+        self.look_gap_m = look_gap_m
         self.top_speed_mps = top_speed_mps
         self.lateral_mps = lateral_mps
         self.accel_mps2 = accel_mps2
@@ -120,6 +133,7 @@ class OvertakingRule(Agent):
         self.traffic: set[str] | None = None  # cars behind and faster at the start: let by
         self.estimate: dict[str, tuple[float, float]] = {}  # (s, d) per vehicle, smoothed
         self.last: dict[str, VehicleState] = {}  # the readings last delivered
+        self.passing = False  # on a two-way road: out in the opposite lane to pass
 
     def observe(self, states: dict[str, VehicleState] | None) -> None:
         """`states` None: the sensors delivered nothing; the estimates are predicted alone."""
@@ -129,16 +143,13 @@ class OvertakingRule(Agent):
         states = self.seen
         me = states[self.learner]
         objects = [states[o] for o in self.objects if o in states]
+        if me.centre_line_m < me.road_width_m:
+            return self.two_way(me, objects, [v for v in states.values() if v.role == "oncoming"])
         if self.start_d_m is None:
             self.start_d_m = me.d
         target_d = me.d
-        if self.traffic is None:  # decided once, at the start
-            self.traffic = {
-                o.id for o in objects if o.speed_s > me.speed_s + FASTER_MPS and gap_m(o, me) > 0
-            }
-        ahead = [
-            o for o in objects if lead_m(me, o) < self.gap_target_m and o.id not in self.traffic
-        ]
+        traffic = self.traffic_ids(me, objects)
+        ahead = [o for o in objects if lead_m(me, o) < self.gap_target_m and o.id not in traffic]
         if ahead:
             nearest = min(ahead, key=lambda o: o.s)
             self.side = self._choose_side(me, nearest)
@@ -183,6 +194,123 @@ class OvertakingRule(Agent):
 
     def finish(self, outcome: str) -> None:
         pass
+
+    def two_way(
+        self, me: VehicleState, objects: list[VehicleState], oncoming: list[VehicleState]
+    ) -> tuple[float, float]:
+        """One step on a two-way road: follow, look, pass or abort.
+
+        - Follow in the middle of its own lane, `gap_target_m` behind the slow car.
+        - Look: while the gap it sees does not cover a pass, its eye moves out `PEEK_M` past
+          the left edge of what it follows, its footprint at most `PEEK_M` over the centre
+          line, and it drops back to `look_gap_m` to see past; it stays in its lane while an
+          oncoming car it sees would reach it within `LOOK_S`.
+        - Pass: once the gap it sees covers the time to get `gap_target_m` ahead of every car
+          to pass (speeding up to full speed), back into its lane, and `CLEARANCE_S` plus
+          `SPARE_S` after: out into the opposite lane at full speed, and back when past.
+        - Abort: a gap that no longer covers what is left of the pass sends it back behind,
+          while it is still behind the first car; once beside it the pass is committed. (Out
+          beside a car without a pass under way, it holds across and falls back behind.)
+
+        The gap it sees is to the nearest oncoming car it sees, or, if none, to a car
+        assumed just beyond `clear_ahead_m` at `ASSUMED_ONCOMING_MPS`."""
+        own_d = me.centre_line_m - me.lane_width_m / 2
+        opposite_d = me.centre_line_m + me.lane_width_m / 2
+        traffic = self.traffic_ids(me, objects)
+        ahead = [o for o in objects if lead_m(me, o) < self.gap_target_m and o.id not in traffic]
+        if not ahead:  # past everything: back in its lane, at full speed
+            self.passing = False
+            return self._along(me, [], True), self._across(me, own_d)
+        first, last = min(ahead, key=lambda o: o.s), max(ahead, key=lambda o: o.s)
+        covered = self._covered(me, last, oncoming)
+        if covered or (self.passing and gap_m(me, first) < 0):  # pass, or committed beside
+            self.passing = True
+            return self._along(me, [], True), self._across(me, opposite_d)
+        self.passing = False  # follow and look, or abort: back behind, then in
+        near = any(self._closing_s(me, o) < LOOK_S for o in oncoming)
+        peek_d = min(first.d + first.width / 2 + PEEK_M, me.centre_line_m + PEEK_M - me.width / 2)
+        behind = gap_m(me, first) > 0
+        target_d = (own_d if near else max(own_d, peek_d)) if behind else me.d  # alongside: hold
+        gap = self.look_gap_m if target_d > own_d or me.d > own_d + SLACK_M else self.gap_target_m
+        return self._along(me, [first], False, gap), self._across(me, target_d)
+
+    def traffic_ids(self, me: VehicleState, objects: list[VehicleState]) -> set[str]:
+        """The cars to let by, not pass: behind and `FASTER_MPS` faster at the start."""
+        if self.traffic is None:  # decided once, at the start
+            self.traffic = {
+                o.id for o in objects if o.speed_s > me.speed_s + FASTER_MPS and gap_m(o, me) > 0
+            }
+        return self.traffic
+
+    def _closing_s(self, me: VehicleState, o: VehicleState) -> float:
+        """The time until oncoming car `o` reaches me at their speeds now [s]."""
+        gap = (o.s - o.length / 2) - (me.s + me.length / 2)
+        return gap / max(me.speed_s - o.speed_s, 1e-6) if gap > 0 else np.inf
+
+    def _covered(self, me: VehicleState, last: VehicleState, oncoming: list) -> bool:
+        """Whether the oncoming gap it sees covers the pass to `gap_target_m` ahead of `last`
+        from here, the way back into its lane and the clearance after."""
+        need_m = (last.s + last.length / 2 + self.gap_target_m) - (me.s - me.length / 2)
+        pass_s = self._time_to_gain(
+            max(need_m, 0.0), me.speed_s - last.speed_s, self.top_speed_mps - last.speed_s
+        )
+        far_d = max(me.d, me.centre_line_m + me.lane_width_m / 2)  # back from the far lane
+        back_s = (far_d + me.width / 2 - me.centre_line_m) / max(self.lateral_mps, 1e-6)
+        total_s = pass_s + max(back_s, 0.0)
+        travelled_m = self._travelled_m(me.speed_s, total_s)
+        budget_s = CLEARANCE_S + SPARE_S
+        for o in oncoming:
+            if o.s <= me.s:
+                continue
+            gap = (o.s - o.length / 2) - (me.s + me.length / 2)
+            if gap - travelled_m + o.speed_s * total_s < budget_s * (
+                self.top_speed_mps - o.speed_s
+            ):
+                return False
+        # a car it cannot see, just beyond what it sees
+        v = ASSUMED_ONCOMING_MPS
+        return me.clear_ahead_m - travelled_m - v * total_s >= budget_s * (self.top_speed_mps + v)
+
+    def _time_to_gain(self, distance_m: float, rel_now: float, rel_top: float) -> float:
+        """The time to gain `distance_m` on a car, from a relative speed `rel_now` rising at
+        `accel_mps2` to `rel_top` [s] (inf if it never gains)."""
+        if rel_top <= 0:
+            return np.inf
+        rel_now = min(rel_now, rel_top)
+        t_acc = (rel_top - rel_now) / self.accel_mps2
+        d_acc = rel_now * t_acc + self.accel_mps2 * t_acc**2 / 2
+        if distance_m >= d_acc:
+            return t_acc + (distance_m - d_acc) / rel_top
+        a = self.accel_mps2 / 2  # a t² + rel_now t − distance = 0
+        return (-rel_now + np.sqrt(rel_now**2 + 4 * a * distance_m)) / (2 * a)
+
+    def _travelled_m(self, speed_mps: float, time_s: float) -> float:
+        """How far it goes in `time_s` from `speed_mps`, speeding up to `top_speed_mps`."""
+        t_acc = min(max(self.top_speed_mps - speed_mps, 0.0) / self.accel_mps2, time_s)
+        return (
+            speed_mps * t_acc
+            + self.accel_mps2 * t_acc**2 / 2
+            + self.top_speed_mps * (time_s - t_acc)
+        )
+
+    def _along(
+        self, me: VehicleState, behind: list[VehicleState], passing: bool, gap_m_: float = 0.0
+    ) -> float:
+        """Full speed while passing; else `gap_m_` behind the cars it follows, as if in line
+        with them (an abort falls back behind the car it had pulled out beside)."""
+        want = self.top_speed_mps
+        if not passing:
+            for o in behind:
+                spare_m = gap_m(me, o) - gap_m_
+                closing_mps = np.sqrt(self.decel_mps2 * spare_m) if spare_m > 0 else spare_m
+                want = min(want, o.speed_s + closing_mps)
+        low = me.speed_s - self.decel_mps2 * self.dt_s
+        high = me.speed_s + self.accel_mps2 * self.dt_s
+        return float(max(np.clip(want, low, high), 0.0))
+
+    def _across(self, me: VehicleState, target_d: float) -> float:
+        step_m = self.lateral_mps * self.dt_s
+        return float(np.clip(target_d - me.d, -step_m, step_m)) / self.dt_s
 
     def _beside_d(self, me: VehicleState, o: VehicleState, side: int) -> float:
         """Where the learner passes `o` on `side`: the clearance target away from it."""

@@ -23,6 +23,7 @@ from aif_sumo.scenario import Scenario, VehicleStart
 from aif_sumo.sim import collision
 from aif_sumo.sim.frame import RoadFrame
 from aif_sumo.sim.safety import Margins
+from aif_sumo.sim.traffic import OncomingTraffic
 
 BACKENDS = ("libsumo", "traci")
 
@@ -93,6 +94,10 @@ class VehicleState:
     # its vType's margins (`safety`): what its driver keeps to a car ahead and alongside [m]
     min_gap_m: float = 2.5
     min_gap_lat_m: float = 0.6
+    # d where the opposite direction's lanes begin (a two-way road; inf on a one-way one)
+    centre_line_m: float = float("inf")
+    # the learner's: how far ahead its sensor sees the opposite lane (`sight`) [m]
+    clear_ahead_m: float = float("inf")
 
     def moved(self, ds: float, dd: float) -> VehicleState:
         """This state with its position moved by ds along and dd across the road (what a
@@ -134,6 +139,7 @@ class Simulation:
             scenario.net_file, scenario.route_edges[scenario.learner.route]
         )
         self._roles = {v.id: v.role for v in scenario.vehicles}
+        self._oncoming: set[str] = set()  # the oncoming cars on the road now
         self._dims: dict[str, tuple[float, float]] = {}
         # SUMO's margins per role vehicle, from its vType (the learner car's from the
         # learner vType, whoever drives it): what a safe pass keeps (`safety`)
@@ -145,6 +151,8 @@ class Simulation:
         self._off_road = False
         self._tmp = Path(tempfile.mkdtemp(prefix="aif_sumo_"))
         cmd = [sumo_binary(gui), "-c", str(scenario.sumocfg), "--seed", str(seed), *_SUMO_OPTIONS]
+        if scenario.oncoming:  # the adapter realises the oncoming flows itself (`traffic`)
+            cmd += ["--route-files", ",".join(_without_oncoming_flows(scenario, self._tmp))]
         if gui:  # run at once, as fast as it can, and close with the simulation
             cmd += ["--start", "--quit-on-end", "--delay", "0", "--window-size", "900,420"]
         self._frames: Path | None = None
@@ -162,6 +170,7 @@ class Simulation:
                 self.api.vehicle.remove(vid)
         self._state_file = str(self._tmp / "empty.xml")
         self.api.simulation.saveState(self._state_file)
+        self.traffic = OncomingTraffic(self.api, scenario) if scenario.oncoming else None
 
     def _start_libsumo(self, cmd):
         global _libsumo_owner
@@ -235,8 +244,16 @@ class Simulation:
                 departPos=f"{v.pos_m:.3f}",
                 departSpeed="0",
             )
+        oncoming = []
+        learner_start = next(v for v in starts if v.id == self.scenario.learner.id)
+        if self.traffic is not None:
+            oncoming = self.traffic.fill(learner_start.traffic_seed or 0)
         api.simulationStep()
         self._start_s = api.simulation.getTime()
+        self._oncoming = set()
+        for vid, speed in oncoming:
+            api.vehicle.setPreviousSpeed(vid, speed)
+        self._track_oncoming()
         self._lane_changes = {v.id: v.lane_change for v in starts if v.lane_change}
         self._fluctuating = {
             v.id: _Fluctuation(
@@ -298,8 +315,14 @@ class Simulation:
         try:
             self._change_lanes()
             self._fluctuate()
+            if self.traffic is not None:
+                self.traffic.enter(self.api.simulation.getTime() - self._start_s)
             self.api.simulationStep()
-            self._arrived.update(self.api.simulation.getArrivedIDList())
+            arrived = self.api.simulation.getArrivedIDList()
+            self._arrived.update(arrived)
+            if self.traffic is not None:
+                self._oncoming.difference_update(arrived)
+                self._track_oncoming()
         except Exception as e:  # libsumo.TraCIException | traci.TraCIException
             # SUMO steps, then fails to read a subscribed vehicle it has lost: say which
             self._check_present(set(self.api.vehicle.getIDList()))
@@ -329,6 +352,22 @@ class Simulation:
             f.deviation = keep * f.deviation + f.sd * np.sqrt(1 - keep**2) * f.rng.standard_normal()
             self.api.vehicle.setMaxSpeed(vid, max(f.speed + f.deviation, 0.5))
 
+    def _track_oncoming(self) -> None:
+        """Subscribe to the oncoming cars that entered the road in the last step."""
+        for vid in self.api.simulation.getDepartedIDList():
+            if vid in self._roles or vid in self._oncoming:
+                continue
+            self._oncoming.add(vid)
+            vtype = self.api.vehicle.getTypeID(vid)
+            self._dims[vid] = (
+                self.api.vehicletype.getLength(vtype),
+                self.api.vehicletype.getWidth(vtype),
+            )
+            self.margins[vid] = Margins(
+                self.api.vehicletype.getMinGap(vtype), self.api.vehicletype.getMinGapLat(vtype)
+            )
+            self.api.vehicle.subscribe(vid, self._vars)
+
     def states(self) -> dict[str, VehicleState]:
         """Road-frame state of every role vehicle still in the simulation; one that left it
         other than by reaching its route's end (removed, teleported away) is an error."""
@@ -340,6 +379,9 @@ class Simulation:
         }
         if len(states) < len(self._roles):
             self._check_present(set(states))
+        for vid in self._oncoming:  # off the learner's route (beyond its end): not on its road
+            if vid in subscribed and (state := self._state(vid, subscribed[vid], "oncoming")):
+                states[vid] = state
         return states
 
     def _check_present(self, present: set[str]) -> None:
@@ -350,8 +392,10 @@ class Simulation:
                 f"simulation at {self.time_s:g} s before the end of its route"
             )
 
-    def _state(self, vid: str, values: dict | None = None) -> VehicleState:
-        """`values`: the vehicle's subscription results this step (read here if None)."""
+    def _state(self, vid: str, values: dict | None = None, oncoming: str = "") -> VehicleState:
+        """`values`: the vehicle's subscription results this step (read here if None).
+        `oncoming`: "oncoming" for an oncoming car, which faces the other way; None when it
+        is off the learner's road."""
         values = values if values is not None else self.api.vehicle.getSubscriptionResults(vid)
         edge, lane, pos, lat, (x, y), speed, speed_lat = (values[v] for v in self._vars)
         length, width = self._dims[vid]
@@ -359,25 +403,29 @@ class Simulation:
         try:
             s, d = self.frame.to_road(edge, lane, pos, lat)
         except KeyError:
+            if oncoming:
+                return None
             raise SimulationError(
                 f"{self.scenario.name}: vehicle {vid!r} is on {edge!r}, off the learner's route"
             ) from None
+        facing = -1 if oncoming else 1  # SUMO reports speeds in the car's own direction
         return VehicleState(
             id=vid,
-            role=self._roles[vid],
+            role=oncoming or self._roles[vid],
             x=x,
             y=y,
-            s=s - length / 2,
+            s=s - facing * length / 2,
             d=d,
-            speed_s=speed,
-            speed_d=speed_lat,
-            lane=lane,
+            speed_s=facing * speed,
+            speed_d=facing * speed_lat,
+            lane=self.frame.road_lane(edge, lane),
             length=length,
             width=width,
             road_width_m=self.frame.road_width_m(edge),
             lane_width_m=self.frame.lane_width(edge, lane),
             min_gap_m=margins.min_gap_m,
             min_gap_lat_m=margins.min_gap_lat_m,
+            centre_line_m=self.frame.centre_line(edge),
         )
 
     def drive_learner(self, speed_s: float, speed_d: float, me: VehicleState | None = None) -> None:
@@ -409,7 +457,8 @@ class Simulation:
         for c in self.api.simulation.getCollisions():
             if learner in (c.collider, c.victim):
                 other = c.victim if c.collider == learner else c.collider
-                found.setdefault(other, collision.from_sumo(c.collider, c.victim, c.type))
+                kind = collision.HEAD_ON if other in self._oncoming else c.type
+                found.setdefault(other, collision.from_sumo(c.collider, c.victim, kind))
         states = states if states is not None else self.states()
         me = states.get(learner)
         if me is not None:
@@ -420,6 +469,7 @@ class Simulation:
                     me.s - o.s, me.d - o.d, (me.length + o.length) / 2, (me.width + o.width) / 2
                 )
                 if kind:
+                    kind = collision.HEAD_ON if o.role == "oncoming" else kind
                     found[other] = collision.Collision(learner, other, kind, "footprint")
         return list(found.values())
 
@@ -442,3 +492,23 @@ class Simulation:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _without_oncoming_flows(scenario: Scenario, folder: Path) -> list[str]:
+    """Copies of the scenario's route files without its oncoming `<flow>`s, which the
+    adapter realises itself: the files SUMO is started with."""
+    from xml.etree import ElementTree
+
+    from aif_sumo.scenario import route_files
+
+    oncoming = {f.id for f in scenario.oncoming}
+    copies = []
+    for k, path in enumerate(route_files(scenario.sumocfg)):
+        tree = ElementTree.parse(path)
+        root = tree.getroot()
+        for flow in [el for el in root.iter("flow") if el.get("id") in oncoming]:
+            root.remove(flow)
+        copy = folder / f"{k}.{path.name}"
+        tree.write(copy)
+        copies.append(str(copy))
+    return copies

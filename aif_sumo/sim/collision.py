@@ -8,13 +8,15 @@ import numpy as np
 
 # SUMO's collision types (simulation.getCollisions) in the words of this project.
 _SUMO_KINDS = {"collision": "rear-end", "frontal": "frontal", "side": "side-swipe"}
+# any contact with an oncoming car, whatever its geometry: its own collision type
+HEAD_ON = "head-on"
 
 
 @dataclass(frozen=True)
 class Collision:
     a: str
     b: str
-    kind: str  # "rear-end" | "side-swipe" | "frontal" | another SUMO type
+    kind: str  # "rear-end" | "side-swipe" | "frontal" | "head-on" | another SUMO type
     source: str  # "sumo" | "footprint"
 
 

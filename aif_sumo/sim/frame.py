@@ -1,6 +1,10 @@
 """The road frame: s along the learner's route, d across it from the road's right edge.
 
 Agents and models see only (s, d), never SUMO's x/y, so that any multi-lane network works.
+On a two-way road (a route edge whose leftmost lane has a `<neigh>` lane: netconvert's
+`--opposites.guess`) the opposite direction's lanes continue the road to the left: a car
+passing through the oncoming lane simply moves left, and the oncoming traffic drives at
+negative speed_s.
 """
 
 from __future__ import annotations
@@ -21,6 +25,11 @@ class RoadFrame:
     # a junction's internal lanes between two route edges: (the edge they leave, the lane of
     # it each internal lane leaves from), so a car crossing keeps its lane's d
     internal: dict[str, tuple[str, tuple[int, ...]]] = field(default_factory=dict)
+    # each route edge's opposite edge (a two-way road): (the route edge, its length, and its
+    # length over the opposite edge's, which differ on a bend), so s runs against its lanes
+    opposite: dict[str, tuple[str, float, float]] = field(default_factory=dict)
+    # d where the opposite direction's lanes begin, per route edge (absent: a one-way road)
+    centre_line_m: dict[str, float] = field(default_factory=dict)
 
     @classmethod
     def from_net(cls, net_file: Path, edges: tuple[str, ...]) -> RoadFrame:
@@ -28,7 +37,7 @@ class RoadFrame:
         them (curves included: s is the distance along the lane), d across from the right
         edge of the road."""
         net = sumolib.net.readNet(str(net_file), withInternal=True)
-        start, right, width, internal = {}, {}, {}, {}
+        start, right, width, internal, opposite, centre = {}, {}, {}, {}, {}, {}
         s = 0.0
         for k, edge_id in enumerate(edges):
             if not net.hasEdge(edge_id):
@@ -38,14 +47,55 @@ class RoadFrame:
             start[edge_id] = s
             width[edge_id] = widths
             right[edge_id] = tuple(sum(widths[:i]) for i in range(len(widths)))
+            neigh = edge.getLanes()[-1].getNeigh()
+            if neigh is not None:  # the opposite lanes, leftmost (next to ours) first
+                back = net.getLane(neigh).getEdge() if isinstance(neigh, str) else neigh.getEdge()
+                lanes = back.getLanes()[::-1]
+                start[back.getID()] = s
+                opposite[back.getID()] = (
+                    edge_id,
+                    edge.getLength(),
+                    edge.getLength() / back.getLength(),
+                )
+                centre[edge_id] = sum(widths)
+                # by the opposite edge's own lane index, the right border seen from our side
+                width[back.getID()] = tuple(lane.getWidth() for lane in back.getLanes())
+                borders = {lane.getIndex(): sum(widths) for lane in lanes}
+                for k, lane in enumerate(lanes):
+                    borders[lane.getIndex()] += sum(x.getWidth() for x in lanes[:k])
+                right[back.getID()] = tuple(borders[i] for i in range(len(lanes)))
             s += edge.getLength()
             if k + 1 < len(edges):  # the junction to the next edge
                 s += _junction(net, edge, edges[k + 1], s, start, internal)
-        return cls(start, right, width, internal)
+        return cls(start, right, width, internal, opposite, centre)
+
+    def own_edge(self, edge: str) -> str:
+        """The route edge that `edge` (a route edge, an internal one or an opposite one) is
+        part of."""
+        if edge in self.internal:
+            return self.internal[edge][0]
+        return self.opposite[edge][0] if edge in self.opposite else edge
 
     def road_width_m(self, edge: str) -> float:
-        edge = self.internal[edge][0] if edge in self.internal else edge
-        return self.lane_right_m[edge][-1] + self.lane_width_m[edge][-1]
+        """The width of the road at `edge`, the opposite direction's lanes included."""
+        edge = self.own_edge(edge)
+        width = self.lane_right_m[edge][-1] + self.lane_width_m[edge][-1]
+        for back, (own, _, _) in self.opposite.items():
+            if own == edge:
+                width += sum(self.lane_width_m[back])
+        return width
+
+    def road_lane(self, edge: str, lane: int) -> int:
+        """Lane `lane` of `edge` counted across the whole road from its right edge: an
+        opposite lane numbers on from our leftmost."""
+        if edge not in self.opposite:
+            return lane
+        own = self.opposite[edge][0]
+        return len(self.lane_width_m[own]) + len(self.lane_width_m[edge]) - 1 - lane
+
+    def centre_line(self, edge: str) -> float:
+        """d where the opposite direction's lanes begin at `edge` (inf on a one-way road)."""
+        return self.centre_line_m.get(self.own_edge(edge), float("inf"))
 
     def lane_width(self, edge: str, lane: int) -> float:
         """The width of lane `lane` of `edge` (a route edge or an internal edge on the route)."""
@@ -60,6 +110,10 @@ class RoadFrame:
         (SUMO's lateral lane position)."""
         if edge not in self.edge_start_m:
             raise KeyError(edge)
+        if edge in self.opposite:  # its lanes run the other way: lateral offsets mirror
+            d = self.lane_right_m[edge][lane] + self.lane_width_m[edge][lane] / 2 - lat_m
+            _, own_length, scale = self.opposite[edge]
+            return self.edge_start_m[edge] + own_length - lane_pos_m * scale, d
         on = edge
         if edge in self.internal:
             on, from_lanes = self.internal[edge]

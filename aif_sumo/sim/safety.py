@@ -7,6 +7,10 @@ either while passing has crowded the other car: its pass is a near miss, not an 
 
 Two vehicles are *alongside* while their footprints overlap along the road, and *in line*
 (they share a lane, as SUMO's sublane model finds a leader) while they overlap across it.
+
+On a two-way road a pass through the opposite lane must also end with time to spare: back
+in its own lane, the learner leaves at least `CLEARANCE_S` to the nearest oncoming car (the
+clearance that road design's passing-sight-distance rules assume).
 """
 
 from __future__ import annotations
@@ -16,6 +20,9 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the adapter reads its vehicles' Margins from here
     from aif_sumo.sim.adapter import VehicleState
+
+
+CLEARANCE_S = 1.0  # the time a pass leaves to the oncoming car once back in its lane [s]
 
 
 @dataclass(frozen=True)
@@ -58,7 +65,25 @@ def broken_margin(
         lateral = lateral_clearance(me, o)
         if lateral is not None and lateral < margins[me.id].min_gap_lat_m:
             return "minGapLat"
-        line = gap_in_line(me, o)
+        # no one follows a car coming the other way: in line with it, what counts is the
+        # head-on collision, and the clearance a pass leaves (`oncoming_time_gap_s`)
+        line = gap_in_line(me, o) if o.role != "oncoming" else None
         if line is not None and line[0] < margins[line[1]].min_gap_m:
             return "minGap"
     return None
+
+
+def over_centre_line(v: VehicleState) -> bool:
+    """Whether any of `v`'s footprint is in the opposite direction's lanes."""
+    return v.d + v.width / 2 > v.centre_line_m
+
+
+def oncoming_time_gap_s(me: VehicleState, oncoming: list[VehicleState]) -> float:
+    """The time until the nearest of the `oncoming` cars ahead would reach `me`, front to
+    front at their closing speed [s] (inf if none is closing)."""
+    gaps = [
+        ((o.s - o.length / 2) - (me.s + me.length / 2)) / (me.speed_s - o.speed_s)
+        for o in oncoming
+        if o.s > me.s and me.speed_s > o.speed_s
+    ]
+    return max(min(gaps), 0.0) if gaps else float("inf")

@@ -31,7 +31,7 @@ from aif_sumo.config import Config
 from aif_sumo.errors import WorkerError
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import OUTCOMES, Episode
-from aif_sumo.scenario import Scenario, find_scenario, read_net
+from aif_sumo.scenario import Scenario, find_scenario, opposite_edges, read_net
 from aif_sumo.seeds import derive_rng
 from aif_sumo.sim import Simulation, collision
 from aif_sumo.stages import STAGES
@@ -66,6 +66,11 @@ EPISODE_SCHEMA = pa.schema(
         ("max_abs_jerk_mps3", _F32),
         ("lane_changes", pa.int64()),
         ("ends_in_lane", pa.bool_()),
+        # on a two-way road (null on a one-way one)
+        ("time_in_opposite_s", _F32),
+        ("aborts", pa.int64()),
+        ("min_oncoming_gap_s", _F32),
+        ("ttc_conflicts", pa.int64()),
     ]
 )
 
@@ -184,7 +189,7 @@ def _episode(config: Config, sim: Simulation, method: str, k: int | None, agent,
     result = methods.get(method).test_episode(config, sim, agent, seed)
     # the agent decides on every step but the last
     actions = None if agent is None else len(result.steps) - 1
-    lanes = _lanes(scenario.net_file, scenario.route_edges[scenario.learner.route][0])
+    lanes = _lanes(scenario.net_file, scenario.route_edges[scenario.learner.route][:1])
     return {
         "method": method,
         "training_seed": k,
@@ -198,14 +203,19 @@ def _episode(config: Config, sim: Simulation, method: str, k: int | None, agent,
         "actions": actions,
         "collision_type": result.collisions[0].kind if result.collisions else None,
         "error": result.error,
-        **metrics.episode_metrics(result, scenario.learner.id, lanes),
+        **metrics.episode_metrics(
+            result, scenario.learner.id, lanes, tuple(o.id for o in scenario.to_pass)
+        ),
     }
 
 
 @functools.lru_cache(maxsize=16)
-def _lanes(net_file: Path, edge: str) -> int:
-    """The number of lanes of `edge` in the network (read once per scenario)."""
-    return read_net(net_file).getEdge(edge).getLaneNumber()
+def _lanes(net_file: Path, edge: tuple[str]) -> int:
+    """The number of lanes across the road at `edge` (one edge), the opposite direction's
+    included (read once per scenario)."""
+    net = read_net(net_file)
+    back = opposite_edges(net, edge) or ()
+    return sum(net.getEdge(e).getLaneNumber() for e in (*edge, *back))
 
 
 def min_gap(result: Episode, scenario: Scenario) -> float:

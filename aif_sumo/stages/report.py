@@ -12,7 +12,7 @@ from urllib.parse import unquote, urlsplit
 
 from markdown_it import MarkdownIt
 
-from aif_sumo import methods, store
+from aif_sumo import methods, oncoming, store
 from aif_sumo.config import Config
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.rollout import OUTCOMES
@@ -161,7 +161,7 @@ def _differences(config: Config):
     )
 
 
-def at_a_glance(config: Config, df) -> list[str]:
+def at_a_glance(config: Config, df, labels: dict[str, str]) -> list[str]:
     """What leads the report: the safe share of every method in every scenario as a heatmap
     (results/<run>/figures/safe_share.png), the best trained method of each row framed, and
     the significant differences between AFP and the other trained methods as one compact
@@ -169,12 +169,13 @@ def at_a_glance(config: Config, df) -> list[str]:
     lag in bold), the cell empty where the difference is not significant."""
     from aif_sumo import figures  # matplotlib: slow to import, so only where it draws
 
-    labels = {m: _label(m) for m in dict.fromkeys(df.method)}
     learners = {m for m in labels if m in methods.METHODS and methods.METHODS[m].trained}
     figures.safe_share_heatmap(df, labels, learners, config.run_dir / HEATMAP)
     diff = _differences(config)
     diff = diff[diff.significant]
     lines = [f"![Safe overtakes [%] of every method in every scenario]({HEATMAP})", ""]
+    if "afp" not in labels:
+        return lines
     if diff.empty:
         return lines + [
             "AFP differs significantly from no other trained method in any "
@@ -436,8 +437,14 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
         store.write_text(out / "report.html", to_html(md, out))
         return ReportSummary(adaptation_table(config), str(out / "report.md"), ADAPTATION)
     df = summary(config)
-    table = table1(df)
+    two_way = oncoming.two_way(config.run.scenarios_dir, config.eval.scenarios)
+    labels = {
+        m: _label(m) + (oncoming.PRIVILEGED if two_way and m == "sumo" else "") for m in df.method
+    }
+    table = table1(df, labels)
     trained_here = not config.run.models_of
+    has_afp = "afp" in config.eval.methods
+    trains = trained_here and any(methods.get(m).trained for m in config.eval.methods)
     validating = config.eval.split == "validation"
     title = (
         f"# aif_sumo report — run `{config.run.name}`"
@@ -475,12 +482,13 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
             f"{heading(config)}; {config.run.training_seeds} training "
             "run(s) per learned method.",
             "",
-            *at_a_glance(config, df),
+            *at_a_glance(config, df, labels),
+            *(tier_section(config, df, labels) if two_way else []),
             "## The full table",
             "",
             table,
             "",
-            *verdicts(df),
+            *(verdicts(df) if has_afp else []),
             "",
             "## How hard the scenarios are",
             "",
@@ -490,25 +498,11 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
             "",
             outcomes_table(df),
             "",
-            "## Training run by training run",
-            "",
-            per_seed_table(config),
-            "",
-            f"How {_label('afp')}'s episodes ended, run by run [% of episodes]:",
-            "",
-            outcome_mix_table(config),
-            "",
-            "## AFP against each trained method",
-            "",
-            "The difference of the mean safe-overtake % over the training runs; significant when "
-            "its 95% bootstrap interval excludes 0.",
-            "",
-            differences_table(config),
-            "",
+            *(afp_sections(config) if has_afp else []),
             "## Safety and comfort",
             "",
             *safety(config),
-            *(training_sections(config) if trained_here else []),
+            *(training_sections(config) if trains else []),
             "## Replays",
             "",
             "One test episode each method passed and one it did not (the first by scenario and "
@@ -747,6 +741,61 @@ def adaptation_report(config: Config) -> str:
     )
 
 
+def afp_sections(config: Config) -> list[str]:
+    """AFP's runs one by one, and AFP against each trained method."""
+    return [
+        "## Training run by training run",
+        "",
+        per_seed_table(config),
+        "",
+        f"How {_label('afp')}'s episodes ended, run by run [% of episodes]:",
+        "",
+        outcome_mix_table(config),
+        "",
+        "## AFP against each trained method",
+        "",
+        "The difference of the mean safe-overtake % over the training runs; significant when "
+        "its 95% bootstrap interval excludes 0.",
+        "",
+        differences_table(config),
+        "",
+    ]
+
+
+def tier_section(config: Config, df, labels: dict[str, str]) -> list[str]:
+    """The oncoming tier's own measures (`aif_sumo.oncoming`), and whether it ranks: the
+    rule's mean safe share over its families against the 90% the tier must hold it to."""
+    path = config.run_dir / "eval" / "episodes.parquet"
+    episodes = store.read_table(path, oncoming.COLUMNS, stage="eval").to_pandas()
+    lines = [
+        "## Against oncoming traffic",
+        "",
+        "Two-way roads, one lane each way: a pass goes out into the lane of oncoming "
+        "traffic. Safe means SUMO's margins kept to the cars passed and, back in its own "
+        "lane, at least 1 s left to the oncoming car (a shorter gap is a clearance near "
+        "miss); touching an oncoming car is a head-on collision. An aborted pass, back "
+        "behind, is allowed and counted; never passing times out. Every method sees an "
+        "oncoming car only within the road's sight distance and not while a vehicle hides "
+        f"it, but SUMO's driver, who sees everything: its row{oncoming.PRIVILEGED} is a "
+        "privileged ceiling. Time to pass over the safe overtakes; time in the opposite "
+        "lane, the smallest time gap to an oncoming car while out there and TTC conflicts "
+        "(TTC below 3 s, SUMO's SSM threshold) over every episode.",
+        "",
+        oncoming.table(oncoming.measures(episodes), labels),
+        "",
+    ]
+    rule = df[df.method == "rule"]
+    if not rule.empty:
+        mean = rule.overtake_pct.mean()
+        verdict = "ranks" if mean <= 90 else "does not rank: the rule is above 90%"
+        lines += [
+            f"The rule passes safely in {mean:.1f}% of the episodes on the mean over the "
+            f"{len(rule)} families: the tier {verdict}.",
+            "",
+        ]
+    return lines
+
+
 def training_sections(config: Config) -> list[str]:
     """What only a run that trained its learners has: how they learned, and the figures."""
     return [
@@ -815,10 +864,11 @@ def _config_text(config: Config) -> str:
         return "(defaults)"
 
 
-def table1(df) -> str:
+def table1(df, labels: dict[str, str] | None = None) -> str:
     """Table 1: a row per scenario, a column per method (overtake % and interval)."""
     shown = list(dict.fromkeys(df.method))
-    head = "| scenario | " + " | ".join(_label(m) for m in shown) + " |"
+    labels = labels or {}
+    head = "| scenario | " + " | ".join(labels.get(m, _label(m)) for m in shown) + " |"
     lines = [head, "|---" * (len(shown) + 1) + "|"]
     for scenario in dict.fromkeys(df.scenario):
         cells = []

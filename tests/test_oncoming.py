@@ -1,0 +1,233 @@
+"""The oncoming tier: two-way roads in the road frame, oncoming traffic realised from each
+episode's seed, what the learner's eyes reach, and the tier's measure (head-on collisions,
+the 1 s clearance back in lane); bad input in one line."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from aif_sumo import metrics, sight
+from aif_sumo.agents.rule import OvertakingRule
+from aif_sumo.errors import InputError
+from aif_sumo.rollout import Episode, Rollout, run_episode
+from aif_sumo.scenario import find_scenario, load_scenario
+from aif_sumo.sensing import Sensing
+from aif_sumo.sim import Simulation, VehicleState
+from aif_sumo.sim.safety import oncoming_time_gap_s, over_centre_line
+
+from .conftest import ROOT
+
+ONCOMING = ROOT / "sumo_scenarios" / "oncoming"
+FAMILIES = ("car", "car_dense", "truck", "truck_dense", "column", "winding")
+
+
+def car(vid, s, d, speed_s=10.0, role=None, length=4.5, width=1.8):
+    role = role or ("learner" if vid == "L" else "object")
+    return VehicleState(
+        vid, role, 0.0, 0.0, s, d, speed_s, 0.0, 0, length, width, 6.4, 3.2, centre_line_m=3.2
+    )
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_every_family_loads_with_its_oncoming_flow_and_sight(family):
+    s = find_scenario(ONCOMING, family)
+    assert [f.route for f in s.oncoming] == ["back"] and s.oncoming[0].rate_per_s > 0
+    assert s.sight_m > 0
+
+
+def test_the_learner_crosses_into_the_opposite_lane_and_back_in_the_road_frame():
+    s = find_scenario(ONCOMING, "car")
+    with Simulation(s) as sim:
+        sim.reset(s.sample_start(np.random.default_rng(0)))
+        ds = []
+        for k in range(30):  # 2.4 m to the left at 1.5 m/s, held, then back
+            sim.drive_learner(5.0, 1.5 if k < 8 else (0.0 if k < 16 else -1.5))
+            sim.step()
+            me = sim.states()["ego"]
+            ds.append((me.d, me.lane))
+    assert max(d for d, _ in ds) == pytest.approx(1.6 + 8 * 0.3, abs=0.05)
+    assert {lane for _, lane in ds} == {0, 1}  # the opposite lane is lane 1 of the road
+    assert ds[-1][0] < 1.6 + 0.1
+
+
+def test_oncoming_cars_drive_against_the_learner_in_the_opposite_lane():
+    s = find_scenario(ONCOMING, "car")
+    with Simulation(s) as sim:
+        rollout = Rollout(sim, s.sample_start(np.random.default_rng(3)))
+        for _ in range(10):
+            rollout.advance((10.0, 0.0))
+        oncoming = [v for v in rollout.states.values() if v.role == "oncoming"]
+    assert oncoming and all(v.speed_s < -5 for v in oncoming)
+    assert all(v.d == pytest.approx(4.8, abs=0.1) and v.lane == 1 for v in oncoming)
+
+
+def test_the_oncoming_traffic_of_an_episode_does_not_depend_on_the_episodes_before_it():
+    s = find_scenario(ONCOMING, "car_dense")
+
+    def traffic(sim, seed):
+        episode = run_episode(sim, s.sample_start(np.random.default_rng(seed), "expert"))
+        return [
+            sorted((vid, round(v.s, 6)) for vid, v in states.items() if v.role == "oncoming")
+            for _, states in episode.steps
+        ]
+
+    with Simulation(s) as sim:
+        first = traffic(sim, 5)
+    with Simulation(s) as sim:
+        traffic(sim, 1)
+        again = traffic(sim, 5)
+    assert first == again and len(first[0]) > 3
+
+
+def test_a_collision_with_an_oncoming_car_is_head_on():
+    s = find_scenario(ONCOMING, "car_dense")
+    with Simulation(s) as sim:
+        # out into the middle of the opposite lane and on, whatever comes
+        episode = run_episode(
+            sim,
+            s.sample_start(np.random.default_rng(5)),
+            lambda states: (12.0, float(np.clip((4.8 - states["ego"].d) / 0.2, -1.5, 1.5))),
+        )
+    assert episode.outcome == "collision" and episode.broken_margin is None
+    assert episode.collisions[0].kind == "head-on"
+
+
+def test_back_in_lane_less_than_1_s_before_an_oncoming_car_is_a_near_miss():
+    me, onc = car("L", 0.0, 1.6, 15.0), car("O1", 25.0, 4.8, -15.0, role="oncoming")
+    # front to front 20.5 m at 30 m/s closing: 0.68 s
+    assert oncoming_time_gap_s(me, [onc]) == pytest.approx(20.5 / 30)
+    assert oncoming_time_gap_s(me, [dataclasses.replace(onc, s=-25.0)]) == math.inf  # passed
+    assert over_centre_line(car("L", 0.0, 2.4)) and not over_centre_line(car("L", 0.0, 2.2))
+
+
+def test_the_measure_judges_the_clearance_at_the_step_back_in_lane():
+    rollout = Rollout.__new__(Rollout)
+    rollout.steps = [
+        (0.0, {"L": car("L", 0.0, 2.6, 15.0)}),
+        (0.2, {"L": car("L", 3.0, 2.2, 15.0)}),
+    ]
+    assert rollout._back_in_lane(rollout.steps[-1][1]["L"])
+    rollout.steps.append((0.4, {"L": car("L", 6.0, 1.8, 15.0)}))
+    assert not rollout._back_in_lane(rollout.steps[-1][1]["L"])  # back a step before
+
+
+def test_an_aborted_pass_is_counted_with_its_time_out_there_and_its_gaps():
+    # out in the opposite lane behind the slow car for 0.4 s, an oncoming car closing, back
+    # behind it: one abort; the head-on TTC below 3 s is a conflict, the slow car's 15 s not
+    path = [(0.0, 1.6), (0.2, 3.5), (0.4, 3.5), (0.6, 1.6), (0.8, 1.6)]
+    steps = [
+        (
+            t,
+            {
+                "L": car("L", 10.0 * t, d, 10.0),
+                "C": car("C", 20.0 + 9.0 * t, 1.6, 9.0),
+                "O": car("O", 60.0 - 10.0 * t, 4.8, -10.0, role="oncoming"),
+            },
+        )
+        for t, d in path
+    ]
+    m = metrics.episode_metrics(Episode("timeout", 0.8, steps=steps), "L", 2, ("C",))
+    assert m["time_in_opposite_s"] == pytest.approx(0.4)
+    assert m["aborts"] == 1
+    # front to front, at 20 m/s: 51.5 m (2.575 s) out at 0.2 s, 43.5 m at the step back
+    assert m["min_oncoming_gap_s"] == pytest.approx(43.5 / 20)
+    assert m["ttc_conflicts"] == 1
+    one_way = [
+        (t, {k: dataclasses.replace(v, centre_line_m=math.inf) for k, v in states.items()})
+        for t, states in steps
+    ]
+    m = metrics.episode_metrics(Episode("timeout", 0.8, steps=one_way), "L", 2, ("C",))
+    assert m["time_in_opposite_s"] is m["aborts"] is m["min_oncoming_gap_s"] is None
+
+
+def test_a_truck_ahead_hides_an_oncoming_car_until_the_learner_pulls_out():
+    truck = car("T", 20.0, 1.6, 8.0, length=12.0, width=2.5)  # s 14..26, d 0.35..2.85
+    oncoming = car("O1", 150.0, 4.8, -15.0, role="oncoming")
+    behind = car("L", 0.0, 1.6)  # eye (2.25, 1.6): every sight line to O1 crosses the truck
+    states = {"L": behind, "T": truck, "O1": oncoming}
+    assert set(sight.seen(states, 400.0)) == {"L", "T"}
+    out = car("L", 0.0, 3.0)  # eye at d 3.0, past the truck's left edge
+    assert set(sight.seen({**states, "L": out}, 400.0)) == {"L", "T", "O1"}
+    assert set(sight.seen({**states, "L": out}, 100.0)) == {"L", "T"}  # beyond sight
+
+
+def test_how_far_ahead_the_opposite_lane_is_seen_past_a_truck():
+    truck = car("T", 20.0, 1.6, 8.0, length=12.0, width=2.5)
+    # the eye at (2.25, 1.6), the lane's middle at d 4.8: the truck's near corner (14,
+    # 2.85) hides the lane from u_hi = 1.25 / 3.2 of the way on: x >= 11.75 / 0.390625
+    seen = sight.seen({"L": car("L", 0.0, 1.6), "T": truck}, 400.0)
+    assert seen["L"].clear_ahead_m == pytest.approx(11.75 / (1.25 / 3.2))
+    # an eye past the truck's edge sees as far as its sight
+    assert sight.seen({"L": car("L", 0.0, 3.0), "T": truck}, 400.0)["L"].clear_ahead_m == 400.0
+
+
+def test_a_sight_line_crosses_a_box_only_through_it():
+    box = (10.0, 20.0, 0.0, 2.0)
+    assert sight.crosses((0.0, 1.0), (30.0, 1.0), box)
+    assert not sight.crosses((0.0, 3.0), (30.0, 3.0), box)  # beside it
+    assert not sight.crosses((0.0, 1.0), (8.0, 1.0), box)  # short of it
+    assert sight.crosses((0.0, -1.0), (30.0, 3.0), box)  # diagonally through
+
+
+def test_the_rule_pulls_out_to_look_and_passes_only_on_a_gap_it_sees():
+    rule = OvertakingRule(lateral_mps=1.5, reading_share=1.0)
+    rule.begin("L", ["T"], np.random.default_rng(0))
+    truck = car("T", 30.0, 1.6, 7.0, length=12.0, width=2.5)
+    me = dataclasses.replace(car("L", 0.0, 1.6, 7.0), clear_ahead_m=30.0)
+    _, speed_d = rule.act({"L": me, "T": truck})
+    assert speed_d > 0  # it cannot see: it moves out to look, not to pass
+    rule.act({"L": me, "T": truck})
+    assert not rule.passing
+    me = dataclasses.replace(me, d=2.8, clear_ahead_m=400.0)  # it sees the lane is empty
+    rule.act({"L": me, "T": truck})
+    assert rule.passing
+    oncoming = car("O1", 120.0, 4.8, -15.0, role="oncoming")
+    rule.act({"L": me, "T": truck, "O1": oncoming})
+    assert not rule.passing  # a car 120 m away leaves no room for the pass: it waits
+
+
+def _rou(tmp_path, edit):
+    src = ONCOMING / "car"
+    (tmp_path / "car").mkdir()
+    (tmp_path / "networks").symlink_to(ONCOMING / "networks")
+    (tmp_path / "car" / "car.sumocfg").write_text((src / "car.sumocfg").read_text())
+    text = edit((src / "car.rou.xml").read_text())
+    (tmp_path / "car" / "car.rou.xml").write_text(text)
+    return tmp_path / "car" / "car.sumocfg"
+
+
+def test_a_sight_distance_of_zero_is_refused_in_one_line(tmp_path):
+    cfg = _rou(
+        tmp_path, lambda t: t.replace('"aif.sight_m" value="400"', '"aif.sight_m" value="0"')
+    )
+    with pytest.raises(
+        InputError, match=r"car.rou.xml:\d+: vehicle 'ego' aif.sight_m = '0': expected a number > 0"
+    ):
+        load_scenario(cfg)
+
+
+def test_a_density_below_zero_is_refused_in_one_line(tmp_path):
+    cfg = _rou(tmp_path, lambda t: t.replace('vehsPerHour="300"', 'vehsPerHour="-5"'))
+    with pytest.raises(InputError, match=r"flow 'oncoming' rate '-5': expected .* >= 0"):
+        load_scenario(cfg)
+
+
+def test_oncoming_traffic_on_a_road_without_an_opposite_lane_is_refused_in_one_line(tmp_path):
+    paper = ROOT / "sumo_scenarios" / "paper" / "networks" / "two_lane.net.xml"
+    cfg = _rou(tmp_path, lambda t: t)
+    cfg.write_text(cfg.read_text().replace("../networks/two_way.net.xml", str(paper)))
+    (tmp_path / "car" / "car.rou.xml").write_text(
+        (tmp_path / "car" / "car.rou.xml").read_text().replace('edges="-road"', 'edges="road"')
+    )
+    with pytest.raises(InputError, match="has no opposite lane .*netconvert --opposites.guess"):
+        load_scenario(cfg)
+
+
+def test_the_world_sensor_sees_as_the_scenario_says_on_a_two_way_road_only():
+    from aif_sumo.config import load_config
+
+    config = load_config(ROOT / "pipelines" / "paper.toml")
+    assert Sensing.of(config, find_scenario(ONCOMING, "winding"), True).sight_m == 250.0
+    assert Sensing.of(config, find_scenario("", "single_left"), True).sight_m is None
