@@ -108,6 +108,7 @@ lint: $(STAMP)
 networks: $(STAMP)
 	cd sumo_scenarios/paper/networks && for c in *.netccfg; do ../../../$(BIN)/netconvert -c $$c; done
 	cd sumo_scenarios/held_out/networks && for c in *.netccfg; do ../../../$(BIN)/netconvert -c $$c; done
+	cd sumo_scenarios/oncoming/networks && for c in *.netccfg; do ../../../$(BIN)/netconvert -c $$c; done
 
 demos offline online baselines eval report: $(RL)
 	$(BIN)/aif-sumo $@ --config $(CONFIG)

@@ -148,6 +148,8 @@ def _status(args) -> int:
     for name, stage in STAGES.items():
         if name != "report" and (name == "adapt") != bool(config.adapt.families):
             continue  # an adaptation run has adapt and report; any other run all but adapt
+        if stage.trains and not config.run.models_of and not plan.trains(config):
+            continue  # nothing to train: eval and report alone
         where = _runs_with(stage, config)
         stale = stage.status(where)
         tasks = stage.tasks(where)

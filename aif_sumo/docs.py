@@ -30,6 +30,7 @@ import pandas as pd
 
 from aif_sumo import config as config_module
 from aif_sumo import methods, store
+from aif_sumo import oncoming as tier
 from aif_sumo.config import RL_LEARNERS, BaselinesConfig, Config, EvalConfig, load_config
 from aif_sumo.stages import report
 
@@ -41,8 +42,9 @@ BLOCK = re.compile(
     re.S,
 )
 # the runs whose results the blocks show, by their configs (paths from the repository)
-PAPER, GENERALIZE, VALIDATE, VALIDATE_SENSING, ADAPT = (
-    f"pipelines/{n}.toml" for n in ("paper", "generalize", "validate", "validate_sensing", "adapt")
+PAPER, GENERALIZE, VALIDATE, VALIDATE_SENSING, ADAPT, ONCOMING = (
+    f"pipelines/{n}.toml"
+    for n in ("paper", "generalize", "validate", "validate_sensing", "adapt", "oncoming")
 )
 
 
@@ -153,6 +155,37 @@ def _validation(path: str, sensor: str) -> str:
     )
 
 
+def oncoming() -> str:
+    """The oncoming tier: per method, the safe overtake % per family and its mean, and over
+    every family the shares of head-on collisions, clearance near misses and timeouts."""
+    config = _config(ONCOMING)
+    df = report.summary(config)
+    rows = list(dict.fromkeys(df.scenario))
+    head = ["method", *rows, "mean", "head-on %", "clearance < 1 s %", "timeout %"]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    # the tier's measures over all of a method's episodes, as of one family "all"
+    over = tier.measures(report.tier_episodes(config).assign(scenario="all"))
+    over = over.set_index("method")
+    for method in dict.fromkeys(df.method):
+        mine = df[df.method == method].set_index("scenario")
+        pct = [mine.overtake_pct[r] for r in rows]
+        label = _label(method) + (tier.PRIVILEGED if method == "sumo" else "")
+        shares = [over.loc[method, m] for m in ("head-on %", "clearance < 1 s %", "timeout %")]
+        lines.append(
+            f"| {label} | "
+            + " | ".join(f"{p:.1f}" for p in [*pct, sum(pct) / len(pct), *shares])
+            + " |"
+        )
+    return "\n".join(
+        [
+            _source(ONCOMING) + " Safe overtake % on the test seeds of each family; the "
+            "last three columns over all its episodes.",
+            "",
+            *lines,
+        ]
+    )
+
+
 def adaptation() -> str:
     config = _config(ADAPT)
     return "\n".join([_source(ADAPT), "", report.adaptation_table(config)])
@@ -245,7 +278,16 @@ def bench() -> str:
 
 BLOCKS = {
     f.__name__: f
-    for f in (table1, generalization, validation, validation_sensing, adaptation, safety, bench)
+    for f in (
+        table1,
+        generalization,
+        validation,
+        validation_sensing,
+        adaptation,
+        oncoming,
+        safety,
+        bench,
+    )
 }
 
 
@@ -387,6 +429,7 @@ def _blocks() -> dict[str, str]:
         "validation": VALIDATE,
         "validation_sensing": VALIDATE_SENSING,
         "adaptation": ADAPT,
+        "oncoming": ONCOMING,
     }
     # a run's report is written last, from its tables: with it, they are all there
     here = {

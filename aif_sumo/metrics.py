@@ -19,8 +19,9 @@ Each metric, over the steps where the learner is present ("no value": None):
 On a two-way road (no value on a one-way one):
 
 - `time_in_opposite_s`: how long any of the learner's footprint was over the centre line.
-- `aborts`: how often it came back from the opposite lane with an object to pass
-  (`to_pass`) still ahead of its centre: a pass given up.
+- `aborts`: how often it came back from the opposite lane (its centre had crossed the
+  centre line: a look past the car ahead is not a pass) with an object to pass (`to_pass`)
+  still ahead of its centre: a pass given up.
 - `min_oncoming_gap_s`: the smallest time gap to an oncoming car ahead
   (`safety.oncoming_time_gap_s`) while over the centre line or at the step back from it.
 
@@ -111,14 +112,17 @@ def _opposite_lane(mine: list, to_pass: tuple[str, ...]) -> dict:
     if not mine or math.isinf(mine[0][1].centre_line_m):
         return {"time_in_opposite_s": None, "aborts": None, "min_oncoming_gap_s": None}
     out_s, aborts, gaps_s = 0.0, 0, []
+    crossed = False  # in this time out over the line, its centre went over it
     for (t0, before, _), (t1, me, states) in zip(mine, mine[1:], strict=False):
         was_out, out = over_centre_line(before), over_centre_line(me)
         out_s += (t1 - t0) if was_out else 0.0
+        crossed = crossed or before.d > before.centre_line_m
         if out or was_out:
             oncoming = [o for o in states.values() if o.role == "oncoming"]
             gaps_s.append(oncoming_time_gap_s(me, oncoming))
-        if was_out and not out and any(o in states and states[o].s > me.s for o in to_pass):
-            aborts += 1
+        if was_out and not out:
+            aborts += crossed and any(o in states and states[o].s > me.s for o in to_pass)
+            crossed = False
     finite = [g for g in gaps_s if math.isfinite(g)]
     return {"time_in_opposite_s": out_s, "aborts": aborts, "min_oncoming_gap_s": _min(finite)}
 

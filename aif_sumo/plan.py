@@ -194,6 +194,12 @@ def package_digest() -> str:
     return h.hexdigest()[:16]
 
 
+def trains(config: Config) -> bool:
+    """Whether the run trains anything: it plays no other run's models and evaluates a
+    method that learns (a run of the rule and SUMO's driver alone has only eval and report)."""
+    return not config.run.models_of and any(methods.get(m).trained for m in config.eval.methods)
+
+
 def code_digest(source: str) -> str:
     """The digest of a module's behaviour: its syntax tree without docstrings (comments and
     layout are not in the tree). The tree is Python's own, so it may differ between Python
@@ -533,7 +539,7 @@ class Plan:
         c = self.config
         if c.adapt.families:  # an adaptation run's report is of its adaptations
             reads = ["adapt"]
-        elif c.run.models_of:
+        elif not trains(c):
             reads = ["eval"]
         else:
             reads = ["demos", "offline", "online", "baselines", "eval"]

@@ -134,6 +134,11 @@ def test_an_aborted_pass_is_counted_with_its_time_out_there_and_its_gaps():
     # front to front, at 20 m/s: 51.5 m (2.575 s) out at 0.2 s, 43.5 m at the step back
     assert m["min_oncoming_gap_s"] == pytest.approx(43.5 / 20)
     assert m["ttc_conflicts"] == 1
+    peek = [
+        (t, {**st, "L": dataclasses.replace(st["L"], d=min(st["L"].d, 2.6))}) for t, st in steps
+    ]
+    m = metrics.episode_metrics(Episode("timeout", 0.8, steps=peek), "L", 2, ("C",))
+    assert m["aborts"] == 0 and m["time_in_opposite_s"] == pytest.approx(0.4)  # a look
     one_way = [
         (t, {k: dataclasses.replace(v, centre_line_m=math.inf) for k, v in states.items()})
         for t, states in steps

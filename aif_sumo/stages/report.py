@@ -765,8 +765,7 @@ def afp_sections(config: Config) -> list[str]:
 def tier_section(config: Config, df, labels: dict[str, str]) -> list[str]:
     """The oncoming tier's own measures (`aif_sumo.oncoming`), and whether it ranks: the
     rule's mean safe share over its families against the 90% the tier must hold it to."""
-    path = config.run_dir / "eval" / "episodes.parquet"
-    episodes = store.read_table(path, oncoming.COLUMNS, stage="eval").to_pandas()
+    episodes = tier_episodes(config)
     lines = [
         "## Against oncoming traffic",
         "",
@@ -794,6 +793,12 @@ def tier_section(config: Config, df, labels: dict[str, str]) -> list[str]:
             "",
         ]
     return lines
+
+
+def tier_episodes(config: Config):
+    """eval's episodes as the oncoming tier's measures read them (`oncoming.COLUMNS`)."""
+    path = config.run_dir / "eval" / "episodes.parquet"
+    return store.read_table(path, oncoming.COLUMNS, stage="eval").to_pandas()
 
 
 def training_sections(config: Config) -> list[str]:

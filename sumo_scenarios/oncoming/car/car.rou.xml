@@ -2,11 +2,12 @@
 <!-- car: one slow car ahead on a straight two-way road, one lane each way; the only way past
      is through the lane of the oncoming traffic, a flow of SUMO drivers. -->
 <routes xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/routes_file.xsd">
-    <!-- The demonstrator: SUMO's SL2015 sublane driver, eager to pass through the opposite
-         lane (lcOpposite); it sees every oncoming car, however far or hidden. -->
+    <!-- The demonstrator: SUMO's SL2015 sublane driver, passing through the opposite lane
+         at lcOpposite 1.5 (its best on the tier's validation seeds: python -m
+         bench.lc_opposite); it sees every oncoming car, however far or hidden. -->
     <vType id="expert" vClass="passenger" length="4.5" width="1.8" maxSpeed="15.0" accel="3.0" decel="6.0"
            sigma="0.0" laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="1.5"
-           lcSpeedGain="10.0" lcOpposite="1.0" lcOvertakeRight="0">
+           lcSpeedGain="10.0" lcOpposite="1.5" lcOvertakeRight="0">
         <param key="aif.role" value="expert"/>
     </vType>
     <vType id="learner" vClass="passenger" length="4.5" width="1.8" maxSpeed="15.0" accel="3.0" decel="6.0"
