@@ -13,6 +13,7 @@ VALIDATE_SENSING := pipelines/validate_sensing.toml
 ADAPT      := pipelines/adapt.toml
 ONCOMING   := pipelines/oncoming.toml
 ONCOMING_VALIDATE := pipelines/oncoming_validate.toml
+ONCOMING_HELD_OUT := pipelines/oncoming_held_out.toml
 
 .PHONY: run test test-all bench lint networks demos offline online baselines eval report \
 	generalize validate adapt oncoming docs status clean
@@ -57,12 +58,14 @@ adapt: $(RL)
 	$(BIN)/aif-sumo report --config $(ADAPT)
 
 # The oncoming tier (sumo_scenarios/oncoming): its validation table first, where the tier
-# and the rule were set, then the test seeds' report.
+# and the rule were set, then the test seeds' report, then its held-out variants'.
 oncoming: $(RL)
 	$(BIN)/aif-sumo eval --config $(ONCOMING_VALIDATE)
 	$(BIN)/aif-sumo report --config $(ONCOMING_VALIDATE)
 	$(BIN)/aif-sumo eval --config $(ONCOMING)
 	$(BIN)/aif-sumo report --config $(ONCOMING)
+	$(BIN)/aif-sumo eval --config $(ONCOMING_HELD_OUT)
+	$(BIN)/aif-sumo report --config $(ONCOMING_HELD_OUT)
 
 # README's and docs/'s results tables, written from results/, and docs/configuration.md from
 # the config's fields (`make test` fails when a committed page disagrees with them).

@@ -42,9 +42,17 @@ BLOCK = re.compile(
     re.S,
 )
 # the runs whose results the blocks show, by their configs (paths from the repository)
-PAPER, GENERALIZE, VALIDATE, VALIDATE_SENSING, ADAPT, ONCOMING = (
+PAPER, GENERALIZE, VALIDATE, VALIDATE_SENSING, ADAPT, ONCOMING, ONCOMING_HELD_OUT = (
     f"pipelines/{n}.toml"
-    for n in ("paper", "generalize", "validate", "validate_sensing", "adapt", "oncoming")
+    for n in (
+        "paper",
+        "generalize",
+        "validate",
+        "validate_sensing",
+        "adapt",
+        "oncoming",
+        "oncoming_held_out",
+    )
 )
 
 
@@ -156,9 +164,19 @@ def _validation(path: str, sensor: str) -> str:
 
 
 def oncoming() -> str:
-    """The oncoming tier: per method, the safe overtake % per family and its mean, and over
-    every family the shares of head-on collisions, clearance near misses and timeouts."""
-    config = _config(ONCOMING)
+    """The oncoming tier's table (`_tier`)."""
+    return _tier(ONCOMING)
+
+
+def oncoming_held_out() -> str:
+    """The oncoming tier's held-out variants' table (`_tier`)."""
+    return _tier(ONCOMING_HELD_OUT)
+
+
+def _tier(path: str) -> str:
+    """Per method, the safe overtake % per family and its mean, and over every family the
+    shares of head-on collisions, clearance near misses and timeouts."""
+    config = _config(path)
     df = report.summary(config)
     rows = list(dict.fromkeys(df.scenario))
     head = ["method", *rows, "mean", "head-on %", "clearance < 1 s %", "timeout %"]
@@ -178,7 +196,7 @@ def oncoming() -> str:
         )
     return "\n".join(
         [
-            _source(ONCOMING) + " Safe overtake % on the test seeds of each family; the "
+            _source(path) + " Safe overtake % on the test seeds of each family; the "
             "last three columns over all its episodes.",
             "",
             *lines,
@@ -285,6 +303,7 @@ BLOCKS = {
         validation_sensing,
         adaptation,
         oncoming,
+        oncoming_held_out,
         safety,
         bench,
     )
@@ -430,6 +449,7 @@ def _blocks() -> dict[str, str]:
         "validation_sensing": VALIDATE_SENSING,
         "adaptation": ADAPT,
         "oncoming": ONCOMING,
+        "oncoming_held_out": ONCOMING_HELD_OUT,
     }
     # a run's report is written last, from its tables: with it, they are all there
     here = {

@@ -137,19 +137,23 @@ def fig5_learning(episodes, path: Path) -> None:
 def replay_still(episode, learner: str, title: str, path: Path) -> None:
     """A replay as one picture, in the road frame: every car's path along the road (s) and
     across it (d), its footprint drawn every second, darker as time goes on; the road's
-    edges as lines."""
+    edges as lines, and the centre line of a two-way road dashed (its oncoming cars grey,
+    one entry in the legend)."""
     steps = episode.steps
     fig, ax = plt.subplots(figsize=(10, 2.6))
     every = max(1, round(1.0 / max(steps[1][0] - steps[0][0], 1e-9))) if len(steps) > 1 else 1
-    others = sorted({vid for _, states in steps for vid in states} - {learner})
+    seen = {vid: v for _, states in steps for vid, v in states.items()}
+    oncoming = sorted(vid for vid, v in seen.items() if v.role == "oncoming")
+    others = sorted(set(seen) - {learner} - set(oncoming))
     palette = ["tab:red", "tab:orange", "tab:brown"]
     colours = {learner: "tab:blue", **dict(zip(others, palette, strict=False))}
-    vehicles = [learner, *others]
-    width = max(v.road_width_m for _, states in steps for v in states.values())
+    vehicles = [learner, *others, *oncoming]
+    width = max(v.road_width_m for v in seen.values())
     for vid in vehicles:
         path_ = [states[vid] for _, states in steps if vid in states]
         colour = colours.get(vid, "tab:gray")
-        ax.plot([v.s for v in path_], [v.d for v in path_], color=colour, lw=1, label=vid)
+        label = vid if vid not in oncoming else ("oncoming" if vid == oncoming[0] else None)
+        ax.plot([v.s for v in path_], [v.d for v in path_], color=colour, lw=1, label=label)
         for k, v in enumerate(path_[::every]):
             shade = 0.15 + 0.85 * k / max(1, len(path_[::every]) - 1)
             ax.add_patch(
@@ -164,8 +168,10 @@ def replay_still(episode, learner: str, title: str, path: Path) -> None:
             )
     ax.axhline(0, color="k", lw=1)
     ax.axhline(width, color="k", lw=1)
+    if learner in seen and seen[learner].centre_line_m < width:
+        ax.axhline(seen[learner].centre_line_m, color="k", lw=0.8, ls="--")
     ax.set(xlabel="s along the road [m]", ylabel="d [m]", title=title, ylim=(-1, width + 1))
-    ax.legend(loc="upper left", fontsize=8, ncol=len(vehicles))
+    ax.legend(loc="upper left", fontsize=8, ncol=len(vehicles) - max(len(oncoming) - 1, 0))
     _save(fig, path)
 
 

@@ -30,9 +30,15 @@ def car(vid, s, d, speed_s=10.0, role=None, length=4.5, width=1.8):
     )
 
 
-@pytest.mark.parametrize("family", FAMILIES)
-def test_every_family_loads_with_its_oncoming_flow_and_sight(family):
-    s = find_scenario(ONCOMING, family)
+HELD_OUT = ROOT / "sumo_scenarios" / "oncoming_held_out"
+VARIANTS = tuple(sorted(p.parent.name for p in HELD_OUT.glob("*/*.sumocfg")))
+
+
+@pytest.mark.parametrize(
+    "folder, family", [(ONCOMING, f) for f in FAMILIES] + [(HELD_OUT, f) for f in VARIANTS]
+)
+def test_every_family_loads_with_its_oncoming_flow_and_sight(folder, family):
+    s = find_scenario(folder, family)
     assert [f.route for f in s.oncoming] == ["back"] and s.oncoming[0].rate_per_s > 0
     assert s.sight_m > 0
 
@@ -236,3 +242,28 @@ def test_the_world_sensor_sees_as_the_scenario_says_on_a_two_way_road_only():
     config = load_config(ROOT / "pipelines" / "paper.toml")
     assert Sensing.of(config, find_scenario(ONCOMING, "winding"), True).sight_m == 250.0
     assert Sensing.of(config, find_scenario("", "single_left"), True).sight_m is None
+
+
+def test_the_expert_demonstrates_passes_through_the_opposite_lane_judged_by_the_tier():
+    # SUMO's driver (lcOpposite) passes out in the oncoming traffic's lane and back; the
+    # demonstrations offline keeps are its overtakes, which the tier's measure judged safe
+    from aif_sumo import expert
+    from aif_sumo.seeds import episode_rng
+
+    scenario = load_scenario(ONCOMING / "car" / "car.sumocfg")
+    learner = scenario.learner.id
+    outcomes = []
+    with Simulation(scenario) as sim:
+        for seed in range(8):
+            episode = expert.demonstrate(sim, episode_rng(0, "car", seed))
+            outcomes.append(episode.outcome)
+            if episode.outcome != "overtake":
+                continue
+            path = [states[learner] for _, states in episode.steps if learner in states]
+            assert max(v.d for v in path) > path[0].centre_line_m  # its centre out there
+            assert not over_centre_line(path[-1])  # and back in its own lane
+            oncoming = {
+                vid for _, st in episode.steps for vid, v in st.items() if v.role == "oncoming"
+            }
+            assert oncoming  # against traffic
+    assert "overtake" in outcomes

@@ -61,12 +61,21 @@ VALIDATION = (
 )
 
 
+TIER = (
+    "The oncoming tier — safe overtake % on test seeds, the mean over training runs (95% "
+    "bootstrap interval over the runs; over test episodes, Wilson, for a method not "
+    "trained), and the worst run"
+)
+
+
 def heading(config: Config) -> str:
     """What the run's main table is: Table 1, the generalization table (a run playing
-    another's models on its own scenarios) or the validation table."""
+    another's models on its own scenarios), the oncoming tier's or the validation table."""
     if config.eval.split == "validation":
         return VALIDATION
-    return GENERALIZATION if config.run.models_of else TABLE1
+    if config.run.models_of:
+        return GENERALIZATION
+    return TIER if oncoming.two_way(config.run.scenarios_dir, config.eval.scenarios) else TABLE1
 
 
 def table1_lines(config: Config) -> list[str]:
