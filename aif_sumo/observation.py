@@ -1,6 +1,7 @@
 """The learner's own view as one vector, in the road frame: per object its position and
 velocity relative to the learner (Δs, Δd, Δspeed_s, Δspeed_d), then the learner's speed
-along and across the road and the room it has on each side (`room`). The Gymnasium
+along and across the road and the room it has on each side of the lanes a pass takes
+(`passing_room`), as the AFP agent perceives it. The Gymnasium
 environment and behaviour cloning observe the same thing.
 
 The room is our reading where the paper is silent: to carry across roads, a learner must
@@ -38,8 +39,40 @@ def room(d_m, road_width_m, lane_width_m):
     return right, np.minimum(np.maximum((road_width_m - d_m) * scale, 0.0), ROOM_CAP_M)
 
 
+@njit(cache=True)
+def passing_lanes(seen: np.ndarray, road: np.ndarray):
+    """(right edge, width) [m] of the lanes the learner takes for its road: from the lane of
+    the object nearest along the road to its own, and where they share one, the lanes on
+    either side of it. A two-lane road is itself; on a wider one, these are the lanes an
+    overtake needs, as the expert's two-lane roads showed them: passing a car in the right
+    lane of three, the middle lane reads as the passing lane of two, not as a lane with room
+    to move on beside it. seen: the sensed (s, d) of the learner (row 0) and the objects;
+    road: the road's and the lane's width [m]."""
+    width, lane = road[0], road[1]
+    lanes = max(1, round(width / lane))
+    if lanes <= 2 or len(seen) < 2:
+        return 0.0, width
+    nearest = 1 + np.argmin(np.abs(seen[1:, 0] - seen[0, 0]))
+    mine = min(max(int(seen[0, 1] // lane), 0), lanes - 1)
+    its = min(max(int(seen[nearest, 1] // lane), 0), lanes - 1)
+    lo, hi = min(mine, its), max(mine, its)
+    if lo == hi:
+        lo, hi = max(lo - 1, 0), min(hi + 1, lanes - 1)
+    return lo * lane, (hi - lo + 1) * lane
+
+
 def room_of(v: VehicleState) -> tuple[float, float]:
+    """The room from `v` to the road's edges (`room`)."""
     right, left = room(v.d, v.road_width_m, v.lane_width_m)
+    return float(right), float(left)
+
+
+def passing_room(me: VehicleState, objects: list[VehicleState]) -> tuple[float, float]:
+    """The room from `me` to the edges of the lanes it takes for its road
+    (`passing_lanes`, with `objects` in view): what every learner sees of the road."""
+    seen = np.array([(v.s, v.d) for v in (me, *objects)], dtype=np.float64)
+    edge, width = passing_lanes(seen, np.array([me.road_width_m, me.lane_width_m]))
+    right, left = room(me.d - edge, width, me.lane_width_m)
     return float(right), float(left)
 
 
@@ -52,5 +85,5 @@ def vector(me: VehicleState, objects: list[VehicleState | None]) -> np.ndarray:
             if v is None
             else [v.s - me.s, v.d - me.d, v.speed_s - me.speed_s, v.speed_d - me.speed_d]
         )
-    out += [me.speed_s, me.speed_d, *room_of(me)]
+    out += [me.speed_s, me.speed_d, *passing_room(me, [v for v in objects if v is not None])]
     return np.array(out, dtype=np.float64)

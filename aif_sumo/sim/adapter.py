@@ -118,6 +118,26 @@ class _Fluctuation:
     deviation: float = 0.0  # from the drawn speed, now
 
 
+@dataclass(frozen=True)
+class Limits:
+    """The learner vType's limits of motion, every driver's: SUMO's keeps them itself."""
+
+    accel_mps2: float
+    decel_mps2: float
+    max_speed_mps: float
+    max_speed_lat_mps: float
+
+    def velocity(
+        self, now_mps: float, speed_s: float, speed_d: float, dt_s: float
+    ) -> tuple[float, float]:
+        """The road-frame velocity (speed_s, speed_d) a car at `now_mps` along the road can
+        reach within a step of `dt_s`, the nearest to the one asked for."""
+        low = max(now_mps - self.decel_mps2 * dt_s, 0.0)
+        high = min(now_mps + self.accel_mps2 * dt_s, self.max_speed_mps)
+        lat = self.max_speed_lat_mps
+        return float(np.clip(speed_s, low, max(low, high))), float(np.clip(speed_d, -lat, lat))
+
+
 class Simulation:
     """A scenario running in SUMO, reset per episode to a sampled start state.
 
@@ -294,6 +314,13 @@ class Simulation:
             # The learner is ours: no SUMO safety checks, so that collisions really happen.
             api.vehicle.setSpeedMode(learner, 0)
             api.vehicle.setLaneChangeMode(learner, 0)
+        vtype = self.scenario.learner.type
+        self._limits = Limits(
+            api.vehicletype.getAccel(vtype),
+            api.vehicletype.getDecel(vtype),
+            api.vehicletype.getMaxSpeed(vtype),
+            api.vehicletype.getMaxSpeedLat(vtype),
+        )
         for v in starts:  # last: subscribing reads the values as they are now
             api.vehicle.subscribe(v.id, self._vars)
         self._off_road = False
@@ -431,16 +458,20 @@ class Simulation:
     def drive_learner(self, speed_s: float, speed_d: float, me: VehicleState | None = None) -> None:
         """Ask the learner car for a road-frame velocity [m/s] over the next step.
 
-        Longitudinal speed is floored at 0 (SUMO cars do not reverse); a lateral move that
-        would put the car's footprint past the road's edge marks it as off the road.
-        `me`: the learner's state this step, if the caller has read it already.
+        The car gets what its vType allows, as SUMO's own driver does (speed mode 0 would
+        let it jump to any speed): along the road within `accel` and `decel` of its speed
+        now, between 0 (SUMO cars do not reverse) and `maxSpeed`; across it at most
+        `maxSpeedLat`. A lateral move that would put the car's footprint past the road's
+        edge marks it as off the road. `me`: the learner's state this step, if the caller
+        has read it already.
         """
         vid = self.scenario.learner.id
         me = me if me is not None else self._state(vid)
+        speed_s, speed_d = self._limits.velocity(me.speed_s, speed_s, speed_d, self.step_length_s)
         dd = speed_d * self.step_length_s
         if me.d + dd - me.width / 2 < 0 or me.d + dd + me.width / 2 > me.road_width_m:
             self._off_road = True
-        self.api.vehicle.setSpeed(vid, max(speed_s, 0.0))
+        self.api.vehicle.setSpeed(vid, speed_s)
         self.api.vehicle.changeSublane(vid, dd)
 
     @property

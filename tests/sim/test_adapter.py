@@ -84,17 +84,26 @@ def test_steering_off_the_road_ends_the_episode(crash):
         assert episode.duration_s < 3
 
 
-def test_learner_follows_the_road_frame_velocity(crash):
+def test_learner_follows_the_road_frame_velocity_within_its_vtypes_limits(crash):
+    # the crash learner vType sets no accel or decel: SUMO's passenger defaults, 2.6 and
+    # 4.5 m/s², which SUMO's own driver of that type keeps too
     with Simulation(crash) as sim:
         sim.reset([_start("ego", "learner", 0, 20, 10), _start("obj0", "object", 1, 200, 5)])
         before = sim.states()["ego"]
+        speeds = []
         for _ in range(5):
-            sim.drive_learner(12.0, 1.0)
+            sim.drive_learner(12.0, 1.0)  # 2 m/s faster at once: 10 m/s² asked
             sim.step()
+            speeds.append(sim.states()["ego"].speed_s)
+        assert speeds == pytest.approx([10.52, 11.04, 11.56, 12.0, 12.0])
         after = sim.states()["ego"]
-        assert after.speed_s == pytest.approx(12.0)
         assert after.d - before.d == pytest.approx(5 * 0.2 * 1.0, abs=1e-6)
-        assert after.s - before.s == pytest.approx(5 * 0.2 * 12.0, abs=1e-6)
+        assert after.s - before.s == pytest.approx(0.2 * sum(speeds), abs=1e-6)
+        sim.drive_learner(0.0, 5.0)  # a stop and 5 m/s across: 4.5 m/s² and maxSpeedLat 3
+        sim.step()
+        last = sim.states()["ego"]
+        assert last.speed_s == pytest.approx(12.0 - 4.5 * 0.2)
+        assert last.d - after.d == pytest.approx(3.0 * 0.2, abs=1e-6)
 
 
 def test_road_frame_state_of_every_vehicle(crash):

@@ -14,38 +14,18 @@ from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
 
 
 @njit(cache=True)
-def passing_lanes(seen: np.ndarray, road: np.ndarray):
-    """(right edge, width) [m] of the lanes the learner takes for its road: from the lane of
-    the object nearest along the road to its own, and where they share one, the lanes on
-    either side of it. A two-lane road is itself; on a wider one, these are the lanes an
-    overtake needs, as the expert's two-lane roads showed them: passing a car in the right
-    lane of three, the middle lane reads as the passing lane of two, not as a lane with room
-    to move on beside it. seen, road: as `relative` takes them."""
-    width, lane = road[0], road[1]
-    lanes = max(1, round(width / lane))
-    if lanes <= 2 or len(seen) < 2:
-        return 0.0, width
-    nearest = 1 + np.argmin(np.abs(seen[1:, 0] - seen[0, 0]))
-    mine = min(max(int(seen[0, 1] // lane), 0), lanes - 1)
-    its = min(max(int(seen[nearest, 1] // lane), 0), lanes - 1)
-    lo, hi = min(mine, its), max(mine, its)
-    if lo == hi:
-        lo, hi = max(lo - 1, 0), min(hi + 1, lanes - 1)
-    return lo * lane, (hi - lo + 1) * lane
-
-
-@njit(cache=True)
 def relative(seen: np.ndarray, road: np.ndarray):
     """(z, rel): the sensed (s, d) of the learner (row 0) and the objects as z — the objects'
     (Δs, Δd), then the learner's room to both edges of the lanes it takes for its road
-    (`passing_lanes`; `road`: the road's and the lane's width [m]) — and the objects' rows
+    (`observation.passing_lanes`; `road`: the road's and the lane's width [m]) — and the
+    objects' rows
     of it, (n, 2)."""
     n = len(seen) - 1
     z = np.empty(2 * n + EDGE_DIMS)
     for i in range(n):
         z[2 * i] = seen[i + 1, 0] - seen[0, 0]
         z[2 * i + 1] = seen[i + 1, 1] - seen[0, 1]
-    edge, width = passing_lanes(seen, road)
+    edge, width = observation.passing_lanes(seen, road)
     right, left = observation.room(seen[0, 1] - edge, width, road[1])
     z[2 * n] = right
     z[2 * n + 1] = left

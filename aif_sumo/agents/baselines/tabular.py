@@ -38,15 +38,15 @@ SCHEMA_VERSION = 5
 
 def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]:
     """The state key: (Δs bin, Δd bin) per object, then the learner's room to the right and
-    left edges in sublanes (on a road of up to three lanes the two tell its sublane; beyond,
-    the middle lanes look alike) and its speed bin."""
+    left edges of the lanes a pass takes (`observation.passing_room`) in sublanes (the two
+    tell its sublane in those lanes) and its speed bin."""
     key = []
     for o in objects:
         key += [
             bisect_left(DS_EDGES, o.s - me.s),
             bisect_left(DD_EDGES, o.d - me.d),
         ]
-    right, left = observation.room_of(me)
+    right, left = observation.passing_room(me, objects)
     key += [int(right // SUBLANE_M), int(left // SUBLANE_M), bisect_left(SPEED_EDGES, me.speed_s)]
     return tuple(key)
 
