@@ -3,12 +3,13 @@
 The same scenarios, the same 8 compass actions (A^+) and the same outcomes as the pipeline's
 learners. An observation is the learner's own view in the road frame (`observation`): per
 object its position and velocity relative to the learner (Δs, Δd, Δspeed_s, Δspeed_d), then
-the learner's speed along and across the road and its distances to both road edges. The reward
-is the baselines' (`rollout.TERMINAL_REWARD`): +1 for an overtake, −1 for a collision or
-leaving the road, 0 for running out of time, minus [baselines] `step_cost` every step. An
-overtake, a collision or leaving the road terminates the episode; the scenario's time limit
-truncates it. SUMO failing inside the
-episode terminates it with `info["error"]`.
+the learner's speed along and across the road and its room to the edges of the lanes a pass
+takes (`observation.passing_room`). The reward
+is the baselines' (`rollout.TERMINAL_REWARD`): +1 for an overtake, −1 for a near miss, a
+collision or leaving the road, 0 for running out of time, minus [baselines] `step_cost` every
+step. An overtake, a near miss, a collision or leaving the road terminates the episode; the
+scenario's time limit truncates it. SUMO failing inside the episode terminates it with
+`info["error"]`.
 
 The settings are a pipeline config's (`config`: a `Config` or a TOML file; the defaults
 without one): the compass actions as [protocol] sets them, the step cost as [baselines] does,

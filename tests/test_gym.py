@@ -39,8 +39,9 @@ def test_the_same_seed_gives_the_same_episode(env):
     )
     assert np.array_equal(a, b) and reward_a == reward_b
     assert not np.array_equal(a[0], c[0])  # another seed, another start
-    # speeding up in lane runs into the object ahead: the pipeline's collision, reward -1
-    assert outcome_a == "collision" and reward_a == pytest.approx(-1 - 0.01)
+    # speeding up in lane, within the vType's accel, closes on the object ahead until it
+    # crowds it inside SUMO's minGap: the pipeline's near miss, reward -1
+    assert outcome_a == "near_miss" and reward_a == pytest.approx(-1 - 0.01)
 
 
 def test_it_runs_in_spawn_subprocesses():

@@ -64,7 +64,8 @@ def test_a_saved_baseline_loads_frozen_with_the_same_table(tmp_path):
     assert MaxEntIRL.load(tmp_path / "empty.npz").Q == {}
 
 
-# Q-learning in the default suite (learning works), the others slow. PPO learns to pass
+# Q-learning in the default suite (learning works), the others slow. The runs are 480
+# episodes; the notes below were measured at 300. PPO learns to pass
 # single_left from some seeds only, and slowly: of 5 training runs of 300 episodes with
 # [baselines.ppo]'s gamma 0.999 (at the smoke default 0.95, none), one got from 3% to 27%, the
 # others left the road or waited out the timeout; at 500 episodes 1 of 3, at up to 2.5 minutes
@@ -95,11 +96,11 @@ def test_every_baseline_learns_on_a_small_scenario(tmp_path, method):
     config = dataclasses.replace(
         config,
         protocol=dataclasses.replace(
-            config.protocol, scenarios=("single_left",), start_positions=60, attempts=5
+            config.protocol, scenarios=("single_left",), start_positions=60, attempts=8
         ),
         baselines=dataclasses.replace(
             config.baselines, methods=(method,), irl_demos=5, irl_refit_every=50
-        ),  # a fit within 300 episodes
+        ),  # a fit within the 480 episodes (under the vType's accel, 300 were too few)
     )
     baselines.run(config)
     df = pq.read_table(config.run_dir / "baselines" / method / "episodes.parquet").to_pandas()
