@@ -4,7 +4,8 @@ The same scenarios, the same 8 compass actions (A^+) and the same outcomes as th
 learners. An observation is the learner's own view in the road frame (`observation`): per
 object its position and velocity relative to the learner (Δs, Δd, Δspeed_s, Δspeed_d), then
 the learner's speed along and across the road and its room to the edges of the lanes a pass
-takes (`observation.passing_room`). The reward
+takes (`observation.passing_room`); on a two-way road, the nearest oncoming car it sees and
+how far it sees. The reward
 is the baselines' (`rollout.TERMINAL_REWARD`): +1 for an overtake, −1 for a near miss, a
 collision or leaving the road, 0 for running out of time, minus [baselines] `step_cost` every
 step. An overtake, a near miss, a collision or leaving the road terminates the episode; the
@@ -62,7 +63,8 @@ class OvertakeEnv(gymnasium.Env):
         self.action_space = spaces.Discrete(len(compass.COMPASS))
         # physical limits, not the scenario's: positions within 10 km, speeds within 100 m/s
         per_object = [POSITION_M, POSITION_M, SPEED_MPS, SPEED_MPS]
-        high = np.array(per_object * n + [SPEED_MPS, SPEED_MPS, POSITION_M, POSITION_M])
+        oncoming = [*per_object, POSITION_M] if self.scenario.two_way else []
+        high = np.array(per_object * n + [SPEED_MPS, SPEED_MPS, POSITION_M, POSITION_M] + oncoming)
         self.observation_space = spaces.Box(-high, high, dtype=np.float64)
         self._sim: Simulation | None = None  # opened at the first reset
         self._rollout: Rollout | None = None
@@ -110,7 +112,7 @@ class OvertakeEnv(gymnasium.Env):
         me = states.get(self.scenario.learner.id)
         if me is None:  # the learner is gone (its route ended, or SUMO lost it)
             return np.zeros(self.observation_space.shape)
-        seen = observation.vector(me, [states.get(o.id) for o in self.scenario.objects])
+        seen = observation.view(states, me.id, [o.id for o in self.scenario.objects])
         self._seen = np.clip(seen, -self.observation_space.high, self.observation_space.high)
         return self._seen
 

@@ -1,8 +1,11 @@
 """The learner's own view as one vector, in the road frame: per object its position and
 velocity relative to the learner (Δs, Δd, Δspeed_s, Δspeed_d), then the learner's speed
 along and across the road and the room it has on each side of the lanes a pass takes
-(`passing_room`), as the AFP agent perceives it. The Gymnasium
-environment and behaviour cloning observe the same thing.
+(`passing_room`), as the AFP agent perceives it. On a two-way road it goes on with the
+oncoming traffic as the learner's sensor delivers it (`sight`): the nearest oncoming car it
+sees not yet past it, as the objects are, and how far ahead it sees the opposite lane
+(`clear_ahead_m`). The Gymnasium environment, the deep RL baselines and behaviour cloning
+observe the same thing.
 
 The room is our reading where the paper is silent: to carry across roads, a learner must
 see the same situation the same way on any road. So the distances to the road's edges are
@@ -20,13 +23,22 @@ from aif_sumo.sim import VehicleState
 
 PER_OBJECT = 4
 OWN = 4
+ONCOMING = PER_OBJECT + 1  # the nearest oncoming car seen, and how far the eye reaches
 REFERENCE_LANE_M = 3.2
 ROOM_LANES = 1.5
 ROOM_CAP_M = ROOM_LANES * REFERENCE_LANE_M
+# sight beyond this is all alike (the tier's longest is 400 m: at a closing speed of 35 m/s,
+# more than 10 s of oncoming road); unlimited sight reads as this
+SIGHT_CAP_M = 500.0
 
 
-def size(n_objects: int) -> int:
-    return PER_OBJECT * n_objects + OWN
+def size(n_objects: int, two_way: bool = False) -> int:
+    return PER_OBJECT * n_objects + OWN + (ONCOMING if two_way else 0)
+
+
+def two_way(me: VehicleState) -> bool:
+    """Whether the learner's road has an opposite lane (`Scenario.two_way`)."""
+    return me.centre_line_m < me.road_width_m
 
 
 @njit(cache=True)
@@ -76,14 +88,44 @@ def passing_room(me: VehicleState, objects: list[VehicleState]) -> tuple[float, 
     return float(right), float(left)
 
 
-def vector(me: VehicleState, objects: list[VehicleState | None]) -> np.ndarray:
-    """The view of `me`; an object that is gone (None) is all zeros."""
+def nearest_oncoming(me: VehicleState, oncoming: list[VehicleState]) -> VehicleState | None:
+    """The nearest of the `oncoming` cars not yet past `me` (its near end ahead of me's
+    rear); None if there is none."""
+    ahead = [o for o in oncoming if o.s + o.length / 2 > me.s - me.length / 2]
+    return min(ahead, key=lambda o: o.s, default=None)
+
+
+def vector(
+    me: VehicleState,
+    objects: list[VehicleState | None],
+    oncoming: list[VehicleState] | None = None,
+) -> np.ndarray:
+    """The view of `me`; an object that is gone (None) is all zeros. `oncoming`: the
+    oncoming cars seen, on a two-way road (None: a one-way road, whose view has no such
+    part); with none seen, the nearest reads as all zeros."""
     out = []
     for v in objects:
-        out += (
-            [0.0] * PER_OBJECT
-            if v is None
-            else [v.s - me.s, v.d - me.d, v.speed_s - me.speed_s, v.speed_d - me.speed_d]
-        )
+        out += _relative(me, v)
     out += [me.speed_s, me.speed_d, *passing_room(me, [v for v in objects if v is not None])]
+    if oncoming is not None:
+        out += [*_relative(me, nearest_oncoming(me, oncoming)), sight_m(me)]
     return np.array(out, dtype=np.float64)
+
+
+def view(states: dict[str, VehicleState], learner: str, objects: list[str]) -> np.ndarray:
+    """`vector` of the learner in `states` (as its sensor delivers them), with the objects
+    named in `objects` and, on a two-way road, the oncoming cars it sees."""
+    me = states[learner]
+    oncoming = [v for v in states.values() if v.role == "oncoming"] if two_way(me) else None
+    return vector(me, [states.get(o) for o in objects], oncoming)
+
+
+def sight_m(me: VehicleState) -> float:
+    """How far ahead the learner sees the opposite lane, within SIGHT_CAP_M [m]."""
+    return min(me.clear_ahead_m, SIGHT_CAP_M)
+
+
+def _relative(me: VehicleState, v: VehicleState | None) -> list[float]:
+    if v is None:
+        return [0.0] * PER_OBJECT
+    return [v.s - me.s, v.d - me.d, v.speed_s - me.speed_s, v.speed_d - me.speed_d]

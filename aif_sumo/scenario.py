@@ -104,6 +104,9 @@ class Scenario:
     sensor_drop: float = 0.0
     oncoming: tuple[OncomingFlow, ...] = ()  # the flows of oncoming traffic (a two-way road)
     sight_m: float | None = None  # how far ahead the learner sees (None: no limit)
+    # whether the learner's route has an opposite lane (`<neigh>`): every learner's view then
+    # tells the oncoming traffic (`observation`)
+    two_way: bool = False
 
     @property
     def vehicles(self) -> tuple[VehicleSpec, ...]:
@@ -302,7 +305,10 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
     if not scenario.to_pass:
         raise InputError(f'{files}: every object has aif.pass "no": expected one to overtake')
     _check_network(scenario, files)
-    return scenario
+    route = scenario.route_edges[learner.route]
+    return dataclasses.replace(
+        scenario, two_way=opposite_edges(read_net(scenario.net_file), route) is not None
+    )
 
 
 def read_net(net_file: Path):

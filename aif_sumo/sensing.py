@@ -35,7 +35,7 @@ class Sensing:
 
     @classmethod
     def of(cls, config: Config, scenario: Scenario, testing: bool) -> Sensing:
-        eyes = (scenario.sight_m or float("inf")) if scenario.oncoming else None
+        eyes = sight_of(scenario)
         if testing and config.eval.sensor_R_m2:
             return cls(tuple(config.eval.sensor_R_m2), config.eval.sensor_drop, eyes)
         if scenario.sensor_R_m2 is not None:
@@ -44,6 +44,12 @@ class Sensing:
 
     def sensor(self, rng: np.random.Generator) -> Sensor:
         return Sensor(self, rng)
+
+
+def sight_of(scenario: Scenario) -> float | None:
+    """How far the learner's eyes reach on `scenario`'s two-way road with oncoming traffic
+    (None: a road without it, where they see every car)."""
+    return (scenario.sight_m or float("inf")) if scenario.oncoming else None
 
 
 def episode_sensor(

@@ -267,3 +267,88 @@ def test_the_expert_demonstrates_passes_through_the_opposite_lane_judged_by_the_
             }
             assert oncoming  # against traffic
     assert "overtake" in outcomes
+
+
+# --- every learner's view of a two-way road ------------------------------------------------
+
+
+def test_every_learner_sees_the_nearest_oncoming_car_not_yet_past_and_how_far_it_sees():
+    from aif_sumo import observation
+
+    me = dataclasses.replace(car("L", 100.0, 1.6), clear_ahead_m=250.0)
+    slow = car("O", 120.0, 1.6, speed_s=8.0)
+    past = car("p", 90.0, 4.8, speed_s=-15.0, role="oncoming")  # its near end behind me's rear
+    near = car("n", 300.0, 4.8, speed_s=-15.0, role="oncoming")
+    far = car("f", 500.0, 4.8, speed_s=-20.0, role="oncoming")
+    v = observation.vector(me, [slow], [far, past, near])
+    assert len(v) == observation.size(1, two_way=True) == observation.size(1) + 5
+    assert v[: observation.size(1)] == pytest.approx(observation.vector(me, [slow]))
+    assert v[-5:] == pytest.approx([200.0, 3.2, -25.0, 0.0, 250.0])
+    # none seen: the car's part all zeros; unlimited sight reads as the cap
+    blind = dataclasses.replace(me, clear_ahead_m=math.inf)
+    assert observation.vector(blind, [slow], [past])[-5:] == pytest.approx(
+        [0, 0, 0, 0, observation.SIGHT_CAP_M]
+    )
+    # a one-way road's view has no such part, whatever the states hold
+    one_way = dataclasses.replace(me, centre_line_m=math.inf)
+    states = {"L": one_way, "O": slow, "n": near}
+    assert len(observation.view(states, "L", ["O"])) == observation.size(1)
+    assert len(observation.view({**states, "L": me}, "L", ["O"])) == observation.size(1, True)
+
+
+def test_the_tabular_key_of_a_two_way_road_bins_the_time_to_meet_and_the_sight():
+    from aif_sumo.agents.baselines.tabular import bins, discretise, state_of
+
+    me = dataclasses.replace(car("L", 100.0, 1.6), clear_ahead_m=250.0)
+    slow = car("O", 120.0, 1.6, speed_s=8.0)
+    near = car("n", 300.0, 4.8, speed_s=-15.0, role="oncoming")
+    # front to front 200 - 4.5 = 195.5 m closing at 25 m/s: 7.8 s, in the bin 6-9 s; 250 m
+    # of sight in the bin 200-300 m
+    key = state_of({"L": me, "O": slow, "n": near}, "L", ["O"])
+    assert key[:-2] == discretise(me, [slow]) and key[-2:] == (2, 2)
+    assert len(key) == len(bins(1, two_way=True)) == len(bins(1)) + 2
+    assert state_of({"L": me, "O": slow}, "L", ["O"])[-2:] == (5, 2)  # none seen: the last bin
+
+
+def test_the_gym_environment_of_a_two_way_road_passes_gymnasiums_checks():
+    from gymnasium.utils.env_checker import check_env
+
+    from aif_sumo import observation
+    from aif_sumo.config import Config, RunConfig
+    from aif_sumo.gym import OvertakeEnv
+
+    config = Config(run=RunConfig(scenarios_dir=str(ONCOMING)))
+    env = OvertakeEnv("truck", config)
+    try:
+        assert env.scenario.two_way and not find_scenario("", "single_left").two_way
+        check_env(env, skip_render_check=True)
+        obs, _ = env.reset(seed=1)
+        assert obs.shape == (observation.size(1, two_way=True),)
+        assert 0 < obs[-1] <= env.scenario.sight_m  # how far it sees past the truck
+    finally:
+        env.close()
+
+
+def test_behaviour_cloning_learns_from_the_demonstrations_as_the_learners_eyes_see_them(tmp_path):
+    # SUMO's driver sees past the truck; the clone is fitted on what the learner would see
+    import pyarrow.parquet as pq
+
+    from aif_sumo import observation
+    from aif_sumo.agents.baselines.behaviour_cloning import examples
+    from aif_sumo.config import Config, DemosConfig, RunConfig
+    from aif_sumo.stages import demos
+
+    config = Config(
+        run=RunConfig(name="tier", results_dir=str(tmp_path), scenarios_dir=str(ONCOMING)),
+        demos=DemosConfig(scenarios=("truck",), per_scenario=2, min_overtake_share=0.0),
+    )
+    demos.run(config)
+    rows = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
+    one = rows[rows.demo == 0]
+    sight_m = find_scenario(ONCOMING, "truck").sight_m
+    seen, _, n = examples(one, sight_m)
+    everything, actions, _ = examples(one)
+    assert n == 1 and seen.shape == everything.shape == (len(actions), observation.size(1, True))
+    assert (seen[:, -1] < everything[:, -1]).any()  # the truck hides some of the road
+    hidden = (seen[:, -5] == 0) & (everything[:, -5] != 0)
+    assert hidden.any()  # and an oncoming car SUMO's driver saw

@@ -22,10 +22,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from aif_sumo import expert, methods, seeds, store, training
+from aif_sumo import expert, methods, seeds, sensing, sight, store, training
 from aif_sumo.agents import compass
 from aif_sumo.agents.baselines import qlearning
-from aif_sumo.agents.baselines.tabular import EpisodeLog, TabularAgent, discretise
+from aif_sumo.agents.baselines.tabular import EpisodeLog, TabularAgent, state_of
 from aif_sumo.config import Config
 from aif_sumo.errors import InputError
 from aif_sumo.executor import IN_PROCESS, Executor
@@ -250,15 +250,18 @@ def _demonstrate(
 
 
 def as_compass(episode: Episode, scenario: Scenario) -> EpisodeLog:
-    """A driven episode as discretised states and the compass direction nearest to what the
-    driver did over each step."""
+    """A driven episode as discretised states, as the learner's eyes would have seen them
+    (`sensing.sight_of`: SUMO's driver sees everything), and the compass direction nearest
+    to what the driver did over each step."""
     log = EpisodeLog()
     learner, objects = scenario.learner.id, [o.id for o in scenario.objects]
+    eyes = sensing.sight_of(scenario)
     for (t0, now), (t1, nxt) in itertools.pairwise(episode.steps):
         if learner not in nxt or learner not in now:
             break
         me, me_next = now[learner], nxt[learner]
-        log.states.append(discretise(me, [now[o] for o in objects]))
+        seen = now if eyes is None else sight.seen(now, eyes)
+        log.states.append(state_of(seen, learner, objects))
         log.actions.append(compass.of_step(me.speed_s, me.d, me_next.speed_s, me_next.d, t1 - t0))
         log.explored.append(False)
     return log

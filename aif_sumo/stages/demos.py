@@ -39,8 +39,11 @@ DEMO_SCHEMA = pa.schema(
         ("speed_s", _F64),
         ("speed_d", _F64),
         ("lane", _I32),
+        ("length", _F64),
+        ("width", _F64),
         ("road_width_m", _F64),
         ("lane_width_m", _F64),
+        ("centre_line_m", _F64),
         ("z_s", _F64),
         ("z_d", _F64),
     ]

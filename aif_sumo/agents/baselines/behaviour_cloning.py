@@ -25,10 +25,12 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.neural_network import MLPClassifier
 from sklearn.preprocessing import StandardScaler
 
-from aif_sumo import observation, store
+from aif_sumo import observation, sensing, sight, store
 from aif_sumo.agents import compass
 from aif_sumo.agents.base import LastDelivered
 from aif_sumo.config import BaselinesConfig, Config
+from aif_sumo.scenario import find_scenario
+from aif_sumo.sim import VehicleState
 
 SCHEMA_VERSION = 3  # 2: the observation ends with the room to the edges; 3: an npz, not JSON
 
@@ -75,12 +77,13 @@ class BehaviourCloning(LastDelivered):
         speed_step_mps: float,
         lateral_mps: float,
         seed: int,
+        eyes: dict[str, float | None] | None = None,
         **mlp,
     ) -> BehaviourCloning:
         """Fitted on the demonstrations in `demos` (the demos stage's rows) with `n_objects`
-        objects, `mlp` the classifier's settings (`mlp_settings`), its weights drawn and its
-        batches shuffled with `seed`."""
-        X, y = fitting_set(demos, n_objects)
+        objects, seen with `eyes` (`fitting_set`), `mlp` the classifier's settings
+        (`mlp_settings`), its weights drawn and its batches shuffled with `seed`."""
+        X, y = fitting_set(demos, n_objects, eyes)
         scaler = StandardScaler().fit(X)
         mlp = MLPClassifier(**mlp, random_state=seed)
         with warnings.catch_warnings():  # a fit stopped by max_iter: its model says so
@@ -101,14 +104,20 @@ class BehaviourCloning(LastDelivered):
     def new(
         cls, config: Config, n_objects: int, demos: pd.DataFrame, seed: int
     ) -> BehaviourCloning:
-        """Fitted on `demos` as [baselines] and [protocol] set it."""
+        """Fitted on `demos` as [baselines] and [protocol] set it, seen with the eyes of
+        the learner on each of the scenarios."""
         p = config.protocol
+        eyes = {
+            name: sensing.sight_of(find_scenario(config.run.scenarios_dir, name))
+            for name in demos.scenario.unique()
+        }
         return cls.from_demos(
             demos,
             n_objects,
             p.speed_step_mps,
             p.lateral_mps,
             seed,
+            eyes,
             **mlp_settings(config.baselines),
         )
 
@@ -130,7 +139,7 @@ class BehaviourCloning(LastDelivered):
     def decide(self) -> tuple[float, float]:
         states = self.seen
         me = states[self.learner]
-        a = int(self.choose(observation.vector(me, [states.get(o) for o in self.objects]))[0])
+        a = int(self.choose(observation.view(states, self.learner, self.objects))[0])
         return compass.velocity(a, me.speed_s, self.speed_step_mps, self.lateral_mps)
 
     # --- files ---------------------------------------------------------------------------
@@ -167,25 +176,51 @@ class BehaviourCloning(LastDelivered):
         )
 
 
-def fitting_set(demos: pd.DataFrame, n_objects: int) -> tuple[np.ndarray, np.ndarray]:
-    """(observations, actions) of every demonstration in `demos` with `n_objects` objects."""
-    pairs = [examples(rows) for _, rows in demos.groupby(["scenario", "demo"], sort=True)]
-    pairs = [p for p in pairs if p[0].shape[1] == observation.size(n_objects) and len(p[1])]
+def fitting_set(
+    demos: pd.DataFrame, n_objects: int, eyes: dict[str, float | None] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(observations, actions) of every demonstration in `demos` with `n_objects` objects;
+    `eyes`: per scenario, how far the learner's eyes reach (`sensing.sight_of`; none named:
+    it sees every car)."""
+    eyes = eyes or {}
+    pairs = [
+        examples(rows, eyes.get(scenario))
+        for (scenario, _), rows in demos.groupby(["scenario", "demo"], sort=True)
+    ]
+    pairs = [p for p in pairs if p[2] == n_objects and len(p[1])]
     if not pairs:
         raise ValueError(f"no demonstration with {n_objects} objects to clone")
     return np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs])
 
 
-def examples(rows: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
-    """(observations, actions) of one demonstration (its rows of demos.parquet): at every
-    step but the last, the expert's view and the compass action of its next step."""
-    expert = rows[rows.role == "expert"].sort_values("step")
-    objects = rows[rows.role == "object"]
-    ids = sorted(objects.vehicle.unique())
-    at = {(r.step, r.vehicle): r for r in objects.itertuples()}
+def examples(rows: pd.DataFrame, eyes: float | None = None) -> tuple[np.ndarray, np.ndarray, int]:
+    """(observations, actions, objects) of one demonstration (its rows of demos.parquet): at
+    every step but the last, the learner's view of the expert's situation (as far as `eyes`
+    reach on a two-way road: `sight`) and the compass action of its next step."""
+    ids = sorted(rows[rows.role == "object"].vehicle.unique())
+    steps = [_states(at) for _, at in rows.groupby("step", sort=True)]
+    steps = [(t, states) for t, states in steps if EXPERT in states]
     X, y = [], []
-    steps = list(expert.itertuples())
-    for me, nxt in zip(steps, steps[1:], strict=False):
-        X.append(observation.vector(me, [at.get((me.step, o)) for o in ids]))
-        y.append(compass.of_step(me.speed_s, me.d, nxt.speed_s, nxt.d, nxt.time_s - me.time_s))
-    return np.array(X).reshape(len(X), observation.size(len(ids))), np.array(y, dtype=int)
+    for (t0, now), (t1, nxt) in zip(steps, steps[1:], strict=False):
+        seen = now if eyes is None else sight.seen(now, eyes)
+        X.append(observation.view(seen, EXPERT, ids))
+        me, me_next = now[EXPERT], nxt[EXPERT]
+        y.append(compass.of_step(me.speed_s, me.d, me_next.speed_s, me_next.d, t1 - t0))
+    two_way = bool(steps) and observation.two_way(steps[0][1][EXPERT])
+    shape = (len(X), observation.size(len(ids), two_way))
+    return np.array(X).reshape(shape), np.array(y, dtype=int), len(ids)
+
+
+EXPERT = "expert"  # the expert car's key among a step's states
+
+
+def _states(rows: pd.DataFrame) -> tuple[float, dict[str, VehicleState]]:
+    """A step's rows as (time [s], the road-frame states), the expert's as the learner's."""
+    states = {}
+    for r in rows.itertuples():
+        vid, role = (EXPERT, "learner") if r.role == "expert" else (r.vehicle, r.role)
+        states[vid] = VehicleState(
+            vid, role, r.x, r.y, r.s, r.d, r.speed_s, r.speed_d, r.lane, r.length, r.width,
+            r.road_width_m, r.lane_width_m, centre_line_m=r.centre_line_m,
+        )  # fmt: skip
+    return rows.time_s.iloc[0], states

@@ -225,7 +225,7 @@ class DeepRLAgent(LastDelivered):
     def decide(self) -> tuple[float, float]:
         states = self.seen
         me = states[self.learner]
-        seen = observation.vector(me, [states.get(o) for o in self.objects])
+        seen = observation.view(states, self.learner, self.objects)
         return compass.velocity(
             self.choice(np.clip(seen, self.low, self.high)),
             me.speed_s,

@@ -28,15 +28,7 @@ from numba import njit
 from scipy import sparse
 
 from aif_sumo.agents import compass
-from aif_sumo.agents.baselines.tabular import (
-    DD_EDGES,
-    DS_EDGES,
-    ROOM_BINS,
-    SPEED_EDGES,
-    EpisodeLog,
-    TabularAgent,
-    TabularParams,
-)
+from aif_sumo.agents.baselines.tabular import EpisodeLog, TabularAgent, TabularParams, bins
 from aif_sumo.rollout import TERMINAL_REWARD
 
 ENDINGS = tuple(TERMINAL_REWARD)  # the absorbing states: every outcome a learner learns from
@@ -192,8 +184,10 @@ class MaxEntIRL(TabularAgent):
     # --- features ------------------------------------------------------------------------
 
     def _sizes(self) -> list[int]:
-        per_object = [len(DS_EDGES) + 1, len(DD_EDGES) + 1]
-        return per_object * self.n_objects + [ROOM_BINS, ROOM_BINS, len(SPEED_EDGES) + 1]
+        """The bins of each part of the state key, as the states met have them (a two-way
+        road's have the oncoming traffic's too: `tabular.discretise`)."""
+        key = next(iter(self.transitions), ((),))[0]
+        return bins(self.n_objects, two_way=len(key) > len(bins(self.n_objects)))
 
     def _n_features(self) -> int:
         return sum(self._sizes()) + len(ENDINGS)

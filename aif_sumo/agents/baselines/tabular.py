@@ -3,9 +3,11 @@ compass actions and every agent's contract (`agents.base.Agent`).
 
 The state is what the AFP agent sees, in bins: per object its offset from the learner
 along the road (Δs) and across it (Δd), then the learner's own room to the right and left
-edges (`observation.room`) in sublanes and its speed. Rewards are every learner's
-(`rollout.TERMINAL_REWARD`): +1 for an overtake, −1 for a collision or leaving the road,
-nothing for a timeout, and a small cost per step (README, "The baselines").
+edges of the lanes a pass takes (`observation.passing_room`) in sublanes and its speed; on a
+two-way road, the time until the nearest oncoming car it sees would meet it and how far
+ahead it sees the opposite lane. Rewards are every learner's (`rollout.TERMINAL_REWARD`):
++1 for an overtake, −1 for a near miss, a collision or leaving the road, nothing for a
+timeout, and a small cost per step (README, "The baselines").
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from aif_sumo.agents.afp.qtable import greedy
 from aif_sumo.agents.base import LastDelivered
 from aif_sumo.config import Config
 from aif_sumo.rollout import TERMINAL_REWARD
-from aif_sumo.sim import VehicleState
+from aif_sumo.sim import VehicleState, safety
 
 # bin edges: Δs object − learner [m], Δd [m] (a lane is 3.2 m), the learner's room to each
 # edge [m of a reference lane], its speed [m/s]
@@ -31,15 +33,23 @@ DD_EDGES = (-4.0, -2.4, -0.8, 0.8, 2.4, 4.0)
 SUBLANE_M = 0.8
 ROOM_BINS = int(observation.ROOM_LANES * observation.REFERENCE_LANE_M / SUBLANE_M) + 1
 SPEED_EDGES = (6.0, 9.0, 12.0)
+# on a two-way road: the time until the nearest oncoming car seen would meet the learner [s]
+# (a pass takes about 5-10 s, and the return 1 s of clearance), how far it sees [m]
+MEET_EDGES_S = (3.0, 6.0, 9.0, 12.0, 16.0)
+SIGHT_EDGES_M = (100.0, 200.0, 300.0)
 # 2: params hold IRL's and SL's settings too; 3: IRL's gamma, tolerance; 4: the state holds
 # the room on both sides, not the sublane; 5: an npz, not JSON
 SCHEMA_VERSION = 5
 
 
-def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]:
+def discretise(
+    me: VehicleState, objects: list[VehicleState], oncoming: list[VehicleState] | None = None
+) -> tuple[int, ...]:
     """The state key: (Δs bin, Δd bin) per object, then the learner's room to the right and
     left edges of the lanes a pass takes (`observation.passing_room`) in sublanes (the two
-    tell its sublane in those lanes) and its speed bin."""
+    tell its sublane in those lanes) and its speed bin; `oncoming`, the oncoming cars seen
+    on a two-way road (None: a one-way road), adds the bins of the time to meet the nearest
+    and of the sight."""
     key = []
     for o in objects:
         key += [
@@ -48,7 +58,26 @@ def discretise(me: VehicleState, objects: list[VehicleState]) -> tuple[int, ...]
         ]
     right, left = observation.passing_room(me, objects)
     key += [int(right // SUBLANE_M), int(left // SUBLANE_M), bisect_left(SPEED_EDGES, me.speed_s)]
+    if oncoming is not None:
+        meet_s, sight_m = safety.oncoming_time_gap_s(me, oncoming), observation.sight_m(me)
+        key += [bisect_left(MEET_EDGES_S, meet_s), bisect_left(SIGHT_EDGES_M, sight_m)]
     return tuple(key)
+
+
+def bins(n_objects: int, two_way: bool = False) -> list[int]:
+    """How many bins each part of `discretise`'s key has."""
+    own = [ROOM_BINS, ROOM_BINS, len(SPEED_EDGES) + 1]
+    oncoming = [len(MEET_EDGES_S) + 1, len(SIGHT_EDGES_M) + 1] if two_way else []
+    return [len(DS_EDGES) + 1, len(DD_EDGES) + 1] * n_objects + own + oncoming
+
+
+def state_of(states: dict[str, VehicleState], learner: str, objects: list[str]) -> tuple:
+    """`discretise` of the learner in `states` with the objects named in `objects` and, on
+    a two-way road, the oncoming cars in `states`."""
+    me = states[learner]
+    two_way = observation.two_way(me)
+    oncoming = [v for v in states.values() if v.role == "oncoming"] if two_way else None
+    return discretise(me, [states[o] for o in objects], oncoming)
 
 
 @dataclass(frozen=True)
@@ -135,7 +164,7 @@ class TabularAgent(LastDelivered):
 
     def observe(self, states: dict[str, VehicleState] | None) -> None:
         super().observe(states)
-        self.state = discretise(self.seen[self.learner], [self.seen[o] for o in self.objects])
+        self.state = state_of(self.seen, self.learner, self.objects)
 
     def learn(self, outcome: str | None = None) -> None:
         """The step's update on the last (state, action), with the step cost; at the end,

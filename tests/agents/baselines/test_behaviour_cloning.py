@@ -35,9 +35,9 @@ def _clone(demonstrations, n_objects=1, seed=0):
 
 def test_the_experts_steps_are_read_as_its_compass_actions(demonstrations):
     one = demonstrations[(demonstrations.scenario == "single_left") & (demonstrations.demo == 0)]
-    X, y = examples(one)
+    X, y, n = examples(one)
     expert = one[one.role == "expert"].sort_values("step")
-    assert X.shape == (len(expert) - 1, observation.size(1))
+    assert n == 1 and X.shape == (len(expert) - 1, observation.size(1))
     assert set(y) <= set(range(len(compass.COMPASS)))
     # it overtakes on the left: some step moves towards larger d (W, SW or NW)
     assert {compass.COMPASS.index(k) for k in ("W", "SW", "NW")} & set(y)
