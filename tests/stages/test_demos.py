@@ -53,8 +53,11 @@ def test_demos_rows_have_the_documented_columns(smoke):
         "speed_s",
         "speed_d",
         "lane",
+        "length",
+        "width",
         "road_width_m",
         "lane_width_m",
+        "centre_line_m",
         "z_s",
         "z_d",
     ]
