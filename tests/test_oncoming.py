@@ -352,3 +352,33 @@ def test_behaviour_cloning_learns_from_the_demonstrations_as_the_learners_eyes_s
     assert (seen[:, -1] < everything[:, -1]).any()  # the truck hides some of the road
     hidden = (seen[:, -5] == 0) & (everything[:, -5] != 0)
     assert hidden.any()  # and an oncoming car SUMO's driver saw
+
+
+@pytest.mark.slow  # it trains DQN and PPO (the rl extra)
+def test_every_method_trains_and_plays_on_the_tier_through_the_stages(tmp_path):
+    # the tier's own demonstrations, offline models and training, then eval: every method's
+    # rows, the oncoming traffic measured in them
+    import pandas as pd
+
+    from aif_sumo.config import (
+        Config,
+        DemosConfig,
+        EvalConfig,
+        ProtocolConfig,
+        RunConfig,
+    )
+    from aif_sumo.stages import STAGES
+
+    config = Config(
+        run=RunConfig(name="tier", results_dir=str(tmp_path), scenarios_dir=str(ONCOMING)),
+        demos=DemosConfig(scenarios=("truck", "column"), per_scenario=3, min_overtake_share=0.0),
+        protocol=ProtocolConfig(scenarios=("truck", "column"), start_positions=4, attempts=1),
+        eval=EvalConfig(scenarios=("truck", "column"), episodes=1),
+    )
+    config = dataclasses.replace(config, run=dataclasses.replace(config.run, training_seeds=1))
+    for stage in ("demos", "offline", "online", "baselines", "eval"):
+        STAGES[stage].run(config)
+    df = pd.read_parquet(config.run_dir / "eval" / "episodes.parquet")
+    assert set(df.method) == set(config.eval.methods)
+    assert df.groupby("method").scenario.nunique().eq(2).all()
+    assert df.min_oncoming_gap_s.notna().any()  # the tier's columns, measured

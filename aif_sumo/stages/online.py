@@ -231,6 +231,8 @@ def _rows(key: dict, result, agent: AFPAgent, scenario) -> tuple[list[dict], dic
         rec = vars(agent.records[k]) if k < len(agent.records) else {}  # its fields, in order
         row = {**key, "step": k, "time_s": time_s, **rec}
         for vid, v in states.items():
+            if vid not in names:  # oncoming traffic: the eval stage measures it
+                continue
             for f in STATE_FIELDS:
                 row[f"{names[vid]}_{f}"] = getattr(v, f)
         rows.append(row)
