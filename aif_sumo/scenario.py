@@ -324,16 +324,22 @@ def _read_net(path: Path, mtime_ns: int):
     return sumolib.net.readNet(str(path))
 
 
+def opposite_edge(net, edge):
+    """The sumolib edge of the lanes opposite `edge` (its leftmost lane's `<neigh>` lane:
+    netconvert's `--opposites.guess`); None on a one-way road."""
+    neigh = edge.getLanes()[-1].getNeigh()
+    if neigh is None:
+        return None
+    return (net.getLane(neigh) if isinstance(neigh, str) else neigh).getEdge()
+
+
 def opposite_edges(net, edges: tuple[str, ...]) -> tuple[str, ...] | None:
-    """The edges opposite the route `edges` (their leftmost lanes' `<neigh>` lanes), in the
-    order oncoming traffic drives them; None if an edge has no opposite lane."""
-    back = []
-    for e in edges:
-        neigh = net.getEdge(e).getLanes()[-1].getNeigh()
-        if neigh is None:
-            return None
-        back.append((net.getLane(neigh) if isinstance(neigh, str) else neigh).getEdge().getID())
-    return tuple(reversed(back))
+    """The edges opposite the route `edges` (`opposite_edge`), in the order oncoming
+    traffic drives them; None if an edge has no opposite lane."""
+    back = [opposite_edge(net, net.getEdge(e)) for e in edges]
+    if None in back:
+        return None
+    return tuple(reversed([b.getID() for b in back]))
 
 
 def _check_network(scenario: Scenario, files: str) -> None:

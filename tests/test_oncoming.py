@@ -382,3 +382,23 @@ def test_every_method_trains_and_plays_on_the_tier_through_the_stages(tmp_path):
     assert set(df.method) == set(config.eval.methods)
     assert df.groupby("method").scenario.nunique().eq(2).all()
     assert df.min_oncoming_gap_s.notna().any()  # the tier's columns, measured
+
+
+def test_how_hard_says_where_sumos_driver_is_no_ceiling():
+    import pandas as pd
+
+    from aif_sumo.stages.report import difficulty
+
+    df = pd.DataFrame(
+        {
+            "method": ["rule", "sumo", "rule", "sumo"],
+            "scenario": ["truck", "truck", "winding", "winding"],
+            "overtake_pct": [95.5, 72.0, 48.0, 97.5],
+        }
+    )
+    lines = difficulty(df)
+    assert "| truck | 95.50 | 72.00 |" in lines
+    assert (
+        lines[-1]
+        == "SUMO's driver passes safely less often than the rule in truck: there it is no ceiling."
+    )

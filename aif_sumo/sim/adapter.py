@@ -15,11 +15,12 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 
 from aif_sumo.errors import SimulationError
-from aif_sumo.scenario import Scenario, VehicleStart
+from aif_sumo.scenario import Scenario, VehicleStart, route_files
 from aif_sumo.sim import collision
 from aif_sumo.sim.frame import RoadFrame
 from aif_sumo.sim.safety import Margins
@@ -296,11 +297,8 @@ class Simulation:
             # would make an episode depend on the episodes run before it in this SUMO: each
             # vehicle drives at its vType's mean instead (episodes vary by aif.start.*)
             api.vehicle.setSpeedFactor(v.id, api.vehicletype.getSpeedFactor(v.type))
-            self._dims[v.id] = (api.vehicle.getLength(v.id), api.vehicle.getWidth(v.id))
             vtype = self.scenario.learner.type if v.id == self.scenario.learner.id else v.type
-            self.margins[v.id] = Margins(
-                api.vehicletype.getMinGap(vtype), api.vehicletype.getMinGapLat(vtype)
-            )
+            self._measure(v.id, vtype)
             if self._roles[v.id] == "object":
                 api.vehicle.setMaxSpeed(v.id, v.speed_mps)  # objects keep their sampled speed
             if v.lat_alignment:
@@ -385,15 +383,17 @@ class Simulation:
             if vid in self._roles or vid in self._oncoming:
                 continue
             self._oncoming.add(vid)
-            vtype = self.api.vehicle.getTypeID(vid)
-            self._dims[vid] = (
-                self.api.vehicletype.getLength(vtype),
-                self.api.vehicletype.getWidth(vtype),
-            )
-            self.margins[vid] = Margins(
-                self.api.vehicletype.getMinGap(vtype), self.api.vehicletype.getMinGapLat(vtype)
-            )
+            self._measure(vid, self.api.vehicle.getTypeID(vid))
             self.api.vehicle.subscribe(vid, self._vars)
+
+    def _measure(self, vid: str, vtype: str) -> None:
+        """Keep vehicle `vid`'s size and the margins of vType `vtype` (`safety`: the
+        learner is judged by the learner vType's, whoever drives it)."""
+        api = self.api
+        self._dims[vid] = (api.vehicle.getLength(vid), api.vehicle.getWidth(vid))
+        self.margins[vid] = Margins(
+            api.vehicletype.getMinGap(vtype), api.vehicletype.getMinGapLat(vtype)
+        )
 
     def states(self) -> dict[str, VehicleState]:
         """Road-frame state of every role vehicle still in the simulation; one that left it
@@ -528,10 +528,6 @@ class Simulation:
 def _without_oncoming_flows(scenario: Scenario, folder: Path) -> list[str]:
     """Copies of the scenario's route files without its oncoming `<flow>`s, which the
     adapter realises itself: the files SUMO is started with."""
-    from xml.etree import ElementTree
-
-    from aif_sumo.scenario import route_files
-
     oncoming = {f.id for f in scenario.oncoming}
     copies = []
     for k, path in enumerate(route_files(scenario.sumocfg)):

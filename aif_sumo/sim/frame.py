@@ -9,12 +9,14 @@ negative speed_s.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import sumolib
 
 from aif_sumo.errors import InputError
+from aif_sumo.scenario import opposite_edge
 
 
 @dataclass(frozen=True)
@@ -47,9 +49,8 @@ class RoadFrame:
             start[edge_id] = s
             width[edge_id] = widths
             right[edge_id] = tuple(sum(widths[:i]) for i in range(len(widths)))
-            neigh = edge.getLanes()[-1].getNeigh()
-            if neigh is not None:  # the opposite lanes, leftmost (next to ours) first
-                back = net.getLane(neigh).getEdge() if isinstance(neigh, str) else neigh.getEdge()
+            back = opposite_edge(net, edge)
+            if back is not None:  # the opposite lanes, leftmost (next to ours) first
                 lanes = back.getLanes()[::-1]
                 start[back.getID()] = s
                 opposite[back.getID()] = (
@@ -78,12 +79,19 @@ class RoadFrame:
 
     def road_width_m(self, edge: str) -> float:
         """The width of the road at `edge`, the opposite direction's lanes included."""
-        edge = self.own_edge(edge)
-        width = self.lane_right_m[edge][-1] + self.lane_width_m[edge][-1]
+        return self._road_widths[self.own_edge(edge)]
+
+    @functools.cached_property
+    def _road_widths(self) -> dict[str, float]:
+        """Per route edge, the width of the road (every vehicle's state asks for it)."""
+        widths = {
+            e: right[-1] + self.lane_width_m[e][-1]
+            for e, right in self.lane_right_m.items()
+            if e not in self.opposite
+        }
         for back, (own, _, _) in self.opposite.items():
-            if own == edge:
-                width += sum(self.lane_width_m[back])
-        return width
+            widths[own] += sum(self.lane_width_m[back])
+        return widths
 
     def road_lane(self, edge: str, lane: int) -> int:
         """Lane `lane` of `edge` counted across the whole road from its right edge: an

@@ -119,17 +119,25 @@ def difficulty(df) -> list[str]:
     if not {"rule", "sumo"} <= have:
         return ["The rule and SUMO's driver were not both evaluated in this run."]
     lines = ["| scenario | Rule (floor) | SUMO's driver (ceiling) |", "|---|---|---|"]
-    easy = []
+    easy, below = [], []
     for scenario in dict.fromkeys(df.scenario):
         row = df[df.scenario == scenario].set_index("method").overtake_pct
         lines.append(f"| {scenario} | {row['rule']:.2f} | {row['sumo']:.2f} |")
         if row["rule"] >= 99:
             easy.append(scenario)
+        if row["sumo"] < row["rule"]:
+            below.append(scenario)
     if easy:
         lines += [
             "",
             f"The rule passes {', '.join(easy)} in 99% or more of the test episodes: "
             "these scenarios cannot tell a good learner from a perfect one.",
+        ]
+    if below:
+        lines += [
+            "",
+            f"SUMO's driver passes safely less often than the rule in {', '.join(below)}: "
+            "there it is no ceiling.",
         ]
     return lines
 
