@@ -57,9 +57,14 @@ adapt: $(RL)
 	$(BIN)/aif-sumo adapt --config $(ADAPT)
 	$(BIN)/aif-sumo report --config $(ADAPT)
 
-# The oncoming tier (sumo_scenarios/oncoming): its validation table first, where the tier
-# and the rule were set, then the test seeds' report, then its held-out variants'.
+# The oncoming tier (sumo_scenarios/oncoming): every learner trained on it, then its
+# validation table, where the tier and the rule were set, then the test seeds' report, then
+# its held-out variants'.
 oncoming: $(RL)
+	$(BIN)/aif-sumo demos --config $(ONCOMING)
+	$(BIN)/aif-sumo offline --config $(ONCOMING)
+	$(BIN)/aif-sumo online --config $(ONCOMING)
+	$(BIN)/aif-sumo baselines --config $(ONCOMING)
 	$(BIN)/aif-sumo eval --config $(ONCOMING_VALIDATE)
 	$(BIN)/aif-sumo report --config $(ONCOMING_VALIDATE)
 	$(BIN)/aif-sumo eval --config $(ONCOMING)

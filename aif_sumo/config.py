@@ -235,6 +235,9 @@ class EvalConfig:
     )
     scenarios: tuple[str, ...] = field(default=FAMILIES, metadata=_range())
     episodes: int = field(default=500, metadata=_range(1, 10_000_000))  # seeds each
+    # the seeds a method that trains nothing (the rule, SUMO's driver) plays, so that its row
+    # has as many episodes as a trained method's over its training runs; 0: `episodes`
+    untrained_episodes: int = field(default=0, metadata=_range(0, 10_000_000))
     # the seeds played (`seeds.SPLITS`): "test" to report; "validation" to choose on
     split: str = field(default="test", metadata=_range(choices=("test", "validation")))
     # the frozen AFP agent draws from a learned D^+ row as P(a | D^+)^afp_precision: 1 is the

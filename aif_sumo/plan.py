@@ -405,10 +405,14 @@ class Plan:
             **config_input(c, "protocol"),
             **config_input(c, "eval", ("sensor_R_m2", "sensor_drop", "split")),
         }
-        seeds = tuple(episode_seeds(c.eval.split, c.eval.episodes))
+        trained_seeds = tuple(episode_seeds(c.eval.split, c.eval.episodes))
+        untrained_seeds = tuple(
+            episode_seeds(c.eval.split, c.eval.untrained_episodes or c.eval.episodes)
+        )
         out = []
         for name in c.eval.methods:
             m = methods.get(name, f"{c.path}: [eval] methods")
+            seeds = trained_seeds if m.trained else untrained_seeds
             afp = (m.plays or name) == "afp"
             own = config_input(c, "eval", ("afp_precision",)) if afp else {}
             code = code_input("aif_sumo.stages.evaluate", *m.code)

@@ -402,3 +402,24 @@ def test_how_hard_says_where_sumos_driver_is_no_ceiling():
         lines[-1]
         == "SUMO's driver passes safely less often than the rule in truck: there it is no ceiling."
     )
+
+
+def test_the_tiers_learners_have_the_paper_runs_settings():
+    # none is tuned for the tier: the same [online], [baselines] and [sensor] as the paper's
+    from aif_sumo.config import load_config
+
+    paper, tier = (load_config(ROOT / "pipelines" / f"{n}.toml") for n in ("paper", "oncoming"))
+    for table in ("online", "baselines", "sensor"):
+        assert getattr(tier, table) == getattr(paper, table), table
+
+
+def test_a_method_that_trains_nothing_plays_as_many_episodes_as_a_trained_ones_runs():
+    from aif_sumo import plan
+    from aif_sumo.config import load_config
+
+    config = load_config(ROOT / "pipelines" / "oncoming.toml")
+    seeds = {}
+    for t in plan.tasks(config, "eval"):
+        seeds.setdefault(t.params["method"], set()).add(len(t.params["seeds"]))
+    assert seeds["rule"] == seeds["sumo"] == {200}
+    assert seeds["afp"] == seeds["ppo"] == {40} and config.run.training_seeds * 40 == 200
