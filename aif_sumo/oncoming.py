@@ -37,6 +37,7 @@ MEASURES = [
     ),
     ("clearance < 1 s %", lambda e: 100 * (e.broken_margin == "clearance").mean()),
     ("margins broken %", lambda e: 100 * e.broken_margin.isin(["minGap", "minGapLat"]).mean()),
+    ("off road %", lambda e: 100 * (e.outcome == "off_road").mean()),
     ("timeout %", lambda e: 100 * (e.outcome == "timeout").mean()),
     ("aborts per episode", lambda e: e.aborts.astype(float).mean()),
     ("time to pass [s]", lambda e: e.time_to_overtake_s.astype(float).median()),
