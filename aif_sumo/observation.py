@@ -89,8 +89,8 @@ def passing_room(me: VehicleState, objects: list[VehicleState]) -> tuple[float, 
 
 
 def nearest_oncoming(me: VehicleState, oncoming: list[VehicleState]) -> VehicleState | None:
-    """The nearest of the `oncoming` cars not yet past `me` (its near end ahead of me's
-    rear); None if there is none."""
+    """The nearest of the `oncoming` cars not yet past `me` (some of it still ahead of
+    me's rear); None if there is none."""
     ahead = [o for o in oncoming if o.s + o.length / 2 > me.s - me.length / 2]
     return min(ahead, key=lambda o: o.s, default=None)
 

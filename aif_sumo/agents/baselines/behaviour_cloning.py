@@ -33,6 +33,7 @@ from aif_sumo.scenario import find_scenario
 from aif_sumo.sim import VehicleState
 
 SCHEMA_VERSION = 3  # 2: the observation ends with the room to the edges; 3: an npz, not JSON
+EXPERT = "expert"  # the expert car's key among a demonstration step's states
 
 
 def mlp_settings(b: BaselinesConfig) -> dict:
@@ -209,9 +210,6 @@ def examples(rows: pd.DataFrame, eyes: float | None = None) -> tuple[np.ndarray,
     two_way = bool(steps) and observation.two_way(steps[0][1][EXPERT])
     shape = (len(X), observation.size(len(ids), two_way))
     return np.array(X).reshape(shape), np.array(y, dtype=int), len(ids)
-
-
-EXPERT = "expert"  # the expert car's key among a step's states
 
 
 def _states(rows: pd.DataFrame) -> tuple[float, dict[str, VehicleState]]:
