@@ -56,6 +56,10 @@ class RunConfig:
     # keys set here (every learner whose agent `learns_on`: AFP, the tabular ones but IRL,
     # DQN and PPO)
     continue_from: str = field(default="", metadata=_range())
+    # a pipeline config whose learners' settings ([sensor], [offline], [online], [baselines]
+    # and [eval] afp_precision) this run's learners train with, but for the keys set here:
+    # the same learners, trained from scratch on other roads
+    settings_of: str = field(default="", metadata=_range())
 
 
 @dataclass(frozen=True)
@@ -358,6 +362,12 @@ def load_config(path: str | Path) -> Config:
             "(the world's sensor at test is set whole, or left to the scenarios)"
         )
     models_of = built["run"].models_of if "run" in built else ""
+    settings_of = built["run"].settings_of if "run" in built else ""
+    if settings_of and (models_of or built["run"].continue_from):
+        raise InputError(
+            f"{path}: [run] settings_of = {settings_of!r}, and models_of or continue_from: "
+            "those bring their run's settings already"
+        )
     if models_of:  # the trained run's tables stand for its models: none may be set here
         for name in TRAINED_TABLES:
             if name in built:
@@ -376,6 +386,14 @@ def load_config(path: str | Path) -> Config:
         built["eval"] = dataclasses.replace(
             built.get("eval", EvalConfig()), afp_precision=trained.eval.afp_precision
         )
+    if settings_of:
+        source = _config_of(path, "settings_of", settings_of)
+        for name in SETTINGS_TABLES:
+            built[name] = _over(getattr(source, name), built.get(name), raw.get(name, {}))
+        if "afp_precision" not in raw.get("eval", {}):
+            built["eval"] = dataclasses.replace(
+                built.get("eval", EvalConfig()), afp_precision=source.eval.afp_precision
+            )
     continue_from = built["run"].continue_from if "run" in built else ""
     if continue_from:
         if models_of:
@@ -400,14 +418,20 @@ def load_config(path: str | Path) -> Config:
     return Config(**built, path=str(path))
 
 
+def _config_of(path, key: str, source: str) -> Config:
+    """The config `[run] key = source` names."""
+    if not Path(source).is_file():
+        raise InputError(
+            f"{path}: [run] {key} = {source!r}: no such config file (a path from the folder "
+            "the command runs in)"
+        )
+    return load_config(source)
+
+
 def _trained_run(path, key: str, source: str, runs: int) -> Config:
     """The config `[run] key = source` names: a run that trains `runs` runs or more."""
     where = f"{path}: [run] {key} = {source!r}"
-    if not Path(source).is_file():
-        raise InputError(
-            f"{where}: no such config file (a path from the folder the command runs in)"
-        )
-    trained = load_config(source)
+    trained = _config_of(path, key, source)
     if trained.run.models_of:
         raise InputError(
             f"{where}, which plays the models of {trained.run.models_of!r} itself: name that one"
@@ -421,8 +445,9 @@ def _trained_run(path, key: str, source: str, runs: int) -> Config:
 
 
 def _over(trained, here, raw: dict):
-    """A training table of the run continued from, with the keys this config sets (`raw`,
-    built as `here`) over it; a method's own table [baselines.<method>] key by key too."""
+    """A table of the run this one builds on (continue_from, settings_of), with the keys
+    this config sets (`raw`, built as `here`) over it; a method's own table
+    [baselines.<method>] key by key too."""
     if here is None:
         return trained
     changes = {k: getattr(here, k) for k, v in raw.items() if not isinstance(v, dict)}
@@ -436,6 +461,9 @@ def _over(trained, here, raw: dict):
 
 # what a run's trained models were made with, which a run playing them (models_of) takes over
 TRAINED_TABLES = ("sensor", "demos", "protocol", "offline", "online", "baselines")
+# the learners' settings, which a run training the same learners on other roads (settings_of)
+# takes over
+SETTINGS_TABLES = ("sensor", "offline", "online", "baselines")
 
 
 # keys that an earlier config set in another table: where each one is now

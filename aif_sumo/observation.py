@@ -37,7 +37,9 @@ def size(n_objects: int, two_way: bool = False) -> int:
 
 
 def two_way(me: VehicleState) -> bool:
-    """Whether the learner's road has an opposite lane (`Scenario.two_way`)."""
+    """Whether the learner's road has an opposite lane where it is: on a scenario's route
+    everywhere or nowhere (`Scenario.two_way`; the loader refuses a route two-way in part),
+    so that a view keeps its size over an episode."""
     return me.centre_line_m < me.road_width_m
 
 

@@ -47,7 +47,7 @@ MEASURES = [
 ]
 
 
-def two_way(scenarios_dir: str, names) -> bool:
+def has_oncoming(scenarios_dir: str, names) -> bool:
     """Whether any of the scenarios `names` has oncoming traffic: a two-way tier."""
     return any(find_scenario(scenarios_dir, n).oncoming for n in names)
 

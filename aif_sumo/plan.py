@@ -306,7 +306,16 @@ class Plan:
     def _counts(self) -> list[int]:
         """The object counts of the training scenarios, the larger first (its runs are
         longer: the last tasks, which may leave a worker idle, are short ones)."""
-        counts = {self._scenario(n)[0] for n in self.config.protocol.scenarios}
+        c = self.config
+        counts = {self._scenario(n)[0] for n in c.protocol.scenarios}
+        roads = {
+            scenario.find_scenario(c.run.scenarios_dir, n).two_way for n in c.protocol.scenarios
+        }
+        if len(roads) > 1:  # a learner's view has a part for the oncoming traffic on one only
+            raise InputError(
+                f"{c.path}: [protocol] scenarios mixes one-way and two-way roads: expected one "
+                "kind (train each kind in a run of its own)"
+            )
         return sorted(counts, reverse=True)
 
     def _training(self, method: str, n_objects: int, k: int, inputs: dict) -> Task:

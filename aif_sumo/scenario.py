@@ -305,10 +305,7 @@ def load_scenario(sumocfg: str | Path) -> Scenario:
     if not scenario.to_pass:
         raise InputError(f'{files}: every object has aif.pass "no": expected one to overtake')
     _check_network(scenario, files)
-    route = scenario.route_edges[learner.route]
-    return dataclasses.replace(
-        scenario, two_way=opposite_edges(read_net(scenario.net_file), route) is not None
-    )
+    return dataclasses.replace(scenario, two_way=_two_way(scenario, files))
 
 
 def read_net(net_file: Path):
@@ -340,6 +337,22 @@ def opposite_edges(net, edges: tuple[str, ...]) -> tuple[str, ...] | None:
     if None in back:
         return None
     return tuple(reversed([b.getID() for b in back]))
+
+
+def _two_way(scenario: Scenario, files: str) -> bool:
+    """Whether the learner's route has an opposite lane all along; one that has it on some
+    edges only is refused (a learner's view keeps its size over an episode: `observation`)."""
+    net = read_net(scenario.net_file)
+    route = scenario.route_edges[scenario.learner.route]
+    has = [opposite_edge(net, net.getEdge(e)) is not None for e in route]
+    if any(has) and not all(has):
+        one_way = [e for e, h in zip(route, has, strict=True) if not h]
+        raise InputError(
+            f"{files}: the learner's route {scenario.learner.route!r} has an opposite lane on "
+            f"some edges only (not on {' '.join(one_way)}): expected a two-way road all along, "
+            "or a one-way one"
+        )
+    return all(has)
 
 
 def _check_network(scenario: Scenario, files: str) -> None:

@@ -108,3 +108,28 @@ def test_a_key_that_moved_to_the_protocol_says_where(tmp_path):
     path.write_text("[online]\nstart_positions = 10\n")
     with pytest.raises(InputError, match=r"\[online\] start_positions has moved to \[protocol\]"):
         load_config(path)
+
+
+def test_a_run_takes_another_runs_learner_settings_with_its_own_keys_over_them(tmp_path):
+    # the oncoming tier's learners train as the paper run's do (settings_of), none tuned for it
+    paper, tier = (load_config(ROOT / "pipelines" / f"{n}.toml") for n in ("paper", "oncoming"))
+    for table in ("sensor", "offline", "online", "baselines"):
+        assert getattr(tier, table) == getattr(paper, table), table
+    assert tier.eval.afp_precision == paper.eval.afp_precision
+    assert tier.protocol.scenarios != paper.protocol.scenarios  # its own roads and budget
+    path = tmp_path / "c.toml"
+    path.write_text(
+        f'[run]\nsettings_of = "{ROOT}/pipelines/paper.toml"\n[online]\nparticles = 64\n'
+        "[baselines.qlearning]\nalpha = 0.5\n"
+    )
+    config = load_config(path)
+    assert config.online == dataclasses.replace(paper.online, particles=64)
+    assert config.for_method("qlearning").baselines.alpha == 0.5
+    irl, paper_irl = config.for_method("irl").baselines, paper.for_method("irl").baselines
+    assert (irl.alpha, irl.epsilon_min) == (paper_irl.alpha, paper_irl.epsilon_min)
+    path.write_text(f'[run]\nsettings_of = "{ROOT}/pipelines/paper.toml"\nmodels_of = "x"\n')
+    with pytest.raises(InputError, match=r"settings_of = .*, and models_of or continue_from"):
+        load_config(path)
+    path.write_text('[run]\nsettings_of = "nowhere.toml"\n')
+    with pytest.raises(InputError, match=r"settings_of = 'nowhere.toml': no such config file"):
+        load_config(path)

@@ -308,6 +308,35 @@ def test_the_tabular_key_of_a_two_way_road_bins_the_time_to_meet_and_the_sight()
     assert key[:-2] == discretise(me, [slow]) and key[-2:] == (2, 2)
     assert len(key) == len(bins(1, two_way=True)) == len(bins(1)) + 2
     assert state_of({"L": me, "O": slow}, "L", ["O"])[-2:] == (5, 2)  # none seen: the last bin
+    # the key's car is the vector's: one alongside, its centre just behind, meets it now
+    alongside = car("a", 99.0, 4.8, speed_s=-15.0, role="oncoming")
+    assert state_of({"L": me, "O": slow, "a": alongside, "n": near}, "L", ["O"])[-2] == 0
+
+
+def test_irl_reads_a_two_way_roads_keys_with_their_oncoming_bins():
+    from aif_sumo.agents.baselines.irl import ENDINGS, MaxEntIRL
+    from aif_sumo.agents.baselines.tabular import TabularParams, bins
+    from aif_sumo.config import Config
+
+    irl = MaxEntIRL(1, TabularParams.from_config(Config()))
+    one_way, two_way = (0, 1, 2, 3, 1), (0, 1, 2, 3, 1, 4, 2)
+    assert irl.features([one_way]).shape == (1, sum(bins(1)) + len(ENDINGS))
+    phi = irl.features([two_way, "overtake"])
+    assert phi.shape == (2, sum(bins(1, two_way=True)) + len(ENDINGS))
+    assert phi[0].sum() == len(two_way) and phi[1].sum() == 1
+
+
+def test_irl_reads_sumos_drivers_demonstrations_as_the_learners_eyes_see_them():
+    from aif_sumo import expert
+    from aif_sumo.seeds import episode_rng
+    from aif_sumo.stages.baselines import as_compass
+
+    scenario = load_scenario(ONCOMING / "truck" / "truck.sumocfg")
+    with Simulation(scenario) as sim:
+        episode = expert.demonstrate(sim, episode_rng(0, "truck", 1))
+    seen = as_compass(episode, scenario)
+    # without eyes the sight bin is the cap's; behind the truck the learner sees less
+    assert {k[-1] for k in seen.states} - {3} and len(seen.states[0]) == 7
 
 
 def test_the_gym_environment_of_a_two_way_road_passes_gymnasiums_checks():
@@ -404,15 +433,6 @@ def test_how_hard_says_where_sumos_driver_is_no_ceiling():
     )
 
 
-def test_the_tiers_learners_have_the_paper_runs_settings():
-    # none is tuned for the tier: the same [online], [baselines] and [sensor] as the paper's
-    from aif_sumo.config import load_config
-
-    paper, tier = (load_config(ROOT / "pipelines" / f"{n}.toml") for n in ("paper", "oncoming"))
-    for table in ("online", "baselines", "sensor"):
-        assert getattr(tier, table) == getattr(paper, table), table
-
-
 def test_a_method_that_trains_nothing_plays_as_many_episodes_as_a_trained_ones_runs():
     from aif_sumo import plan
     from aif_sumo.config import load_config
@@ -423,3 +443,63 @@ def test_a_method_that_trains_nothing_plays_as_many_episodes_as_a_trained_ones_r
         seeds.setdefault(t.params["method"], set()).add(len(t.params["seeds"]))
     assert seeds["rule"] == seeds["sumo"] == {200}
     assert seeds["afp"] == seeds["ppo"] == {40} and config.run.training_seeds * 40 == 200
+
+
+def test_a_route_two_way_on_some_edges_only_is_refused_in_one_line(tmp_path):
+    # a view keeps its size over an episode: a road is two-way all along or not at all
+    import re
+    import subprocess
+    from pathlib import Path
+
+    from aif_sumo.sim import sumo_binary
+
+    net = tmp_path / "networks"
+    net.mkdir()
+    (net / "n.nod.xml").write_text(
+        '<nodes><node id="w" x="0" y="0"/><node id="m" x="800" y="0"/>'
+        '<node id="e" x="1600" y="0"/></nodes>'
+    )
+    (net / "n.edg.xml").write_text(
+        '<edges><edge id="a" from="w" to="m" numLanes="1" width="3.2"/>'
+        '<edge id="-a" from="m" to="w" numLanes="1" width="3.2"/>'
+        '<edge id="b" from="m" to="e" numLanes="1" width="3.2"/></edges>'
+    )
+    subprocess.run(
+        [Path(sumo_binary()).with_name("netconvert"), "-n", net / "n.nod.xml"]
+        + ["-e", net / "n.edg.xml"]
+        + ["--opposites.guess", "--no-turnarounds", "-o", net / "two_way.net.xml"],
+        check=True,
+        capture_output=True,
+    )
+    (tmp_path / "car").mkdir()
+    (tmp_path / "car" / "car.sumocfg").write_text((ONCOMING / "car" / "car.sumocfg").read_text())
+    rou = (ONCOMING / "car" / "car.rou.xml").read_text().replace('edges="road"', 'edges="a b"')
+    rou = re.sub(r"<flow [^>]*>.*?</flow>|<flow [^>]*/>", "", rou, flags=re.S)
+    (tmp_path / "car" / "car.rou.xml").write_text(rou.replace('edges="-road"', 'edges="-a"'))
+    with pytest.raises(
+        InputError, match=r"route 'ahead' has an opposite lane on some edges only \(not on b\)"
+    ) as e:
+        load_scenario(tmp_path / "car" / "car.sumocfg")
+    assert "\n" not in str(e.value)
+
+
+PAPER_NETS = ROOT / "sumo_scenarios" / "paper" / "networks"
+
+
+def test_a_training_run_of_one_way_and_two_way_roads_is_refused_in_one_line(tmp_path):
+    from aif_sumo import plan
+    from aif_sumo.config import Config, ProtocolConfig, RunConfig
+
+    both = tmp_path / "both"
+    both.mkdir()
+    for folder, family in ((ROOT / "sumo_scenarios" / "paper", "single_left"), (ONCOMING, "car")):
+        (both / family).symlink_to(folder / family)
+    (both / "networks").mkdir()  # the tier's networks and the paper's
+    for net in [*(ONCOMING / "networks").glob("*.net.xml"), PAPER_NETS / "two_lane.net.xml"]:
+        (both / "networks" / net.name).symlink_to(net)
+    config = Config(
+        run=RunConfig(scenarios_dir=str(both)),
+        protocol=ProtocolConfig(scenarios=("single_left", "car")),
+    )
+    with pytest.raises(InputError, match=r"\[protocol\] scenarios mixes one-way and two-way"):
+        plan.tasks(config, "baselines")

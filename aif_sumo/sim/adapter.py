@@ -121,7 +121,10 @@ class _Fluctuation:
 
 @dataclass(frozen=True)
 class Limits:
-    """The learner vType's limits of motion, every driver's: SUMO's keeps them itself."""
+    """The learner vType's limits of motion (`accel`, `decel`, `maxSpeed`, `maxSpeedLat`),
+    which every driver of the learner car keeps. SUMO's own driver keeps them too, and more:
+    the lane's speed limit times its speedFactor; and it may brake harder, to its
+    `emergencyDecel`, where a learner may not."""
 
     accel_mps2: float
     decel_mps2: float
@@ -169,6 +172,7 @@ class Simulation:
         self._lane_changes: dict[str, tuple[float, int]] = {}  # due per object: (time, lane)
         self._start_s = 0.0
         self._fluctuating: dict[str, _Fluctuation] = {}
+        self._limits: Limits | None = None  # the learner vType's, read at each reset
         self._off_road = False
         self._tmp = Path(tempfile.mkdtemp(prefix="aif_sumo_"))
         cmd = [sumo_binary(gui), "-c", str(scenario.sumocfg), "--seed", str(seed), *_SUMO_OPTIONS]
@@ -458,12 +462,11 @@ class Simulation:
     def drive_learner(self, speed_s: float, speed_d: float, me: VehicleState | None = None) -> None:
         """Ask the learner car for a road-frame velocity [m/s] over the next step.
 
-        The car gets what its vType allows, as SUMO's own driver does (speed mode 0 would
-        let it jump to any speed): along the road within `accel` and `decel` of its speed
-        now, between 0 (SUMO cars do not reverse) and `maxSpeed`; across it at most
-        `maxSpeedLat`. A lateral move that would put the car's footprint past the road's
-        edge marks it as off the road. `me`: the learner's state this step, if the caller
-        has read it already.
+        The car gets what its vType allows (`Limits`; speed mode 0 would let it jump to any
+        speed): along the road within `accel` and `decel` of its speed now, between 0 (SUMO
+        cars do not reverse) and `maxSpeed`; across it at most `maxSpeedLat`. A lateral move
+        that would put the car's footprint past the road's edge marks it as off the road.
+        `me`: the learner's state this step, if the caller has read it already.
         """
         vid = self.scenario.learner.id
         me = me if me is not None else self._state(vid)

@@ -75,7 +75,9 @@ def heading(config: Config) -> str:
         return VALIDATION
     if config.run.models_of:
         return GENERALIZATION
-    return TIER if oncoming.two_way(config.run.scenarios_dir, config.eval.scenarios) else TABLE1
+    return (
+        TIER if oncoming.has_oncoming(config.run.scenarios_dir, config.eval.scenarios) else TABLE1
+    )
 
 
 def table1_lines(config: Config) -> list[str]:
@@ -454,7 +456,7 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> ReportSu
         store.write_text(out / "report.html", to_html(md, out))
         return ReportSummary(adaptation_table(config), str(out / "report.md"), ADAPTATION)
     df = summary(config)
-    two_way = oncoming.two_way(config.run.scenarios_dir, config.eval.scenarios)
+    two_way = oncoming.has_oncoming(config.run.scenarios_dir, config.eval.scenarios)
     labels = {
         m: _label(m) + (oncoming.PRIVILEGED if two_way and m == "sumo" else "") for m in df.method
     }

@@ -183,3 +183,15 @@ def test_a_vehicle_vanishing_mid_episode_is_an_error_episode_and_the_next_one_ru
         assert "obj0 left the simulation at" in broken.error
         after = run_episode(sim, start)  # the same SUMO goes on as if nothing had happened
     assert after.outcome == clean.outcome == "overtake" and after.steps == clean.steps
+
+
+def test_the_limits_give_the_nearest_velocity_a_step_can_reach():
+    from aif_sumo.sim.adapter import Limits
+
+    limits = Limits(accel_mps2=3.0, decel_mps2=6.0, max_speed_mps=15.0, max_speed_lat_mps=1.0)
+    assert limits.velocity(10.0, 20.0, 0.5, 0.2) == pytest.approx((10.6, 0.5))  # accel
+    assert limits.velocity(10.0, 0.0, -3.0, 0.2) == pytest.approx((8.8, -1.0))  # decel, lat
+    assert limits.velocity(14.9, 20.0, 0.0, 0.2) == pytest.approx((15.0, 0.0))  # maxSpeed
+    assert limits.velocity(0.5, 0.0, 0.0, 0.2) == pytest.approx((0.0, 0.0))  # no reversing
+    # above maxSpeed (a start faster than the vType): slowing down as fast as it may
+    assert limits.velocity(18.0, 18.0, 0.0, 0.2) == pytest.approx((16.8, 0.0))

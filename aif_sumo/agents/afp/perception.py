@@ -18,8 +18,7 @@ def relative(seen: np.ndarray, road: np.ndarray):
     """(z, rel): the sensed (s, d) of the learner (row 0) and the objects as z — the objects'
     (Δs, Δd), then the learner's room to both edges of the lanes it takes for its road
     (`observation.passing_lanes`; `road`: the road's and the lane's width [m]) — and the
-    objects' rows
-    of it, (n, 2)."""
+    objects' rows of it, (n, 2)."""
     n = len(seen) - 1
     z = np.empty(2 * n + EDGE_DIMS)
     for i in range(n):

@@ -218,7 +218,19 @@ def _states(rows: pd.DataFrame) -> tuple[float, dict[str, VehicleState]]:
     for r in rows.itertuples():
         vid, role = (EXPERT, "learner") if r.role == "expert" else (r.vehicle, r.role)
         states[vid] = VehicleState(
-            vid, role, r.x, r.y, r.s, r.d, r.speed_s, r.speed_d, r.lane, r.length, r.width,
-            r.road_width_m, r.lane_width_m, centre_line_m=r.centre_line_m,
-        )  # fmt: skip
+            id=vid,
+            role=role,
+            x=r.x,
+            y=r.y,
+            s=r.s,
+            d=r.d,
+            speed_s=r.speed_s,
+            speed_d=r.speed_d,
+            lane=r.lane,
+            length=r.length,
+            width=r.width,
+            road_width_m=r.road_width_m,
+            lane_width_m=r.lane_width_m,
+            centre_line_m=r.centre_line_m,
+        )
     return rows.time_s.iloc[0], states

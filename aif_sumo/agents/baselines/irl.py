@@ -183,20 +183,14 @@ class MaxEntIRL(TabularAgent):
 
     # --- features ------------------------------------------------------------------------
 
-    def _sizes(self) -> list[int]:
-        """The bins of each part of the state key, as the states met have them (a two-way
-        road's have the oncoming traffic's too: `tabular.discretise`)."""
-        key = next(iter(self.transitions), ((),))[0]
-        return bins(self.n_objects, two_way=len(key) > len(bins(self.n_objects)))
-
-    def _n_features(self) -> int:
-        return sum(self._sizes()) + len(ENDINGS)
-
     def features(self, states: list) -> np.ndarray:
-        """(len(states), F) one-hot bins; an outcome (a str) has only its own feature."""
-        sizes = self._sizes()
+        """(len(states), F) one-hot bins; an outcome (a str) has only its own feature. The
+        bins are those of the states' keys (a two-way road's have the oncoming traffic's
+        too: `tabular.discretise`)."""
+        key = next((s for s in states if not isinstance(s, str)), ())
+        sizes = bins(self.n_objects, two_way=len(key) > len(bins(self.n_objects)))
         offsets = np.cumsum([0, *sizes[:-1]])
-        phi = np.zeros((len(states), self._n_features()))
+        phi = np.zeros((len(states), sum(sizes) + len(ENDINGS)))
         for i, s in enumerate(states):
             if isinstance(s, str):
                 phi[i, sum(sizes) + ENDINGS.index(s)] = 1.0

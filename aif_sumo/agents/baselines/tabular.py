@@ -48,8 +48,8 @@ def discretise(
     """The state key: (Δs bin, Δd bin) per object, then the learner's room to the right and
     left edges of the lanes a pass takes (`observation.passing_room`) in sublanes (the two
     tell its sublane in those lanes) and its speed bin; `oncoming`, the oncoming cars seen
-    on a two-way road (None: a one-way road), adds the bins of the time to meet the nearest
-    and of the sight."""
+    on a two-way road (None: a one-way road), adds the bins of the time to meet the one the
+    observation vector shows (`observation.nearest_oncoming`) and of the sight."""
     key = []
     for o in objects:
         key += [
@@ -59,9 +59,20 @@ def discretise(
     right, left = observation.passing_room(me, objects)
     key += [int(right // SUBLANE_M), int(left // SUBLANE_M), bisect_left(SPEED_EDGES, me.speed_s)]
     if oncoming is not None:
-        meet_s, sight_m = safety.oncoming_time_gap_s(me, oncoming), observation.sight_m(me)
-        key += [bisect_left(MEET_EDGES_S, meet_s), bisect_left(SIGHT_EDGES_M, sight_m)]
+        meet_s = meeting_s(me, observation.nearest_oncoming(me, oncoming))
+        key += [
+            bisect_left(MEET_EDGES_S, meet_s),
+            bisect_left(SIGHT_EDGES_M, observation.sight_m(me)),
+        ]
     return tuple(key)
+
+
+def meeting_s(me: VehicleState, o: VehicleState | None) -> float:
+    """The time until oncoming car `o` meets `me` (`safety.oncoming_time_gap_s`): 0 once it
+    is alongside, inf for none."""
+    if o is None:
+        return float("inf")
+    return safety.oncoming_time_gap_s(me, [o]) if o.s > me.s else 0.0
 
 
 def bins(n_objects: int, two_way: bool = False) -> list[int]:

@@ -64,9 +64,9 @@ def test_a_saved_baseline_loads_frozen_with_the_same_table(tmp_path):
     assert MaxEntIRL.load(tmp_path / "empty.npz").Q == {}
 
 
-# Q-learning in the default suite (learning works), the others slow. The runs are 480
-# episodes; the notes below were measured at 300. PPO learns to pass
-# single_left from some seeds only, and slowly: of 5 training runs of 300 episodes with
+# Q-learning in the default suite (learning works), the others slow. PPO learns to pass
+# single_left from some seeds only, and slowly (measured before the learner kept its vType's
+# accel, when the test's runs were 300 episodes): of 5 training runs of 300 episodes with
 # [baselines.ppo]'s gamma 0.999 (at the smoke default 0.95, none), one got from 3% to 27%, the
 # others left the road or waited out the timeout; at 500 episodes 1 of 3, at up to 2.5 minutes
 # a run. The paper run shows it learning: 4 of 5 runs got from 0-7% to 28-65% over their 840
