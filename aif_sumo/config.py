@@ -180,6 +180,16 @@ class OnlineConfig:
     # "no_incremental" (the particle filter runs over the expert's configurations alone,
     # learned ones acting only when ε ≥ ρ)
     ablation: str = field(default="none", metadata=_range(choices=ABLATIONS))
+    # on a two-way road, the preference over the oncoming traffic (`preference.oncoming_risk`):
+    # "none" (the slow cars alone), "seen" (the nearest oncoming car seen and not yet past),
+    # "phantom" (that car, or, none seen, one just beyond what the learner sees of the
+    # opposite lane, coming at phantom_speed_mps)
+    oncoming_risk: str = field(default="none", metadata=_range(choices=("none", "seen", "phantom")))
+    phantom_speed_mps: float = field(default=20.0, metadata=_range(0.0, 100.0))
+    # out over the centre line, the learner prefers to keep a way back: past the cars it is
+    # beside and into its lane within escape_horizon_s [s], leaving the 1 s clearance (0: not
+    # judged)
+    escape_horizon_s: float = field(default=0.0, metadata=_range(0.0, 60.0))
 
 
 @dataclass(frozen=True)

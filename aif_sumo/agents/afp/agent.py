@@ -57,7 +57,7 @@ from aif_sumo.config import Config
 from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
 from aif_sumo.models.nff import NullForceFilter
 from aif_sumo.models.situation import offline_models
-from aif_sumo.sim import VehicleState
+from aif_sumo.sim import VehicleState, safety
 
 
 @dataclass(frozen=True)
@@ -87,6 +87,9 @@ class Inference:
     row: int
     explore: bool
     observed: bool
+    # on a two-way road, the oncoming car the preference weighs (`AFPAgent.slot`): (its Δs,
+    # Δd and velocity, the sums of the cars' half lengths and half widths); None: none
+    oncoming: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -228,6 +231,7 @@ class AFPAgent(Agent):
         self._me: VehicleState | None = None  # the learner as the sensors last delivered it
         self._closing: np.ndarray | None = None  # and the objects' relative velocities
         self._stops: np.ndarray | None = None  # and its `preference.lane_stops`
+        self._oncoming: tuple | None = None  # and the oncoming car it weighs (`slot`)
         self.now: Inference | None = None  # None: nothing to act on yet (hold)
         self._bodies: tuple | None = None  # the cars' sizes and margins (`preference.risk`)
         self._accel_s = 0.0  # the last step's acceleration along the road (`comfort`)
@@ -242,6 +246,7 @@ class AFPAgent(Agent):
         self._me = me = states[self.learner]
         self._closing = preference.relative_velocities(me, [states[o] for o in self.objects])
         self._stops = preference.lane_stops(me)
+        self._oncoming = self.slot(me, states)
         first = self.nff is None
         if first:
             self._bodies = preference.bodies(me, [states[o] for o in self.objects])
@@ -253,7 +258,9 @@ class AFPAgent(Agent):
         belief = self.infer_states(z, z_tilde)
         row, explore = self.infer_policy(belief, z_tilde)
         seen = preference.moving_as_delivered(z_tilde, self._closing)
-        self.now = Inference(me, z_tilde, seen, self._stops, belief, row, explore, observed=True)
+        self.now = Inference(
+            me, z_tilde, seen, self._stops, belief, row, explore, True, self._oncoming
+        )
 
     def predict(self) -> Inference | None:
         """A step the sensors delivered nothing: the filters predict and the agent acts on
@@ -274,7 +281,9 @@ class AFPAgent(Agent):
         # its speed, lane and the objects' velocities as last delivered, the room as the
         # particles predict it
         seen = preference.moving_as_delivered(z_tilde, self._closing)
-        return Inference(self._me, z_tilde, seen, self._stops, belief, row, explore, observed=False)
+        return Inference(
+            self._me, z_tilde, seen, self._stops, belief, row, explore, False, self._oncoming
+        )
 
     def perceive(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
         """(z, z̃): the objects' positions relative to the learner and its room to the road's
@@ -380,7 +389,8 @@ class AFPAgent(Agent):
         where its filters put them, moving as the sensors delivered their velocities."""
         me = now.me
         steps = round(self.params.preference_horizon_s / self.model.dt_s)
-        return preference.risk(
+        against = 0 if now.oncoming is None else self._oncoming_risk(velocity, now)
+        return against + preference.risk(
             now.seen,
             np.array([me.speed_s, me.speed_d]),
             np.asarray(velocity, dtype=float),
@@ -389,6 +399,55 @@ class AFPAgent(Agent):
             observation.REFERENCE_LANE_M / me.lane_width_m,
             self.model.dt_s,
             steps,
+        )
+
+    def slot(self, me: VehicleState, states: dict[str, VehicleState]) -> tuple | None:
+        """The oncoming car the preference weighs ([online] oncoming_risk): the nearest seen
+        and not yet past (`observation.nearest_oncoming`), or, "phantom", none seen, one just
+        beyond what the learner sees of the opposite lane (its front `clear_ahead_m` ahead of
+        the learner's), the learner's size, coming at phantom_speed_mps; None on a one-way
+        road or when it weighs none."""
+        p = self.params
+        if p.oncoming_risk == "none" or not observation.two_way(me):
+            return None
+        o = observation.nearest_oncoming(me, [v for v in states.values() if v.role == "oncoming"])
+        if o is not None:
+            on = (o.s - me.s, o.d - me.d, o.speed_s, o.speed_d)
+            length, width = o.length, o.width
+        elif p.oncoming_risk == "phantom":
+            ahead = me.length / 2 + observation.sight_m(me) + me.length / 2
+            d = me.centre_line_m + me.lane_width_m / 2 - me.d
+            on, length, width = (ahead, d, -p.phantom_speed_mps, 0.0), me.length, me.width
+        else:
+            return None
+        return np.array(on), (me.length + length) / 2, (me.width + width) / 2
+
+    def _oncoming_risk(self, velocity: tuple[float, float], now: Inference) -> int:
+        """The predicted broken steps of holding `velocity` against the oncoming car
+        (`preference.oncoming_risk`), the objects where its filters put them, moving as the
+        sensors delivered their velocities."""
+        me, p = now.me, self.params
+        on, half_length, half_width = now.oncoming
+        n = len(self.objects)
+        rel = now.seen[: OBJECT_DIMS * n].reshape(n, OBJECT_DIMS)
+        objects = np.stack([rel[:, 0], rel[:, 2] + me.speed_s, self._bodies[0]], axis=1)
+        return preference.oncoming_risk(
+            on,
+            np.asarray(velocity, dtype=float),
+            now.stops,
+            me.d,
+            me.centre_line_m,
+            me.width / 2,
+            half_length,
+            half_width,
+            me.min_gap_lat_m,
+            objects,
+            self._bodies[3],
+            p.lateral_mps,
+            safety.CLEARANCE_S,
+            p.escape_horizon_s,
+            self.model.dt_s,
+            round(p.preference_horizon_s / self.model.dt_s),
         )
 
     def _roughness(self, speeds_s, now: Inference) -> np.ndarray:

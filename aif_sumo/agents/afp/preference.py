@@ -157,3 +157,89 @@ def choose(log_p: np.ndarray, cost: np.ndarray) -> int:
     of equals), cost(a) the weighted count of its predicted dispreferred observations: the
     row's own preference, overruled where a break is predicted. log_p, cost: (A,)."""
     return int(np.argmax(log_p - cost))
+
+
+# --- against oncoming traffic ----------------------------------------------------------------
+
+
+@njit(cache=True)
+def oncoming_risk(
+    on,
+    velocity,
+    stops,
+    me_d,
+    centre_m,
+    me_half_width,
+    half_length,
+    half_width,
+    gap_lat,
+    objects,
+    object_clear_m,
+    lateral_mps,
+    clearance_s,
+    escape_s,
+    dt_s,
+    steps,
+):
+    """How many of the next `steps` steps of `dt_s` break the preference over oncoming car
+    `on` if the learner holds `velocity` (speed_s, speed_d) [m/s] from now, its move across
+    ending `stops` (right, left) [m] away (`lane_stops`).
+
+    A step breaks it when the two touch or, alongside, keep less than the learner's minGapLat
+    `gap_lat`; when the learner is back in its own lane at that step, having been over the
+    centre line `centre_m` the step before, with less than `clearance_s` to the oncoming car
+    (front to front at their closing speed, as the rollout judges it: `safety`); and, over
+    the centre line, when it has no way back: the time to get past the objects it is beside
+    (their `object_clear_m` ahead of it: its rear past their front by the minGap behind
+    them), then back over the line at `lateral_mps`, is more than `escape_s` (0: not
+    judged), or leaves the oncoming car less than `clearance_s`.
+
+    on: (Δs, Δd) relative to the learner and its own velocity (speed_s, speed_d) [m/s], as
+    delivered; me_d: the learner's d [m], me_half_width its half width; half_length,
+    half_width: the sums of the two cars' halves [m]; objects: (n, 3) each object's Δs [m]
+    and speed_s [m/s] and its half length summed with the learner's [m]."""
+    step = abs(velocity[1]) * dt_s
+    right_stop, left_stop = max(stops[0], step), max(stops[1], step)
+    closing = velocity[0] - on[2]
+    was_out = me_d + me_half_width > centre_m
+    broken = 0
+    for k in range(1, steps + 1):
+        t = k * dt_s
+        across = min(max(velocity[1] * t, -right_stop), left_stop)
+        d = me_d + across
+        out = d + me_half_width > centre_m
+        ds = on[0] + (on[2] - velocity[0]) * t
+        dd = on[1] + on[3] * t - across
+        bad = abs(ds) < half_length and abs(dd) - half_width < gap_lat
+        if was_out and not out and ds > 0 and closing > 0:
+            bad = bad or (ds - half_length) / closing < clearance_s
+        if out and escape_s > 0:
+            back = _way_back_s(objects, object_clear_m, velocity[0], t)
+            back += (d + me_half_width - centre_m) / lateral_mps
+            if back > escape_s:
+                bad = True
+            elif closing > 0:
+                gap = on[0] + (on[2] - velocity[0]) * (t + back) - half_length
+                bad = bad or gap / closing < clearance_s
+        broken += bad
+        was_out = out
+    return broken
+
+
+@njit(cache=True)
+def _way_back_s(objects, clear_m, speed_s, t):
+    """The time from `t` until the learner, at `speed_s`, is past every object it is beside
+    or not yet clear of (its rear `clear_m` past their front); 0 behind them all (it can drop
+    back); inf where it is not faster than one it must pass."""
+    need = 0.0
+    for i in range(len(objects)):
+        rel = objects[i, 0] + (objects[i, 1] - speed_s) * t  # the object's Δs at t
+        if rel >= objects[i, 2]:
+            continue  # ahead of the learner: it drops back behind
+        to_go = rel + objects[i, 2] + clear_m[i]
+        if to_go <= 0:
+            continue  # passed and clear
+        if speed_s <= objects[i, 1]:
+            return np.inf
+        need = max(need, to_go / (speed_s - objects[i, 1]))
+    return need

@@ -108,3 +108,56 @@ def test_the_states_check_ends_the_move_on_a_lane_centre_unless_told_it_is_held(
     stops = preference.lane_stops(me)
     assert preference.risks(me, [], [(10.0, 1.5)], DT_S, STEPS, stops).tolist() == [0]
     assert preference.risks(me, [], [(10.0, 1.5)], DT_S, STEPS, FREE).tolist() == [1]
+
+
+# --- against oncoming traffic: a learner out in the opposite lane (d 4.8 of a 6.4 m road,
+# the centre line at 3.2) at 15 m/s, an oncoming car of the same size at -15 m/s --------------
+
+
+def _oncoming_risk(x_m, velocity, escape_s=0.0, objects=None):
+    objects = np.zeros((0, 3)) if objects is None else np.array(objects, dtype=float)
+    return preference.oncoming_risk(
+        np.array([x_m, 0.0, -15.0, 0.0]),
+        np.array(velocity, dtype=float),
+        np.array([3.2, np.inf]),  # the own lane's centre 3.2 m to the right
+        4.8,
+        3.2,
+        0.9,
+        4.5,
+        1.8,
+        0.6,
+        objects,
+        np.full(len(objects), 2.5),
+        1.5,
+        1.0,
+        escape_s,
+        0.2,
+        10,
+    )
+
+
+def test_back_in_its_lane_with_less_than_the_clearance_is_one_broken_step():
+    # back over the line at 1.5 m/s: d + 0.9 <= 3.2 first at step 9 (1.8 s, d 2.1); the
+    # oncoming car is then X - 54 m ahead, front to front X - 58.5 m at 30 m/s closing
+    assert _oncoming_risk(88.0, (15.0, -1.5)) == 1
+    assert _oncoming_risk(89.0, (15.0, -1.5)) == 0
+
+
+def test_touching_the_oncoming_car_breaks_every_step_they_overlap():
+    # 10 m apart closing at 30 m/s: front to front 5.5 m, they overlap from step 1 (0.2 s:
+    # 4 m apart, under the 4.5 m of half lengths) while in line
+    assert _oncoming_risk(10.0, (15.0, 0.0)) >= 1
+
+
+def test_out_there_without_a_way_back_is_dispreferred():
+    # holding out there with 120 m to the oncoming car: the way back takes (5.7 - 3.2) / 1.5
+    # = 1.67 s, which from 1.2 s on leaves less than 1 s (steps 6 to 10)
+    assert _oncoming_risk(120.0, (15.0, 0.0), escape_s=8.0) == 5
+    assert _oncoming_risk(120.0, (15.0, 0.0)) == 0  # not judged
+    # beside a car at 10 m/s it must pass it first: 7 m (the half lengths and its minGap
+    # behind) at 5 m/s closing, 1.4 s, then 1.67 s back; within 2 s only from 1.07 s on
+    beside = [(0.0, 10.0, 4.5)]
+    assert _oncoming_risk(500.0, (15.0, 0.0), escape_s=8.0, objects=beside) == 0
+    assert _oncoming_risk(500.0, (15.0, 0.0), escape_s=2.0, objects=beside) == 5
+    # no faster than it: no way back past it
+    assert _oncoming_risk(500.0, (10.0, 0.0), escape_s=8.0, objects=beside) == 10
