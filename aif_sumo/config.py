@@ -183,9 +183,23 @@ class OnlineConfig:
     # on a two-way road, the preference over the oncoming traffic (`preference.oncoming_risk`):
     # "none" (the slow cars alone), "seen" (the nearest oncoming car seen and not yet past),
     # "phantom" (that car, or, none seen, one just beyond what the learner sees of the
-    # opposite lane, coming at phantom_speed_mps)
-    oncoming_risk: str = field(default="none", metadata=_range(choices=("none", "seen", "phantom")))
+    # opposite lane, coming at phantom_speed_mps), "unseen" (that car, and the cars it
+    # cannot see where it believes they may be: `agents.afp.occupancy`, at
+    # unseen_density_per_km before it sees the lane, coming at phantom_speed_mps)
+    oncoming_risk: str = field(
+        default="none", metadata=_range(choices=("none", "seen", "phantom", "unseen"))
+    )
     phantom_speed_mps: float = field(default=20.0, metadata=_range(0.0, 100.0))
+    unseen_density_per_km: float = field(default=5.6, metadata=_range(0.0, 1000.0))
+    occupancy_cell_m: float = field(default=5.0, metadata=_range(0.5, 100.0))
+    # the epistemic term of expected free energy (with oncoming_risk "unseen"): each nat of
+    # information an action is expected to give over the unseen stretch of the opposite lane,
+    # seeing it within epistemic_horizon_s [s], weighs epistemic_weight against the risk
+    # (0: none); it is weighed when an action would inform epistemic_threshold_nats more
+    # than the one drawn
+    epistemic_weight: float = field(default=0.0, metadata=_range(0.0, 1e3))
+    epistemic_horizon_s: float = field(default=1.0, metadata=_range(0.2, 10.0))
+    epistemic_threshold_nats: float = field(default=0.5, metadata=_range(0.0, 1e3))
     # out over the centre line, the learner prefers to keep a way back: past the cars it is
     # beside and into its lane within escape_horizon_s [s], leaving the 1 s clearance (0: not
     # judged)

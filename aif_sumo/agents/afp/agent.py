@@ -41,13 +41,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from aif_sumo import observation
+from aif_sumo import observation, sight
 from aif_sumo.agents import compass
 from aif_sumo.agents.afp import abnormality, comfort, free_energy, perception, preference
 from aif_sumo.agents.afp.imitation import Imitation
 from aif_sumo.agents.afp.incremental import Experience, incremental_learning, learned_model
 from aif_sumo.agents.afp.model import AFPModel
 from aif_sumo.agents.afp.novel import NovelSituations
+from aif_sumo.agents.afp.occupancy import Occupancy
 from aif_sumo.agents.afp.params import AFPParams
 from aif_sumo.agents.afp.particle_filter import ParticleFilter, observation_indices
 from aif_sumo.agents.afp.qtable import QTable
@@ -106,6 +107,9 @@ class StepRecord:
 
 
 HOLD = StepRecord(-1, "hold", "start", None, None, None, None)
+# with no object hiding the opposite lane, a view of it this much shorter than the agent
+# believes its eyes reach is the road's (a bend): they reach that far
+UNEXPLAINED_M = 10.0
 
 
 @njit(cache=True)
@@ -232,6 +236,12 @@ class AFPAgent(Agent):
         self._closing: np.ndarray | None = None  # and the objects' relative velocities
         self._stops: np.ndarray | None = None  # and its `preference.lane_stops`
         self._oncoming: tuple | None = None  # and the oncoming car it weighs (`slot`)
+        self._ahead: list[VehicleState] = []  # and the objects, as delivered
+        # what it believes of the oncoming cars it cannot see (`occupancy`), and how far it
+        # believes its eyes reach where nothing hides the lane
+        self.occupancy: Occupancy | None = None
+        self._unseen_log = np.zeros(1)
+        self._sight_m = observation.SIGHT_CAP_M
         self.now: Inference | None = None  # None: nothing to act on yet (hold)
         self._bodies: tuple | None = None  # the cars' sizes and margins (`preference.risk`)
         self._accel_s = 0.0  # the last step's acceleration along the road (`comfort`)
@@ -246,7 +256,10 @@ class AFPAgent(Agent):
         self._me = me = states[self.learner]
         self._closing = preference.relative_velocities(me, [states[o] for o in self.objects])
         self._stops = preference.lane_stops(me)
+        self._ahead = [states[o] for o in self.objects]
         self._oncoming = self.slot(me, states)
+        if self._oncoming is not None and self.params.oncoming_risk == "unseen":
+            self._believe_unseen(me, states)
         first = self.nff is None
         if first:
             self._bodies = preference.bodies(me, [states[o] for o in self.objects])
@@ -345,7 +358,7 @@ class AFPAgent(Agent):
             return self.last_velocity
         a = self.sample_action(now.row, now.explore)
         velocity = self._velocity(a, now)
-        if self.preferring and self._dispreferred(velocity, now):
+        if self.preferring and (self._dispreferred(velocity, now) or self._curious(velocity, now)):
             a, velocity = self.prefer(now)
         if now.row >= self.model.n_offline:  # a D^+ or learned row learns from the outcome
             self.novel_pairs.append((len(self.records), now.row, a))
@@ -414,6 +427,8 @@ class AFPAgent(Agent):
         if o is not None:
             on = (o.s - me.s, o.d - me.d, o.speed_s, o.speed_d)
             length, width = o.length, o.width
+        elif p.oncoming_risk == "unseen":  # none seen: the occupancy holds them all
+            on, length, width = (1e9, 0.0, 0.0, 0.0), me.length, me.width
         elif p.oncoming_risk == "phantom":
             ahead = me.length / 2 + observation.sight_m(me) + me.length / 2
             d = me.centre_line_m + me.lane_width_m / 2 - me.d
@@ -431,6 +446,7 @@ class AFPAgent(Agent):
         n = len(self.objects)
         rel = now.seen[: OBJECT_DIMS * n].reshape(n, OBJECT_DIMS)
         objects = np.stack([rel[:, 0], rel[:, 2] + me.speed_s, self._bodies[0]], axis=1)
+        steps = round(p.preference_horizon_s / self.model.dt_s)
         return preference.oncoming_risk(
             on,
             np.asarray(velocity, dtype=float),
@@ -447,8 +463,66 @@ class AFPAgent(Agent):
             safety.CLEARANCE_S,
             p.escape_horizon_s,
             self.model.dt_s,
-            round(p.preference_horizon_s / self.model.dt_s),
+            steps,
+            self._unseen_log,
+            p.occupancy_cell_m,
+            -p.phantom_speed_mps,
+            self.views(velocity, now, steps) if self.occupancy is not None else np.zeros(steps),
         )
+
+    def _believe_unseen(self, me: VehicleState, states: dict[str, VehicleState]) -> None:
+        """The belief over the unseen oncoming cars, a step on: they come nearer at the
+        closing speed and what the eye sees of the lane, up to the nearest oncoming car it
+        sees (which hides what is behind it), is empty. Where no vehicle explains how short
+        the view is, the road does (a bend): that is how far its eyes reach."""
+        p = self.params
+        if self.occupancy is None:
+            self.occupancy = Occupancy.fresh(
+                observation.SIGHT_CAP_M, p.occupancy_cell_m, p.unseen_density_per_km / 1000
+            )
+        else:
+            self.occupancy.predict((me.speed_s + p.phantom_speed_mps) * self.model.dt_s)
+        eye = (me.s + me.length / 2, me.d)
+        lane_d = me.centre_line_m + me.lane_width_m / 2
+        hidden = sight.clear_ahead_m(eye, lane_d, self._ahead, self._sight_m) < self._sight_m
+        if not hidden and me.clear_ahead_m < self._sight_m - UNEXPLAINED_M:
+            self._sight_m = me.clear_ahead_m
+        seen = [v for v in states.values() if v.role == "oncoming" and v.s > eye[0]]
+        view = min([me.clear_ahead_m, *(v.s - v.length / 2 - eye[0] for v in seen)])
+        self.occupancy.update(view)
+        self._view_m = view
+        self._views: dict = {}  # `views`, this step's
+        self._unseen_log = np.concatenate([[0.0], np.cumsum(np.log1p(-self.occupancy.p))])
+
+    def views(self, velocity: tuple[float, float], now: Inference, steps: int) -> np.ndarray:
+        """(steps,): how far along the opposite lane the eye will have seen, holding
+        `velocity`, by each of the next steps: past the objects where they would be
+        (`sight.clear_ahead_m`), in the cells' frame of now (the cars there come nearer as
+        it looks)."""
+        me, p, dt = now.me, self.params, self.model.dt_s
+        key = (round(velocity[0], 1), round(velocity[1], 2), steps)
+        if key in self._views:
+            return self._views[key]
+        closing = velocity[0] + p.phantom_speed_mps
+        lane_d = me.centre_line_m + me.lane_width_m / 2
+        step = abs(velocity[1]) * dt
+        right, left = max(now.stops[0], step), max(now.stops[1], step)
+        reach, out = self._view_m, np.empty(steps)
+        for k in range(1, steps + 1):
+            t = k * dt
+            across = min(max(velocity[1] * t, -right), left)
+            eye = (me.s + me.length / 2 + velocity[0] * t, me.d + across)
+            ahead = [o.moved(o.speed_s * t, o.speed_d * t) for o in self._ahead]
+            reach = max(reach, sight.clear_ahead_m(eye, lane_d, ahead, self._sight_m) + closing * t)
+            out[k - 1] = reach
+        self._views[key] = out
+        return out
+
+    def information(self, velocity: tuple[float, float], now: Inference) -> float:
+        """The information [nats] holding `velocity` is expected to give over the unseen
+        stretch of the opposite lane within epistemic_horizon_s (`views`)."""
+        steps = round(self.params.epistemic_horizon_s / self.model.dt_s)
+        return self.occupancy.gain(self._view_m, self.views(velocity, now, steps)[-1])
 
     def _roughness(self, speeds_s, now: Inference) -> np.ndarray:
         """How far each target speed breaks the preference for smooth controls."""
@@ -460,6 +534,23 @@ class AFPAgent(Agent):
         if self.params.comfort_weight and self._roughness([velocity[0]], now)[0] > 0:
             return True
         return self._risk(velocity, now) > 0
+
+    def _epistemic(self, now: Inference) -> bool:
+        """Whether the epistemic term is weighed this step."""
+        return self.params.epistemic_weight > 0 and self.occupancy is not None and now.observed
+
+    def _curious(self, velocity: tuple[float, float], now: Inference) -> bool:
+        """Whether a compass direction would inform epistemic_threshold_nats more than
+        `velocity`."""
+        if not self._epistemic(now):
+            return False
+        p = self.params
+        here = self.information(velocity, now)
+        best = max(
+            self.information(self._velocity(self.model.n_offline + c, now), now)
+            for c in range(len(COMPASS))
+        )
+        return best - here > p.epistemic_threshold_nats
 
     def prefer(self, now: Inference) -> tuple[int, tuple[float, float]]:
         """The action sampled would break a preference: the one of least expected free
@@ -473,6 +564,13 @@ class AFPAgent(Agent):
         cost = p.preference_weight * risks
         if p.comfort_weight:
             cost += p.comfort_weight * self._roughness([v[0] for v in velocities], now)
+        if self._epistemic(now):  # G = risk − epistemic value − log P(a | row)
+            info = {}
+            for v in {(round(v[0], 1), round(v[1], 2)) for v in velocities}:
+                info[v] = self.information(v, now)
+            cost -= p.epistemic_weight * np.array(
+                [info[(round(v[0], 1), round(v[1], 2))] for v in velocities]
+            )
         with np.errstate(divide="ignore"):  # an action the row never takes: log 0
             log_p = np.log(np.maximum(self.q.row(now.row), p.preference_floor))
         a = preference.choose(log_p, cost)

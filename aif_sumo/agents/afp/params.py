@@ -43,8 +43,13 @@ class AFPParams:
     preference_floor: float  # the least P(a | row) the preference counts
     comfort_weight: float  # 0: no preference for smooth controls
     imitation_speed_steps: float  # 0: an expert action's speed change is not limited
-    oncoming_risk: str  # "none", "seen" or "phantom" (`preference.oncoming_risk`)
+    oncoming_risk: str  # "none", "seen", "phantom" or "unseen" (`preference.oncoming_risk`)
     phantom_speed_mps: float
+    unseen_density_per_km: float
+    occupancy_cell_m: float
+    epistemic_weight: float  # 0: no epistemic term
+    epistemic_horizon_s: float
+    epistemic_threshold_nats: float
     escape_horizon_s: float  # 0: the way back is not judged
     # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
     # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice

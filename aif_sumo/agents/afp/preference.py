@@ -180,6 +180,10 @@ def oncoming_risk(
     escape_s,
     dt_s,
     steps,
+    unseen_log,
+    cell_m,
+    unseen_mps,
+    visible_m,
 ):
     """How many of the next `steps` steps of `dt_s` break the preference over oncoming car
     `on` if the learner holds `velocity` (speed_s, speed_d) [m/s] from now, its move across
@@ -197,12 +201,22 @@ def oncoming_risk(
     on: (Δs, Δd) relative to the learner and its own velocity (speed_s, speed_d) [m/s], as
     delivered; me_d: the learner's d [m], me_half_width its half width; half_length,
     half_width: the sums of the two cars' halves [m]; objects: (n, 3) each object's Δs [m]
-    and speed_s [m/s] and its half length summed with the learner's [m]."""
+    and speed_s [m/s] and its half length summed with the learner's [m].
+
+    Cars it cannot see count too, where the agent believes they may be (`occupancy`):
+    `unseen_log`, the running sums of log(1 − p) over the cells of `cell_m` ahead of its eye
+    (a single 0: none), and `unseen_mps` their speed along the road (the fast end of the
+    traffic's, negative). An out-over-the-line step then counts the probability that one of
+    them comes within the clearance of the return (its front nearer than the way back and
+    the clearance at the closing speed), but for the cells its eye will have seen by then
+    (`visible_m`, per step, how far along the lane, in the cells' frame of now): a car there
+    it will see, and turn back from while it still can. The expected count of dispreferred
+    steps."""
     step = abs(velocity[1]) * dt_s
     right_stop, left_stop = max(stops[0], step), max(stops[1], step)
     closing = velocity[0] - on[2]
     was_out = me_d + me_half_width > centre_m
-    broken = 0
+    broken = 0.0
     for k in range(1, steps + 1):
         t = k * dt_s
         across = min(max(velocity[1] * t, -right_stop), left_stop)
@@ -213,15 +227,22 @@ def oncoming_risk(
         bad = abs(ds) < half_length and abs(dd) - half_width < gap_lat
         if was_out and not out and ds > 0 and closing > 0:
             bad = bad or (ds - half_length) / closing < clearance_s
+        unseen = 0.0
         if out and escape_s > 0:
             back = _way_back_s(objects, object_clear_m, velocity[0], t)
             back += (d + me_half_width - centre_m) / lateral_mps
             if back > escape_s:
                 bad = True
-            elif closing > 0:
-                gap = on[0] + (on[2] - velocity[0]) * (t + back) - half_length
-                bad = bad or gap / closing < clearance_s
-        broken += bad
+            else:
+                if closing > 0:
+                    gap = on[0] + (on[2] - velocity[0]) * (t + back) - half_length
+                    bad = bad or gap / closing < clearance_s
+                reach = (velocity[0] - unseen_mps) * (t + back + clearance_s)
+                cells = min(int(np.ceil(reach / cell_m)), len(unseen_log) - 1)
+                seen = min(int(visible_m[k - 1] // cell_m), len(unseen_log) - 1)
+                if cells > seen:
+                    unseen = 1.0 - np.exp(unseen_log[cells] - unseen_log[max(seen, 0)])
+        broken += 1.0 if bad else unseen
         was_out = out
     return broken
 

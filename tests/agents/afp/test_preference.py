@@ -1,6 +1,7 @@
 """The risk term of the expected free energy: known answers on hand-made situations."""
 
 import numpy as np
+import pytest
 
 from aif_sumo.agents.afp import preference
 from aif_sumo.sim import VehicleState
@@ -114,7 +115,7 @@ def test_the_states_check_ends_the_move_on_a_lane_centre_unless_told_it_is_held(
 # the centre line at 3.2) at 15 m/s, an oncoming car of the same size at -15 m/s --------------
 
 
-def _oncoming_risk(x_m, velocity, escape_s=0.0, objects=None):
+def _oncoming_risk(x_m, velocity, escape_s=0.0, objects=None, unseen=None):
     objects = np.zeros((0, 3)) if objects is None else np.array(objects, dtype=float)
     return preference.oncoming_risk(
         np.array([x_m, 0.0, -15.0, 0.0]),
@@ -133,6 +134,10 @@ def _oncoming_risk(x_m, velocity, escape_s=0.0, objects=None):
         escape_s,
         0.2,
         10,
+        np.zeros(1) if unseen is None else np.concatenate([[0.0], np.cumsum(np.log1p(-unseen))]),
+        5.0,
+        -20.0,
+        np.zeros(10),
     )
 
 
@@ -161,3 +166,13 @@ def test_out_there_without_a_way_back_is_dispreferred():
     assert _oncoming_risk(500.0, (15.0, 0.0), escape_s=2.0, objects=beside) == 5
     # no faster than it: no way back past it
     assert _oncoming_risk(500.0, (10.0, 0.0), escape_s=8.0, objects=beside) == 10
+
+
+def test_out_there_the_cars_it_cannot_see_count_by_their_probability():
+    # nothing seen (the slot's car far away), every 5 m cell ahead of the eye at p 0.01:
+    # holding out there, each step's return reaches (15 + 20)(t + 1.67 + 1) m ahead
+    p = np.full(200, 0.01)
+    risk = _oncoming_risk(1e9, (15.0, 0.0), escape_s=8.0, unseen=p)
+    cells = [int(np.ceil(35 * (0.2 * k + 2.5 / 1.5 + 1) / 5)) for k in range(1, 11)]
+    assert risk == pytest.approx(sum(1 - 0.99**c for c in cells))
+    assert _oncoming_risk(1e9, (15.0, 0.0), escape_s=8.0, unseen=np.full(200, 1e-9)) < 1e-5
