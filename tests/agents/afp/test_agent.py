@@ -394,3 +394,34 @@ def test_experience_pickles_as_arrays_and_comes_back_the_same():
             np.array_equal(a, b) for a, b in zip(getattr(back, name), getattr(e, name), strict=True)
         )
     assert pickle.loads(pickle.dumps(Experience())).z_tilde == []
+
+
+def test_behind_a_car_on_a_two_way_road_looking_out_informs(smoke):
+    # the epistemic term: 15 m behind a car in its own lane of a two-way road the agent sees
+    # 50 m of the opposite lane; moving out, within a second its eye is past the car's edge
+    # and sees what it believes of the next 450 m, each 5 m cell at the traffic's density
+    from dataclasses import replace as with_
+
+    config, situation = smoke
+    looks = {"oncoming_risk": "unseen", "escape_horizon_s": 8.0, "epistemic_weight": 5.0}
+    agent = _ablated(config, situation, "none", **looks)
+    agent.begin("ego", ["obj0"], np.random.default_rng(0))
+    drive = _driver(agent)
+    for k in range(3):
+        me = with_(_vehicle("ego", "learner", 10 * k, 1.6, 10.0), centre_line_m=3.2)
+        drive(
+            {
+                "ego": with_(me, clear_ahead_m=50.0),
+                "obj0": _vehicle("obj0", "object", 15 + 10 * k, 1.6, 10.0),
+            }
+        )
+    now, M = agent.now, agent.model.n_offline
+    out, on = (agent._velocity(M + COMPASS.index(c), now) for c in ("W", "N"))
+    p0 = agent.occupancy.prior
+    h = -(p0 * np.log(p0) + (1 - p0) * np.log(1 - p0))
+    assert agent.information(out, now) == pytest.approx(90 * h, rel=0.05)
+    assert agent.information(on, now) < 0.1 * agent.information(out, now)
+    assert np.all(agent.occupancy.p[:10] < 1e-3) and agent.occupancy.p[20] == pytest.approx(p0)
+    # by default it weighs no oncoming car: today's agent
+    plain = _ablated(config, situation, "none")
+    assert plain.params.oncoming_risk == "none" and plain.params.epistemic_weight == 0
