@@ -184,8 +184,9 @@ class OnlineConfig:
     # "none" (the slow cars alone), "seen" (the nearest oncoming car seen and not yet past),
     # "phantom" (that car, or, none seen, one just beyond what the learner sees of the
     # opposite lane, coming at phantom_speed_mps), "unseen" (that car, and the cars it
-    # cannot see where it believes they may be: `agents.afp.occupancy`, at
-    # unseen_density_per_km before it sees the lane, coming at phantom_speed_mps)
+    # cannot see where it believes they may be: `agents.afp.occupancy`, as the
+    # demonstrations' oncoming traffic is, or, without any, at unseen_density_per_km
+    # before it sees the lane, coming at phantom_speed_mps)
     oncoming_risk: str = field(
         default="none", metadata=_range(choices=("none", "seen", "phantom", "unseen"))
     )

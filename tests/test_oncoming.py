@@ -503,3 +503,30 @@ def test_a_training_run_of_one_way_and_two_way_roads_is_refused_in_one_line(tmp_
     )
     with pytest.raises(InputError, match=r"\[protocol\] scenarios mixes one-way and two-way"):
         plan.tasks(config, "baselines")
+
+
+def test_offline_learns_what_the_demonstrations_show_of_the_oncoming_traffic(tmp_path):
+    # the density and speed AFP's belief over the cars it cannot see starts from
+    import pyarrow.parquet as pq
+
+    from aif_sumo.config import Config, DemosConfig, RunConfig
+    from aif_sumo.models.situation import PRIOR_AHEAD_M, offline_models
+    from aif_sumo.stages import demos, offline
+
+    config = Config(
+        run=RunConfig(name="tier", results_dir=str(tmp_path), scenarios_dir=str(ONCOMING)),
+        demos=DemosConfig(scenarios=("car",), per_scenario=3, min_overtake_share=0.0),
+    )
+    demos.run(config)
+    offline.run(config)
+    prior = offline_models(config.run_dir)[1].oncoming
+    rows = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
+    outcomes = pq.read_table(config.run_dir / "demos" / "outcomes.parquet").to_pandas()
+    kept = outcomes[outcomes.outcome == "overtake"].demo
+    rows = rows[rows.demo.isin(kept)]
+    cars = rows[rows.role == "oncoming"]
+    assert prior.speed_mps == pytest.approx(cars.speed_s.mean()) and prior.speed_mps < -10
+    assert 0 < prior.density_per_m < 300 / 3600 / 10  # 300 an hour, none slower than 10 m/s
+    assert PRIOR_AHEAD_M == 500.0
+    # a one-way road's model has none
+    assert offline_models(ROOT / "results" / "paper")[1].oncoming is None

@@ -142,9 +142,39 @@ def dynamics_noise(
 
 
 @dataclass(frozen=True)
+class OncomingPrior:
+    """What the demonstrations show of the oncoming traffic, for the agent's belief over
+    the cars it cannot see (`agents.afp.occupancy`): how many there are per metre of the
+    opposite lane ahead of the expert, within PRIOR_AHEAD_M, and their speed along the road
+    (negative) and its spread [m/s], as SUMO reports them."""
+
+    density_per_m: float
+    speed_mps: float
+    speed_sd_mps: float
+
+
+PRIOR_AHEAD_M = 500.0
+
+
+def oncoming_prior(rows, expert: str) -> OncomingPrior | None:
+    """The `OncomingPrior` of a scenario's demonstration rows (demos.parquet's: demo, step,
+    vehicle, role, s, speed_s), `expert` the expert car's id; None without oncoming cars."""
+    cars = rows[rows.role == "oncoming"]
+    if cars.empty:
+        return None
+    me = rows[rows.vehicle == expert][["demo", "step", "s"]].rename(columns={"s": "s_me"})
+    ahead = cars.merge(me, on=["demo", "step"]).eval("s - s_me")
+    in_view = int(((ahead > 0) & (ahead <= PRIOR_AHEAD_M)).sum())
+    return OncomingPrior(
+        in_view / len(me) / PRIOR_AHEAD_M, float(cars.speed_s.mean()), float(cars.speed_s.std())
+    )
+
+
+@dataclass(frozen=True)
 class SituationModel:
     """Everything offline learning produced for one scenario: what the online agent starts
-    from. configurations: (M, 1 + n_objects); TM: (M, M); dynamics_cov[agent]: (L, 4, 4)."""
+    from. configurations: (M, 1 + n_objects); TM: (M, M); dynamics_cov[agent]: (L, 4, 4);
+    on a two-way road, what the demonstrations show of the oncoming traffic."""
 
     scenario: str
     dt_s: float
@@ -155,6 +185,7 @@ class SituationModel:
     TM: np.ndarray
     dynamics_cov: dict[str, np.ndarray]
     first_person: FirstPersonModel
+    oncoming: OncomingPrior | None = None
 
     @property
     def n_objects(self) -> int:
@@ -177,6 +208,7 @@ class SituationModel:
                 "TM": self.TM,
                 "dynamics_cov": self.dynamics_cov,
                 "first_person": dataclasses.asdict(self.first_person),
+                "oncoming": self.oncoming and dataclasses.asdict(self.oncoming),
             },
         )
 
@@ -197,6 +229,7 @@ class SituationModel:
             TM=data["TM"],
             dynamics_cov=data["dynamics_cov"],
             first_person=FirstPersonModel(**data["first_person"]),
+            oncoming=OncomingPrior(**data["oncoming"]) if data.get("oncoming") else None,
         )
 
 

@@ -8,6 +8,7 @@ count's model, is drawn by the online stage beside Fig. 4b).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +18,13 @@ from aif_sumo import store
 from aif_sumo.config import Config
 from aif_sumo.executor import IN_PROCESS, Executor
 from aif_sumo.models.gng import GNGUParams
-from aif_sumo.models.situation import GS_NAMES, DemoLabels, SituationModel, learn_situation_model
+from aif_sumo.models.situation import (
+    GS_NAMES,
+    DemoLabels,
+    SituationModel,
+    learn_situation_model,
+    oncoming_prior,
+)
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import derive_rng
 from aif_sumo.stages import STAGES
@@ -30,6 +37,8 @@ DEMO_COLUMNS = [
     "step",
     "vehicle",
     "role",
+    "s",
+    "speed_s",
     "road_width_m",
     "lane_width_m",
     "z_s",
@@ -106,6 +115,7 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> OfflineS
             gng_params(config),
             derive_rng(config.run.seed, "offline", name),
         )
+        model = dataclasses.replace(model, oncoming=oncoming_prior(df, order[0]))
         models[name] = model
         model.save(out / f"model_{name}.npz")
         tables["clusters"].append(_clusters(model))

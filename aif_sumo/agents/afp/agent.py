@@ -110,6 +110,7 @@ HOLD = StepRecord(-1, "hold", "start", None, None, None, None)
 # with no object hiding the opposite lane, a view of it this much shorter than the agent
 # believes its eyes reach is the road's (a bend): they reach that far
 UNEXPLAINED_M = 10.0
+UNSEEN_SDS = 2.0  # a car it cannot see comes this many standard deviations faster than most
 
 
 @njit(cache=True)
@@ -466,22 +467,32 @@ class AFPAgent(Agent):
             steps,
             self._unseen_log,
             p.occupancy_cell_m,
-            -p.phantom_speed_mps,
+            self.unseen_mps,
             self.views(velocity, now, steps) if self.occupancy is not None else np.zeros(steps),
         )
+
+    @property
+    def unseen_mps(self) -> float:
+        """The speed along the road [m/s] it assumes of a car it cannot see: the fast end of
+        the demonstrations' oncoming traffic (their mean less two standard deviations), or,
+        without any, −phantom_speed_mps."""
+        prior = self.model.oncoming
+        if prior is None:
+            return -self.params.phantom_speed_mps
+        return prior.speed_mps - UNSEEN_SDS * prior.speed_sd_mps
 
     def _believe_unseen(self, me: VehicleState, states: dict[str, VehicleState]) -> None:
         """The belief over the unseen oncoming cars, a step on: they come nearer at the
         closing speed and what the eye sees of the lane, up to the nearest oncoming car it
         sees (which hides what is behind it), is empty. Where no vehicle explains how short
         the view is, the road does (a bend): that is how far its eyes reach."""
-        p = self.params
+        p, prior = self.params, self.model.oncoming
         if self.occupancy is None:
-            self.occupancy = Occupancy.fresh(
-                observation.SIGHT_CAP_M, p.occupancy_cell_m, p.unseen_density_per_km / 1000
-            )
+            density = p.unseen_density_per_km / 1000 if prior is None else prior.density_per_m
+            self.occupancy = Occupancy.fresh(observation.SIGHT_CAP_M, p.occupancy_cell_m, density)
         else:
-            self.occupancy.predict((me.speed_s + p.phantom_speed_mps) * self.model.dt_s)
+            drift = -p.phantom_speed_mps if prior is None else prior.speed_mps
+            self.occupancy.predict((me.speed_s - drift) * self.model.dt_s)
         eye = (me.s + me.length / 2, me.d)
         lane_d = me.centre_line_m + me.lane_width_m / 2
         hidden = sight.clear_ahead_m(eye, lane_d, self._ahead, self._sight_m) < self._sight_m
@@ -499,11 +510,11 @@ class AFPAgent(Agent):
         `velocity`, by each of the next steps: past the objects where they would be
         (`sight.clear_ahead_m`), in the cells' frame of now (the cars there come nearer as
         it looks)."""
-        me, p, dt = now.me, self.params, self.model.dt_s
+        me, dt = now.me, self.model.dt_s
         key = (round(velocity[0], 1), round(velocity[1], 2), steps)
         if key in self._views:
             return self._views[key]
-        closing = velocity[0] + p.phantom_speed_mps
+        closing = velocity[0] - self.unseen_mps
         lane_d = me.centre_line_m + me.lane_width_m / 2
         step = abs(velocity[1]) * dt
         right, left = max(now.stops[0], step), max(now.stops[1], step)

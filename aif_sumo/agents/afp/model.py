@@ -3,6 +3,7 @@ those it learned), their transition counts and the probabilistic Q-table."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +17,7 @@ from aif_sumo.agents.afp.configurations import (
 from aif_sumo.agents.afp.params import AFPParams
 from aif_sumo.agents.afp.particle_filter import observation_indices
 from aif_sumo.agents.compass import COMPASS
-from aif_sumo.models.situation import SituationModel
+from aif_sumo.models.situation import OncomingPrior, SituationModel
 
 SCHEMA = "afp_model"
 # 2: configurations past n_offline are learned D^+ (not GNG-U clusters); 3: edges are room;
@@ -44,6 +45,8 @@ class AFPModel:
     q: np.ndarray
     expert_actions: np.ndarray
     scale: np.ndarray
+    # on a two-way road, what the demonstrations show of the oncoming traffic
+    oncoming: OncomingPrior | None = None
 
     @classmethod
     def from_situation(cls, model: SituationModel, expert_prior: float | None) -> AFPModel:
@@ -76,6 +79,7 @@ class AFPModel:
             q,
             fp.action.copy(),
             scale,
+            model.oncoming,
         )
 
     @property
@@ -117,6 +121,7 @@ class AFPModel:
                 "q": self.q,
                 "expert_actions": self.expert_actions,
                 "scale": self.scale,
+                "oncoming": self.oncoming and dataclasses.asdict(self.oncoming),
             },
         )
 
@@ -128,11 +133,13 @@ class AFPModel:
         counts = np.zeros((M, M))
         i, j, n = data.pop("transitions").T
         counts[i.astype(int), j.astype(int)] = n
+        prior = data.pop("oncoming", None)
         return cls(
             counts=counts,
+            oncoming=OncomingPrior(**prior) if prior else None,
             **{
                 k: (data[k] if k in scalars else tuple(data[k]) if k == "R_m2" else data[k])
                 for k in cls.__dataclass_fields__
-                if k != "counts"
+                if k not in ("counts", "oncoming")
             },
         )
