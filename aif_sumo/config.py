@@ -205,6 +205,8 @@ class OnlineConfig:
     # beside and into its lane within escape_horizon_s [s], leaving the 1 s clearance (0: not
     # judged)
     escape_horizon_s: float = field(default=0.0, metadata=_range(0.0, 60.0))
+    # the time it keeps in hand beyond the 1 s clearance, for what its prediction misses [s]
+    clearance_spare_s: float = field(default=0.0, metadata=_range(0.0, 10.0))
 
 
 @dataclass(frozen=True)

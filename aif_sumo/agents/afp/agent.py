@@ -461,7 +461,7 @@ class AFPAgent(Agent):
             objects,
             self._bodies[3],
             p.lateral_mps,
-            safety.CLEARANCE_S,
+            safety.CLEARANCE_S + p.clearance_spare_s,
             p.escape_horizon_s,
             self.model.dt_s,
             steps,
