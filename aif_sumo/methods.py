@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from aif_sumo import expert
-from aif_sumo.agents.afp.agent import AFPAgent, AFPWithoutPreference
+from aif_sumo.agents.afp.agent import AFPAgent, AFPWithoutLooking, AFPWithoutPreference
 from aif_sumo.agents.base import Agent
 from aif_sumo.agents.baselines.behaviour_cloning import BehaviourCloning
 from aif_sumo.agents.baselines.irl import MaxEntIRL
@@ -176,6 +176,18 @@ register(
         "afp_no_preference",
         "AFP, no preference at test",
         AFPWithoutPreference,
+        trained_by="online",
+        model_file="afp_{difficulty}.npz",
+        plays="afp",
+        code=("aif_sumo.agents.afp.agent",),
+    )
+)
+# and with its epistemic term switched off (on a two-way road: `agents.afp.occupancy`)
+register(
+    Method(
+        "afp_no_looking",
+        "AFP, no epistemic term at test",
+        AFPWithoutLooking,
         trained_by="online",
         model_file="afp_{difficulty}.npz",
         plays="afp",

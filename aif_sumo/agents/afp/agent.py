@@ -677,3 +677,14 @@ class AFPWithoutPreference(AFPAgent):
         agent = super().load(path, config, n_objects)
         agent.params = replace(agent.params, preference_horizon_s=0.0, comfort_weight=0.0)
         return agent
+
+
+class AFPWithoutLooking(AFPAgent):
+    """The trained agent with its epistemic term switched off at test: what looking is
+    worth to the policy it learned (the risk over the cars it cannot see stays)."""
+
+    @classmethod
+    def load(cls, path, config: Config, n_objects: int) -> AFPWithoutLooking:
+        agent = super().load(path, config, n_objects)
+        agent.params = replace(agent.params, epistemic_weight=0.0)
+        return agent

@@ -425,3 +425,19 @@ def test_behind_a_car_on_a_two_way_road_looking_out_informs(smoke):
     # by default it weighs no oncoming car: today's agent
     plain = _ablated(config, situation, "none")
     assert plain.params.oncoming_risk == "none" and plain.params.epistemic_weight == 0
+
+
+def test_played_without_looking_it_keeps_all_but_the_epistemic_term(smoke, tmp_path):
+    from dataclasses import replace as with_
+
+    from aif_sumo.agents.afp.agent import AFPWithoutLooking
+
+    config, _ = smoke
+    looks = {"oncoming_risk": "unseen", "escape_horizon_s": 8.0, "epistemic_weight": 5.0}
+    config = with_(config, online=with_(config.online, **looks))
+    AFPAgent.new(config, 1).save(tmp_path / "afp.npz")
+    played = AFPWithoutLooking.load(tmp_path / "afp.npz", config, 1)
+    assert played.frozen and played.params.epistemic_weight == 0
+    assert played.params == with_(
+        AFPAgent.load(tmp_path / "afp.npz", config, 1).params, epistemic_weight=0
+    )
