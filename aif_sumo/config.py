@@ -207,6 +207,12 @@ class OnlineConfig:
     escape_horizon_s: float = field(default=0.0, metadata=_range(0.0, 60.0))
     # the time it keeps in hand beyond the 1 s clearance, for what its prediction misses [s]
     clearance_spare_s: float = field(default=0.0, metadata=_range(0.0, 10.0))
+    # what the preference predicts the objects from: "delivered" (their velocities as the
+    # sensors deliver them, held), "belief" (the velocities of the configurations its
+    # particles are in, each weighed by its share of them: its own model's prediction)
+    risk_predictor: str = field(
+        default="delivered", metadata=_range(choices=("delivered", "belief"))
+    )
 
 
 @dataclass(frozen=True)

@@ -91,6 +91,9 @@ class Inference:
     # on a two-way road, the oncoming car the preference weighs (`AFPAgent.slot`): (its Δs,
     # Δd and velocity, the sums of the cars' half lengths and half widths); None: none
     oncoming: tuple | None = None
+    # risk_predictor "belief": (share, z̃ with the objects moving as in that configuration)
+    # per configuration its particles are in, in place of `seen`
+    believed: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -273,7 +276,16 @@ class AFPAgent(Agent):
         row, explore = self.infer_policy(belief, z_tilde)
         seen = preference.moving_as_delivered(z_tilde, self._closing)
         self.now = Inference(
-            me, z_tilde, seen, self._stops, belief, row, explore, True, self._oncoming
+            me,
+            z_tilde,
+            seen,
+            self._stops,
+            belief,
+            row,
+            explore,
+            True,
+            self._oncoming,
+            self.believed(me, z_tilde),
         )
 
     def predict(self) -> Inference | None:
@@ -296,7 +308,16 @@ class AFPAgent(Agent):
         # particles predict it
         seen = preference.moving_as_delivered(z_tilde, self._closing)
         return Inference(
-            self._me, z_tilde, seen, self._stops, belief, row, explore, False, self._oncoming
+            self._me,
+            z_tilde,
+            seen,
+            self._stops,
+            belief,
+            row,
+            explore,
+            False,
+            self._oncoming,
+            self.believed(self._me, z_tilde),
         )
 
     def perceive(self, states: dict[str, VehicleState]) -> tuple[np.ndarray, np.ndarray]:
@@ -398,22 +419,44 @@ class AFPAgent(Agent):
             a, now.me.speed_s, room, now.z_tilde, now.me.lane_width_m, self._accel_s
         )
 
-    def _risk(self, velocity: tuple[float, float], now: Inference) -> int:
+    def believed(self, me: VehicleState, z_tilde: np.ndarray) -> tuple:
+        """risk_predictor "belief": per configuration its particles are in, (its share of
+        them, z̃ with the objects moving at that configuration's velocities relative to the
+        learner's); () otherwise."""
+        if self.params.risk_predictor != "belief":
+            return ()
+        shares = np.bincount(self.pf.m, minlength=len(self.configs.mean)) / self.pf.N
+        own = np.array([me.speed_s, me.speed_d])
+        return tuple(
+            (w, preference.moving_as_delivered(z_tilde, self.configs.object_velocity[m] - own))
+            for m, w in enumerate(shares)
+            if w > 0
+        )
+
+    def _risk(self, velocity: tuple[float, float], now: Inference) -> float:
         """The predicted broken steps of holding `velocity` (`preference.risk`): the objects
-        where its filters put them, moving as the sensors delivered their velocities."""
+        where its filters put them, moving as the sensors delivered their velocities (or,
+        risk_predictor "belief", the expected count over the configurations it believes it
+        is in, each moving the objects as it does)."""
         me = now.me
         steps = round(self.params.preference_horizon_s / self.model.dt_s)
         against = 0 if now.oncoming is None else self._oncoming_risk(velocity, now)
-        return against + preference.risk(
-            now.seen,
-            np.array([me.speed_s, me.speed_d]),
-            np.asarray(velocity, dtype=float),
-            *self._bodies,
-            now.stops,
-            observation.REFERENCE_LANE_M / me.lane_width_m,
-            self.model.dt_s,
-            steps,
-        )
+
+        def broken(z):
+            return preference.risk(
+                z,
+                np.array([me.speed_s, me.speed_d]),
+                np.asarray(velocity, dtype=float),
+                *self._bodies,
+                now.stops,
+                observation.REFERENCE_LANE_M / me.lane_width_m,
+                self.model.dt_s,
+                steps,
+            )
+
+        if now.believed:
+            return against + sum(w * broken(z) for w, z in now.believed)
+        return against + broken(now.seen)
 
     def slot(self, me: VehicleState, states: dict[str, VehicleState]) -> tuple | None:
         """The oncoming car the preference weighs ([online] oncoming_risk): the nearest seen

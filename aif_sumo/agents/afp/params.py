@@ -52,6 +52,7 @@ class AFPParams:
     epistemic_threshold_nats: float
     escape_horizon_s: float  # 0: the way back is not judged
     clearance_spare_s: float
+    risk_predictor: str  # "delivered" or "belief"
     # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
     # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice
     action_precision: float = 1.0

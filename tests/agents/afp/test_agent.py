@@ -441,3 +441,31 @@ def test_played_without_looking_it_keeps_all_but_the_epistemic_term(smoke, tmp_p
     assert played.params == with_(
         AFPAgent.load(tmp_path / "afp.npz", config, 1).params, epistemic_weight=0
     )
+
+
+def test_the_belief_predicts_the_objects_as_the_configurations_its_particles_are_in(smoke):
+    # risk_predictor "belief": half its particles in configuration 0, half in 1: the risk is
+    # the mean of the two predictions, each object moving at that configuration's velocity
+    config, situation = smoke
+    agent = _ablated(config, situation, "none", risk_predictor="belief")
+    _feed(
+        agent,
+        [
+            (
+                _vehicle("ego", "learner", 10 * k, 1.6, 10.0),
+                _vehicle("obj0", "object", 30 + 9 * k, 1.6, 9.0),
+            )
+            for k in range(4)
+        ],
+    )
+    agent.pf.m[:] = np.arange(agent.pf.N) % 2
+    now = agent.now
+    believed = agent.believed(now.me, now.z_tilde)
+    assert [w for w, _ in believed] == [0.5, 0.5]
+    for (_, z), m in zip(believed, (0, 1), strict=True):
+        assert z[2:4] == pytest.approx(agent.configs.object_velocity[m][0] - [10.0, 0.0])
+    now = replace(now, believed=believed)
+    delivered = agent._risk((14.0, 0.0), replace(now, believed=()))
+    each = [agent._risk((14.0, 0.0), replace(now, believed=((1.0, z),))) for _, z in believed]
+    assert agent._risk((14.0, 0.0), now) == pytest.approx(sum(each) / 2)
+    assert isinstance(delivered, int | np.integer)  # today's count, as delivered
