@@ -394,6 +394,12 @@ def load_config(path: str | Path) -> Config:
             f"{path}: [eval] sensor_drop needs [eval] sensor_R_m2 beside it "
             "(the world's sensor at test is set whole, or left to the scenarios)"
         )
+    online = built.get("online")
+    if online and online.oncoming_risk == "unseen" and not online.escape_horizon_s:
+        raise InputError(
+            f"{path}: [online] oncoming_risk = 'unseen' judges the cars it cannot see by the "
+            "way back: expected escape_horizon_s > 0"
+        )
     models_of = built["run"].models_of if "run" in built else ""
     settings_of = built["run"].settings_of if "run" in built else ""
     if settings_of and (models_of or built["run"].continue_from):

@@ -89,7 +89,8 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> OfflineS
     outcomes = store.read_table(
         demos_dir / "outcomes.parquet", ["scenario", "demo", "outcome"], stage="demos"
     ).to_pandas()
-    # Only what the expert did well is imitated.
+    # Only what the expert did well is imitated; the traffic is as every demonstration met it.
+    everything = rows
     good = outcomes[outcomes.outcome == "overtake"][["scenario", "demo"]]
     rows = rows.merge(good, on=["scenario", "demo"])
     out = config.run_dir / "offline"
@@ -115,7 +116,8 @@ def run(config: Config, executor: Executor = IN_PROCESS, stale=None) -> OfflineS
             gng_params(config),
             derive_rng(config.run.seed, "offline", name),
         )
-        model = dataclasses.replace(model, oncoming=oncoming_prior(df, order[0]))
+        traffic = oncoming_prior(everything[everything.scenario == name], order[0])
+        model = dataclasses.replace(model, oncoming=traffic)
         models[name] = model
         model.save(out / f"model_{name}.npz")
         tables["clusters"].append(_clusters(model))

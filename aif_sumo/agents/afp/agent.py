@@ -92,7 +92,7 @@ class Inference:
     # Δd and velocity, the sums of the cars' half lengths and half widths); None: none
     oncoming: tuple | None = None
     # risk_predictor "belief": (share, z̃ with the objects moving as in that configuration)
-    # per configuration its particles are in, in place of `seen`
+    # per configuration its particles are in, in place of `seen` for the slow cars' risk
     believed: tuple = ()
 
 
@@ -114,6 +114,9 @@ HOLD = StepRecord(-1, "hold", "start", None, None, None, None)
 # believes its eyes reach is the road's (a bend): they reach that far
 UNEXPLAINED_M = 10.0
 UNSEEN_SDS = 2.0  # a car it cannot see comes this many standard deviations faster than most
+# a predicted risk this small breaks no preference (the unseen cars' probabilities are never
+# quite 0; the count of broken steps is a whole number)
+NO_RISK = 0.05
 
 
 @njit(cache=True)
@@ -246,6 +249,8 @@ class AFPAgent(Agent):
         self.occupancy: Occupancy | None = None
         self._unseen_log = np.zeros(1)
         self._sight_m = observation.SIGHT_CAP_M
+        self._view_m = self._seen_front_m = np.inf  # this step's view, the car it sees
+        self._views: dict = {}  # `views`, this step's
         self.now: Inference | None = None  # None: nothing to act on yet (hold)
         self._bodies: tuple | None = None  # the cars' sizes and margins (`preference.risk`)
         self._accel_s = 0.0  # the last step's acceleration along the road (`comfort`)
@@ -481,7 +486,7 @@ class AFPAgent(Agent):
             return None
         return np.array(on), (me.length + length) / 2, (me.width + width) / 2
 
-    def _oncoming_risk(self, velocity: tuple[float, float], now: Inference) -> int:
+    def _oncoming_risk(self, velocity: tuple[float, float], now: Inference) -> float:
         """The predicted broken steps of holding `velocity` against the oncoming car
         (`preference.oncoming_risk`), the objects where its filters put them, moving as the
         sensors delivered their velocities."""
@@ -511,7 +516,7 @@ class AFPAgent(Agent):
             self._unseen_log,
             p.occupancy_cell_m,
             self.unseen_mps,
-            self.views(velocity, now, steps) if self.occupancy is not None else np.zeros(steps),
+            self._seen_before(velocity, now, steps),
         )
 
     @property
@@ -524,6 +529,14 @@ class AFPAgent(Agent):
             return -self.params.phantom_speed_mps
         return prior.speed_mps - UNSEEN_SDS * prior.speed_sd_mps
 
+    def _seen_before(self, velocity: tuple[float, float], now: Inference, steps: int):
+        """(steps,): how far along the lane the eye will have seen by the step before each
+        of the next ones (`views`): a car first seen at a step is too late to turn back from
+        then."""
+        if self.occupancy is None:
+            return np.zeros(steps)
+        return np.concatenate([[self._view_m], self.views(velocity, now, steps)[:-1]])
+
     def _believe_unseen(self, me: VehicleState, states: dict[str, VehicleState]) -> None:
         """The belief over the unseen oncoming cars, a step on: they come nearer at the
         closing speed and what the eye sees of the lane, up to the nearest oncoming car it
@@ -533,19 +546,27 @@ class AFPAgent(Agent):
         if self.occupancy is None:
             density = p.unseen_density_per_km / 1000 if prior is None else prior.density_per_m
             self.occupancy = Occupancy.fresh(observation.SIGHT_CAP_M, p.occupancy_cell_m, density)
-        else:
-            drift = -p.phantom_speed_mps if prior is None else prior.speed_mps
-            self.occupancy.predict((me.speed_s - drift) * self.model.dt_s)
+        else:  # the steps since the last delivered, at the fast end (nothing seen empty
+            # stays so longer than it may)
+            since_s = self.model.dt_s * (1 + self._unseen)
+            self.occupancy.predict((me.speed_s - self.unseen_mps) * since_s)
         eye = (me.s + me.length / 2, me.d)
         lane_d = me.centre_line_m + me.lane_width_m / 2
-        hidden = sight.clear_ahead_m(eye, lane_d, self._ahead, self._sight_m) < self._sight_m
-        if not hidden and me.clear_ahead_m < self._sight_m - UNEXPLAINED_M:
-            self._sight_m = me.clear_ahead_m
-        seen = [v for v in states.values() if v.role == "oncoming" and v.s > eye[0]]
-        view = min([me.clear_ahead_m, *(v.s - v.length / 2 - eye[0] for v in seen)])
-        self.occupancy.update(view)
-        self._view_m = view
-        self._views: dict = {}  # `views`, this step's
+        clear_m = observation.sight_m(me)  # what it sees, within the cap (unlimited reads so)
+        explained = sight.clear_ahead_m(eye, lane_d, self._ahead, self._sight_m)
+        if clear_m > self._sight_m:  # it sees further than it thought it could
+            self._sight_m = clear_m
+        elif explained >= self._sight_m and clear_m < explained - UNEXPLAINED_M:
+            self._sight_m = clear_m  # nothing hides the lane: the road does (a bend)
+        fronts = [
+            v.s - v.length / 2 - eye[0]
+            for v in states.values()
+            if v.role == "oncoming" and v.s - v.length / 2 > eye[0]
+        ]
+        self._seen_front_m = min(fronts, default=np.inf)  # it hides what is behind it
+        self._view_m = min(clear_m, self._seen_front_m)
+        self.occupancy.update(self._view_m)
+        self._views = {}  # `views`, this step's
         self._unseen_log = np.concatenate([[0.0], np.cumsum(np.log1p(-self.occupancy.p))])
 
     def views(self, velocity: tuple[float, float], now: Inference, steps: int) -> np.ndarray:
@@ -567,7 +588,8 @@ class AFPAgent(Agent):
             across = min(max(velocity[1] * t, -right), left)
             eye = (me.s + me.length / 2 + velocity[0] * t, me.d + across)
             ahead = [o.moved(o.speed_s * t, o.speed_d * t) for o in self._ahead]
-            reach = max(reach, sight.clear_ahead_m(eye, lane_d, ahead, self._sight_m) + closing * t)
+            sees = sight.clear_ahead_m(eye, lane_d, ahead, self._sight_m) + closing * t
+            reach = max(reach, min(sees, self._seen_front_m))  # not past the car it sees
             out[k - 1] = reach
         self._views[key] = out
         return out
@@ -575,7 +597,7 @@ class AFPAgent(Agent):
     def information(self, velocity: tuple[float, float], now: Inference) -> float:
         """The information [nats] holding `velocity` is expected to give over the unseen
         stretch of the opposite lane within epistemic_horizon_s (`views`)."""
-        steps = round(self.params.epistemic_horizon_s / self.model.dt_s)
+        steps = max(1, round(self.params.epistemic_horizon_s / self.model.dt_s))
         return self.occupancy.gain(self._view_m, self.views(velocity, now, steps)[-1])
 
     def _roughness(self, speeds_s, now: Inference) -> np.ndarray:
@@ -587,7 +609,7 @@ class AFPAgent(Agent):
     def _dispreferred(self, velocity: tuple[float, float], now: Inference) -> bool:
         if self.params.comfort_weight and self._roughness([velocity[0]], now)[0] > 0:
             return True
-        return self._risk(velocity, now) > 0
+        return self._risk(velocity, now) > NO_RISK
 
     def _epistemic(self, now: Inference) -> bool:
         """Whether the epistemic term is weighed this step."""

@@ -32,7 +32,7 @@ class Occupancy:
     @classmethod
     def fresh(cls, range_m: float, cell_m: float, density_per_m: float) -> Occupancy:
         """Nothing seen yet: every cell at p0 over `range_m` ahead."""
-        prior = 1.0 - np.exp(-density_per_m * cell_m)
+        prior = float(np.clip(1.0 - np.exp(-density_per_m * cell_m), KNOWN, 1.0 - KNOWN))
         return cls(cell_m, np.full(int(np.ceil(range_m / cell_m)), prior), prior)
 
     @property
