@@ -253,8 +253,8 @@ ROWS = {
         None,
         "[eval]\nmethods = ['hold']\n",
         None,
-        r"\[eval\] methods = 'hold': expected one of afp, afp_no_preference, qlearning, irl, "
-        r"self_learning, qlearning_masked, bc",
+        r"\[eval\] methods = 'hold': expected one of afp, afp_no_preference, afp_no_looking, "
+        r"qlearning, irl, self_learning, qlearning_masked, bc",
     ),
     "a baseline the baselines stage does not train": (
         "baselines",
