@@ -279,19 +279,7 @@ class AFPAgent(Agent):
             return
         belief = self.infer_states(z, z_tilde)
         row, explore = self.infer_policy(belief, z_tilde)
-        seen = preference.moving_as_delivered(z_tilde, self._closing)
-        self.now = Inference(
-            me,
-            z_tilde,
-            seen,
-            self._stops,
-            belief,
-            row,
-            explore,
-            True,
-            self._oncoming,
-            self.believed(me, z_tilde),
-        )
+        self.now = self._inference(z_tilde, belief, row, explore, observed=True)
 
     def predict(self) -> Inference | None:
         """A step the sensors delivered nothing: the filters predict and the agent acts on
@@ -311,6 +299,13 @@ class AFPAgent(Agent):
         row, explore = self.infer_policy(belief, z_tilde, grow=False)
         # its speed, lane and the objects' velocities as last delivered, the room as the
         # particles predict it
+        return self._inference(z_tilde, belief, row, explore, observed=False)
+
+    def _inference(
+        self, z_tilde: np.ndarray, belief: Belief, row: int, explore: bool, observed: bool
+    ) -> Inference:
+        """What a step inferred, with what the preference predicts from: the learner and the
+        objects' velocities as last delivered."""
         seen = preference.moving_as_delivered(z_tilde, self._closing)
         return Inference(
             self._me,
@@ -320,7 +315,7 @@ class AFPAgent(Agent):
             belief,
             row,
             explore,
-            False,
+            observed,
             self._oncoming,
             self.believed(self._me, z_tilde),
         )
