@@ -434,6 +434,8 @@ def test_how_hard_says_where_sumos_driver_is_no_ceiling():
 
 
 def test_a_method_that_trains_nothing_plays_as_many_episodes_as_a_trained_ones_runs():
+    # the tier's eval lists dqn and ppo, which exist only with the optional extra
+    pytest.importorskip("stable_baselines3", reason="the optional extra aif_sumo[rl] is needed")
     from aif_sumo import plan
     from aif_sumo.config import load_config
 
