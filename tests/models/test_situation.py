@@ -68,3 +68,31 @@ def test_foreign_file_and_other_schema_version_are_refused(tmp_path):
         SituationModel.load(old)
     with pytest.raises(InputError, match="run `aif-sumo offline` first"):
         SituationModel.load(tmp_path / "missing.npz")
+
+
+def test_the_oncoming_prior_counts_the_cars_ahead_per_metre_and_their_speed():
+    import pandas as pd
+
+    from aif_sumo.models.situation import PRIOR_AHEAD_M, oncoming_prior
+
+    rows = pd.DataFrame(
+        # two steps of one demo: the expert at s 0 then 10; three oncoming cars, of which
+        # one is behind the expert and one beyond the prior's reach at the first step
+        [
+            ("ego", "expert", 0, 0.0, 12.0),
+            ("o1", "oncoming", 0, 100.0, -14.0),
+            ("o2", "oncoming", 0, -20.0, -16.0),
+            ("o3", "oncoming", 0, PRIOR_AHEAD_M + 50.0, -15.0),
+            ("ego", "expert", 1, 10.0, 12.0),
+            ("o1", "oncoming", 1, 97.0, -14.0),
+            ("o3", "oncoming", 1, PRIOR_AHEAD_M - 40.0, -15.0),
+        ],
+        columns=["vehicle", "role", "step", "s", "speed_s"],
+    ).assign(demo=0)
+    prior = oncoming_prior(rows, "ego")
+    # in view: o1 at both steps, o3 at the second: 3 sightings over 2 steps of 500 m
+    assert prior.density_per_m == pytest.approx(3 / 2 / PRIOR_AHEAD_M)
+    speeds = [-14.0, -16.0, -15.0, -14.0, -15.0]
+    assert prior.speed_mps == pytest.approx(np.mean(speeds))
+    assert prior.speed_sd_mps == pytest.approx(np.std(speeds, ddof=1))
+    assert oncoming_prior(rows[rows.role == "expert"], "ego") is None

@@ -469,3 +469,33 @@ def test_the_belief_predicts_the_objects_as_the_configurations_its_particles_are
     each = [agent._risk((14.0, 0.0), replace(now, believed=((1.0, z),))) for _, z in believed]
     assert agent._risk((14.0, 0.0), now) == pytest.approx(sum(each) / 2)
     assert isinstance(delivered, int | np.integer)  # today's count, as delivered
+
+
+def test_on_a_one_way_road_the_oncoming_keys_change_nothing(smoke):
+    # every key of the preference over oncoming traffic, and of looking, is about the
+    # opposite lane: on a one-way road the agent learns and acts as by default
+    config, situation = smoke
+    oncoming = {
+        "oncoming_risk": "unseen",
+        "escape_horizon_s": 8.0,
+        "epistemic_weight": 5.0,
+        "epistemic_threshold_nats": 0.1,
+        "clearance_spare_s": 0.5,
+        "occupancy_cell_m": 10.0,
+        "phantom_speed_mps": 25.0,
+        "unseen_density_per_km": 9.0,
+    }
+    scenario = find_scenario("", "single_right")  # novel: it explores and learns
+    records = []
+    for changes in ({}, oncoming):
+        agent = _ablated(config, situation, "none", **changes)
+        drive = learning(agent)
+        with Simulation(scenario) as sim:
+            rng = episode_rng(0, scenario.name, 1)
+            agent.begin("ego", ["obj0"], rng)
+            outcome = run_episode(sim, scenario.sample_start(rng), driver=drive).outcome
+            _finish(agent, outcome)
+        records.append((agent.records, agent.q.P.copy()))
+    (plain, q_plain), (looking, q_looking) = records
+    assert len(plain) > 20 and any(r.mode == "explore" for r in plain)
+    assert looking == plain and np.array_equal(q_looking, q_plain)
