@@ -179,7 +179,7 @@ def _tier(path: str) -> str:
     config = _config(path)
     df = report.summary(config)
     rows = list(dict.fromkeys(df.scenario))
-    head = ["method", *rows, "mean", "head-on %", "clearance < 1 s %", "timeout %"]
+    head = ["method", *rows, "mean", "worst run", "head-on %", "clearance < 1 s %", "timeout %"]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     # the tier's measures over all of a method's episodes, as of one family "all"
     over = tier.measures(report.tier_episodes(config).assign(scenario="all"))
@@ -189,15 +189,19 @@ def _tier(path: str) -> str:
         pct = [mine.overtake_pct[r] for r in rows]
         label = _label(method) + (tier.PRIVILEGED if method == "sumo" else "")
         shares = [over.loc[method, m] for m in ("head-on %", "clearance < 1 s %", "timeout %")]
+        worst = mine.worst_pct.min()
         lines.append(
             f"| {label} | "
-            + " | ".join(f"{p:.1f}" for p in [*pct, sum(pct) / len(pct), *shares])
+            + " | ".join(f"{p:.1f}" for p in [*pct, sum(pct) / len(pct)])
+            + (" | —" if pd.isna(worst) else f" | {worst:.1f}")
+            + "".join(f" | {p:.1f}" for p in shares)
             + " |"
         )
     return "\n".join(
         [
-            _source(path) + " Safe overtake % on the test seeds of each family; the "
-            "last three columns over all its episodes.",
+            _source(path) + " Safe overtake % on the test seeds of each family, the "
+            "mean over training runs; worst run: the lowest of any family (— : not trained); "
+            "the last three columns over all its episodes.",
             "",
             *lines,
         ]
