@@ -77,11 +77,15 @@ def display(monkeypatch):
 
 
 def test_the_gif_has_a_frame_per_step(pipeline, tmp_path, display):
-    from PIL import Image
+    from PIL import Image, ImageSequence
 
     gif = tmp_path / "replay.gif"
     episode = replay.replay(pipeline, "sumo", "single_left", 1, gif=gif)
     assert episode.outcome == "overtake"
     with Image.open(gif) as image:
-        assert image.n_frames == len(episode.steps) - 1 > 5  # one per simulation step
+        # one screenshot per simulation step, in real time; Pillow merges a screenshot equal
+        # to the one before into it (a busy machine's sumo-gui may not have redrawn yet),
+        # its duration summed, so the frames' durations are what tell the steps
+        durations = [frame.info["duration"] for frame in ImageSequence.Iterator(image)]
+        assert sum(durations) == 200 * (len(episode.steps) - 1) and len(durations) > 5
         assert image.size[0] > 400
