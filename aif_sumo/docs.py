@@ -82,13 +82,10 @@ def table1() -> str:
     lines = [head, "|---" * (len(rows) + 3) + "|"]
     for method in dict.fromkeys(df.method):
         mine = df[df.method == method].set_index("scenario")
-        worst = mine.worst_pct.min()
         lines.append(
             f"| {_label(method)} | "
             + " | ".join(f"{mine.overtake_pct[r]:.1f}" for r in rows)
-            + f" | {mine.overtake_pct.mean():.1f} | "
-            + ("—" if pd.isna(worst) else f"{worst:.1f}")
-            + " |"
+            + f" | {mine.overtake_pct.mean():.1f} | {_worst_run(mine)} |"
         )
     return "\n".join(
         [
@@ -98,6 +95,12 @@ def table1() -> str:
             *lines,
         ]
     )
+
+
+def _worst_run(mine) -> str:
+    """A method's worst run over its rows (`report.summary`'s worst_pct), "—" untrained."""
+    worst = mine.worst_pct.min()
+    return "—" if pd.isna(worst) else f"{worst:.1f}"
 
 
 def generalization() -> str:
@@ -189,11 +192,10 @@ def _tier(path: str) -> str:
         pct = [mine.overtake_pct[r] for r in rows]
         label = _label(method) + (tier.PRIVILEGED if method == "sumo" else "")
         shares = [over.loc[method, m] for m in ("head-on %", "clearance < 1 s %", "timeout %")]
-        worst = mine.worst_pct.min()
         lines.append(
             f"| {label} | "
             + " | ".join(f"{p:.1f}" for p in [*pct, sum(pct) / len(pct)])
-            + (" | —" if pd.isna(worst) else f" | {worst:.1f}")
+            + f" | {_worst_run(mine)}"
             + "".join(f" | {p:.1f}" for p in shares)
             + " |"
         )
