@@ -213,6 +213,11 @@ class OnlineConfig:
     risk_predictor: str = field(
         default="delivered", metadata=_range(choices=("delivered", "belief"))
     )
+    # which rows learn from how their episode ended (novel_eta, novel_gamma): "novel" (the
+    # D^+ and learned ones; the expert's configurations' by Eq. 8 alone) or "every" (the
+    # expert's too, beside Eq. 8: where the expert never showed what an action leads to, as
+    # half out behind a car against oncoming traffic)
+    outcome_rows: str = field(default="novel", metadata=_range(choices=("novel", "every")))
 
 
 @dataclass(frozen=True)

@@ -235,7 +235,8 @@ class AFPAgent(Agent):
         self.last: tuple[int, int] | None = None  # (D̊_{k−1}, a_{k−1})
         self.last_velocity = (0.0, 0.0)
         self.records: list[StepRecord] = []
-        self.novel_pairs: list[tuple[int, int, int]] = []  # (decision, D^+ row, a^+)
+        # (decision, row, action) of the pairs that learn the episode's outcome
+        self.novel_pairs: list[tuple[int, int, int]] = []
         self.terminal_free_energy: float | None = None
         self._unseen = 0  # steps since the sensors last delivered
         self._filtering = False  # the particle filter has its first estimate of the episode
@@ -382,7 +383,7 @@ class AFPAgent(Agent):
         velocity = self._velocity(a, now)
         if self.preferring and (self._dispreferred(velocity, now) or self._curious(velocity, now)):
             a, velocity = self.prefer(now)
-        if now.row >= self.model.n_offline:  # a D^+ or learned row learns from the outcome
+        if self._by_outcome(now.row):
             self.novel_pairs.append((len(self.records), now.row, a))
         b, mode = now.belief, "explore" if now.explore else "exploit"
         F = b.free_energy if now.observed else None
@@ -679,6 +680,13 @@ class AFPAgent(Agent):
     def _by_eq8(self, row: int) -> bool:
         return row < self.model.n_offline or self.params.ablation == "eq8_only"
 
+    def _by_outcome(self, row: int) -> bool:
+        """Whether the row learns from how its episode ended: a D^+ or learned row, or, with
+        outcome_rows "every", the expert's too."""
+        if self.params.ablation == "eq8_only":
+            return False
+        return row >= self.model.n_offline or self.params.outcome_rows == "every"
+
     def _remember(self, z_tilde: np.ndarray, me: VehicleState, row: int, explored: bool) -> None:
         e = self.experience
         own = np.array([me.speed_s, me.speed_d])
@@ -706,8 +714,9 @@ class AFPAgent(Agent):
 
     def learn_outcome(self) -> None:
         """The episode's end: Eq. 8 updates the last pair with nothing after it if it was the
-        expert's, and every D^+ or learned pair of the episode learns the outcome, discounted
-        by how far back it was. Every `incremental_every` episodes, incremental learning."""
+        expert's, and every pair of the episode in a row that learns outcomes (`_by_outcome`)
+        learns it, discounted by how far back it was. Every `incremental_every` episodes,
+        incremental learning."""
         p = self.params
         F = self.terminal_free_energy
         if F is not None and self.last is not None:
@@ -715,7 +724,7 @@ class AFPAgent(Agent):
                 self.q.update(*self.last, F, None, p.eta, p.gamma)
             T = len(self.records)
             for k, row, a in self.novel_pairs:
-                if not self._by_eq8(row):
+                if self._by_outcome(row):
                     self.q.reinforce(row, a, (1 - F) * p.novel_gamma ** (T - 1 - k), p.novel_eta)
         if p.incremental_every and self.episodes % p.incremental_every == 0:
             self.learn_configurations()

@@ -53,6 +53,7 @@ class AFPParams:
     escape_horizon_s: float  # 0: the way back is not judged
     clearance_spare_s: float
     risk_predictor: str  # "delivered" or "belief"
+    outcome_rows: str  # "novel" or "every"
     # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
     # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice
     action_precision: float = 1.0

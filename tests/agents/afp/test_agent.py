@@ -55,16 +55,7 @@ def _feed(agent, trajectory):
 def test_expert_like_observation_is_exploited_and_a_right_side_pass_is_explored(smoke):
     config, situation = smoke
     params = AFPParams.from_config(config, 1)
-    rows = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
-    demo = rows[(rows.scenario == "single_left") & (rows.demo == 0)]
-    ego, obj = demo[demo.vehicle == "ego"], demo[demo.vehicle == "obj0"]
-    expert_like = [
-        (
-            _vehicle("ego", "learner", e.s, e.d, e.speed_s, e.speed_d),
-            _vehicle("obj0", "object", o.s, o.d, o.speed_s),
-        )
-        for e, o in zip(ego.itertuples(), obj.itertuples(), strict=True)
-    ][:8]
+    expert_like = _expert_like(config)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params, frozen=True)
     records = _feed(agent, expert_like)
     assert all(r.epsilon < params.rho for r in records[2:])
@@ -237,6 +228,42 @@ def test_novel_rows_learn_from_how_the_episode_ended(smoke):
     # the expert's rows learn by Eq. 8 only: the outcome trace leaves them alone
     M = situation.first_person.count.size
     assert np.array_equal(won.q.P[:M], lost.q.P[:M])
+
+
+def _expert_like(config, steps=8):
+    """The first steps of a demonstration of single_left: normal for the expert's rows."""
+    rows = pq.read_table(config.run_dir / "demos" / "demos.parquet").to_pandas()
+    demo = rows[(rows.scenario == "single_left") & (rows.demo == 0)]
+    ego, obj = demo[demo.vehicle == "ego"], demo[demo.vehicle == "obj0"]
+    return [
+        (
+            _vehicle("ego", "learner", e.s, e.d, e.speed_s, e.speed_d),
+            _vehicle("obj0", "object", o.s, o.d, o.speed_s),
+        )
+        for e, o in zip(ego.itertuples(), obj.itertuples(), strict=True)
+    ][:steps]
+
+
+def test_with_outcome_rows_every_the_experts_rows_learn_the_outcome_too(smoke):
+    import copy
+
+    config, situation = smoke
+    M = situation.first_person.count.size
+    for outcome_rows in ("novel", "every"):
+        agent = _ablated(config, situation, "none", outcome_rows=outcome_rows)
+        _feed(agent, _expert_like(config))
+        won, lost = copy.deepcopy(agent), copy.deepcopy(agent)
+        _finish(won, "overtake")
+        _finish(lost, "collision")
+        # the last pair learns by Eq. 8 alone by default (its F differs with the outcome)
+        others = [r for r in range(M) if r != agent.last[0]]
+        learned = [(row, a) for _, row, a in agent.novel_pairs if row in others]
+        if outcome_rows == "novel":
+            assert not learned and np.array_equal(won.q.P[others], lost.q.P[others])
+        else:
+            assert learned
+            for row, a in learned:
+                assert won.q.P[row, a] > lost.q.P[row, a]
 
 
 def test_each_novel_situation_becomes_a_configuration_and_is_then_normal(smoke):
