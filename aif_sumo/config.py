@@ -218,6 +218,11 @@ class OnlineConfig:
     # expert's too, beside Eq. 8: where the expert never showed what an action leads to, as
     # half out behind a car against oncoming traffic)
     outcome_rows: str = field(default="novel", metadata=_range(choices=("novel", "every")))
+    # on a two-way road, the preference and the epistemic term predict a move out towards
+    # the opposite lane stopping first with the learner's side on the centre line, where it
+    # sees past the car ahead without leaving its lane, and only then on to the opposite
+    # lane's centre (false: straight to the opposite lane's centre)
+    line_stop: bool = False
 
 
 @dataclass(frozen=True)

@@ -265,7 +265,7 @@ class AFPAgent(Agent):
             return
         self._me = me = states[self.learner]
         self._closing = preference.relative_velocities(me, [states[o] for o in self.objects])
-        self._stops = preference.lane_stops(me)
+        self._stops = preference.lane_stops(me, self.params.line_stop)
         self._ahead = [states[o] for o in self.objects]
         self._oncoming = self.slot(me, states)
         if self._oncoming is not None and self.params.oncoming_risk == "unseen":

@@ -54,6 +54,7 @@ class AFPParams:
     clearance_spare_s: float
     risk_predictor: str  # "delivered" or "belief"
     outcome_rows: str  # "novel" or "every"
+    line_stop: bool  # a move out stops first at the centre line (`preference.lane_stops`)
     # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
     # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice
     action_precision: float = 1.0

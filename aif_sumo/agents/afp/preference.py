@@ -45,14 +45,19 @@ def bodies(me: VehicleState, objects: list[VehicleState]) -> tuple:
 ON_CENTRE_M = 0.05  # nearer its lane's centre than this, a car is on it
 
 
-def lane_stops(me: VehicleState) -> np.ndarray:
+def lane_stops(me: VehicleState, at_line: bool = False) -> np.ndarray:
     """(right, left): how far the learner moves across before it is on the next lane's centre
     that way [m] (the road's lanes as wide as its own); inf where no centre lies that way,
-    the road's edge then bounding the move."""
+    the road's edge then bounding the move. `at_line`, on a two-way road: a move out towards
+    the opposite lane stops first with the learner's side on the centre line, where a driver
+    looks past the car ahead without leaving its lane (`[online] line_stop`)."""
     lanes = max(1, round(me.road_width_m / me.lane_width_m))
     centres = (np.arange(lanes) + 0.5) * me.lane_width_m
     right = me.d - centres[centres < me.d - ON_CENTRE_M]
     left = centres[centres > me.d + ON_CENTRE_M] - me.d
+    if at_line and observation.two_way(me):
+        line = me.centre_line_m - me.width / 2 - me.d
+        left = np.append(left, line) if line > ON_CENTRE_M else left
     return np.array([right.min(initial=np.inf), left.min(initial=np.inf)])
 
 

@@ -91,6 +91,19 @@ def test_the_stops_are_the_next_lane_centres_each_way():
     assert np.allclose(preference.lane_stops(_state(1.82)), (np.inf, 3.58))  # on it, nearly
 
 
+def test_with_the_line_stop_a_move_out_stops_first_at_the_centre_line():
+    from dataclasses import replace
+
+    two_way = replace(_state(1.8), centre_line_m=3.6)  # its side 0.9 m from the line
+    assert np.allclose(preference.lane_stops(two_way), (np.inf, 3.6))
+    assert np.allclose(preference.lane_stops(two_way, at_line=True), (np.inf, 0.9))
+    # on the line already, or over it: on to the opposite lane's centre
+    on_line = replace(_state(2.7), centre_line_m=3.6)
+    assert np.allclose(preference.lane_stops(on_line, at_line=True), (0.9, 2.7))
+    # a one-way road has no line to stop at
+    assert np.allclose(preference.lane_stops(_state(1.8), at_line=True), (np.inf, 3.6))
+
+
 def test_the_choice_is_the_rows_unless_a_break_is_predicted():
     log_p = np.log([0.6, 0.3, 0.1])
     assert preference.choose(log_p, np.zeros(3)) == 0
