@@ -265,6 +265,14 @@ def bench() -> str:
             f"{b['afp_growth_cost']['cost_learned_over_expert']['median']:.2f}",
         ),
     ]
+    if "afp_looking_cost" in b:
+        rows.append(
+            (
+                "a decision looking before it leaps over one that does not, on the oncoming "
+                "tier (time)",
+                f"{b['afp_looking_cost']['cost_looking_over_plain']['median']:.2f}",
+            )
+        )
     f = b.get("sumo_floor")
     if f and "floor_with_gradients_s" in f:
         rows += [

@@ -17,6 +17,7 @@ from bench import afp, floor, gradients, reset, scale
 
 RUN = Path("results") / "paper"
 LEARNED = RUN / "online" / "seed-0" / "afp_single.npz"  # training run 0
+ONCOMING = Path("results") / "oncoming"  # the tier's run, whose AFP models looking is timed on
 
 
 def _spread(d: dict, fmt: str = ".2f") -> str:
@@ -71,6 +72,15 @@ def main() -> None:
             f"({_spread(g['learned_decisions_per_s'], '.0f')} against "
             f"{_spread(g['expert_decisions_per_s'], '.0f')} decisions/s)"
         )
+        if (ONCOMING / "online" / "seed-0" / "afp_single.npz").is_file():
+            k = results["afp_looking_cost"] = afp.looking_cost(ONCOMING)
+            print(
+                f"AFP's decision looking before it leaps ({afp.LOOKING}'s [online]) against "
+                f"not, on the same {k['family']} states of the oncoming tier, {k['pairs']} "
+                f"pairs: {_spread(k['cost_looking_over_plain'])}x the cost "
+                f"({_spread(k['looking_decisions_per_s'], '.0f')} against "
+                f"{_spread(k['plain_decisions_per_s'], '.0f')} decisions/s)"
+            )
         t = results["afp_single_left"] = afp.test_success(RUN)
         print(
             f"AFP ({RUN}) on its {t['episodes']} single_left test paths: "

@@ -15,11 +15,29 @@ from pathlib import Path
 
 from aif_sumo import methods, metrics, replay
 from aif_sumo.agents.afp.agent import AFPAgent
+from aif_sumo.agents.afp.params import AFPParams
+from aif_sumo.config import Config, load_config
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
+from aif_sumo.sensing import episode_sensor
 from aif_sumo.sim import Simulation
 from bench.paired import Spread, paired
+
+LOOKING = Path("pipelines") / "oncoming_looking.toml"
+# AFP's settings against oncoming traffic (`config.OnlineConfig`): none of them on, or all
+ONCOMING_KEYS = (
+    "oncoming_risk",
+    "phantom_speed_mps",
+    "unseen_density_per_km",
+    "occupancy_cell_m",
+    "epistemic_weight",
+    "epistemic_horizon_s",
+    "epistemic_threshold_nats",
+    "escape_horizon_s",
+    "clearance_spare_s",
+    "line_stop",
+)
 
 
 def _loop(sim, scenario, driver, episodes: int, begin=None) -> tuple[int, float]:
@@ -132,33 +150,7 @@ def growth_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
     expert = AFPAgent(
         learned.model, dataclasses.replace(learned.params, ablation="no_incremental"), frozen=True
     )
-    tape: list[list[dict]] = []
-
-    def recording(states):
-        tape[-1].append(dict(states))
-        return learned.act(states)
-
-    def begin(rng):
-        learned.begin("ego", ["obj0"], rng)
-        tape.append([])
-
-    with Simulation(scenario) as sim:
-        _loop(sim, scenario, recording, episodes, begin=begin)
-
-    def decide(agent):
-        def run() -> float:
-            start, steps = time.perf_counter(), 0
-            for k, states in enumerate(tape):
-                agent.begin("ego", ["obj0"], episode_rng(0, scenario.name, k))
-                for s in states:
-                    agent.act(s)
-                steps += len(states)
-            return steps / (time.perf_counter() - start)
-
-        return run
-
-    decide(expert)()  # untimed: compiled kernels load, the shared gains fill
-    p = paired(decide(learned), decide(expert), pairs)
+    p = _decision_rates(config, scenario, learned, expert, episodes, pairs)
     return {
         "configurations": {"expert": len(expert.configs), "learned": len(learned.configs)},
         "learned_decisions_per_s": p.a.as_dict(),
@@ -167,6 +159,76 @@ def growth_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
         "cost_learned_over_expert": p.ratio.as_dict(),
         "pairs": pairs,
     }
+
+
+def looking_cost(
+    run_dir: Path,
+    looking: Path = LOOKING,
+    family: str = "truck",
+    episodes: int = 10,
+    pairs: int = 5,
+) -> dict:
+    """What looking before it leaps costs per decision: the oncoming tier run's frozen AFP
+    model of training run 0 deciding with the settings of `looking` (the belief over the
+    oncoming cars it cannot see, the way back and the epistemic term) against the same
+    model with none of them (the oncoming keys at their defaults), on the same states of
+    `family` as its sensor delivered them to the looking agent, in turn."""
+    config = replay.run_config(run_dir)
+    scenario = find_scenario(config.run.scenarios_dir, family)
+    n = len(scenario.objects)
+    plain = methods.get("afp").frozen(config, n, 0)
+    looking_params = AFPParams.from_config(load_config(looking), n)
+    defaults = AFPParams.from_config(Config(), n)
+    oncoming = {k: getattr(defaults, k) for k in ONCOMING_KEYS}
+    plain.params = dataclasses.replace(plain.params, **oncoming)
+    seer = AFPAgent(
+        plain.model,
+        dataclasses.replace(plain.params, **{k: getattr(looking_params, k) for k in ONCOMING_KEYS}),
+        frozen=True,
+    )
+    p = _decision_rates(config, scenario, seer, plain, episodes, pairs)
+    return {
+        "family": family,
+        "looking_decisions_per_s": p.a.as_dict(),
+        "plain_decisions_per_s": p.b.as_dict(),
+        "cost_looking_over_plain": p.ratio.as_dict(),
+        "pairs": pairs,
+    }
+
+
+def _decision_rates(config, scenario, a: AFPAgent, b: AFPAgent, episodes: int, pairs: int):
+    """Agents `a` and `b` deciding in turn on the same states: those `a`'s sensor delivered
+    to it over `episodes` test episodes of `scenario` (`paired`: b's rate over a's is the
+    cost per decision, a's over b's)."""
+    tape: list[list] = []
+
+    def recording(states):
+        tape[-1].append(states if states is None else dict(states))
+        return a.act(states)
+
+    learner, objects = scenario.learner.id, [o.id for o in scenario.objects]
+    with Simulation(scenario, seed=config.run.seed) as sim:
+        for seed in episode_seeds("test", episodes):
+            rng = episode_rng(config.run.seed, scenario.name, seed)
+            a.begin(learner, objects, rng)
+            tape.append([])
+            sensor = episode_sensor(config, scenario, True, config.run.seed, seed)
+            run_episode(sim, scenario.sample_start(rng), driver=recording, sensor=sensor)
+
+    def decide(agent):
+        def run() -> float:
+            start, steps = time.perf_counter(), 0
+            for k, states in enumerate(tape):
+                agent.begin(learner, objects, episode_rng(0, scenario.name, k))
+                for s in states:
+                    agent.act(s)
+                steps += len(states)
+            return steps / (time.perf_counter() - start)
+
+        return run
+
+    decide(b)()  # untimed: compiled kernels load, the shared gains fill
+    return paired(decide(a), decide(b), pairs)
 
 
 def frozen_episodes(

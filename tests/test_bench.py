@@ -39,3 +39,13 @@ def test_the_deep_rl_updates_are_timed_on_the_committed_models():
         assert out[method]["updates"] > 0
         assert all(ms > 0 for ms in out[method]["update_ms"].values())
     assert out["floor_s"] == out["dqn"]["floor_s"] + out["ppo"]["floor_s"] > 0
+
+
+@pytest.mark.slow
+def test_looking_before_it_leaps_is_timed_on_the_same_states():
+    from bench import afp
+
+    out = afp.looking_cost(ROOT / "results" / "oncoming", ROOT / afp.LOOKING, episodes=1, pairs=1)
+    assert out["family"] == "truck"
+    # the looking agent predicts its views and the unseen cars for every action it weighs
+    assert out["cost_looking_over_plain"]["median"] > 1
