@@ -222,7 +222,7 @@ class OnlineConfig:
     # the opposite lane stopping first with the learner's side on the centre line, where it
     # sees past the car ahead without leaving its lane, and only then on to the opposite
     # lane's centre (false: straight to the opposite lane's centre)
-    line_stop: bool = False
+    line_stop: bool = field(default=False, metadata=_range())
 
 
 @dataclass(frozen=True)

@@ -43,12 +43,18 @@ def parse(config: Config, table: str, key: str, text: str, method: str | None = 
     current = getattr(section, key)
     if isinstance(current, tuple):
         return tuple(type(current[0])(v) for v in text.split(","))
+    if isinstance(current, bool):  # as TOML writes it
+        if text not in ("true", "false"):
+            raise SystemExit(f"{key} {text}: expected true or false")
+        return text == "true"
     return type(current)(text)
 
 
 def label(value) -> str:
     if isinstance(value, tuple):
         return ",".join(f"{v:g}" for v in value)
+    if isinstance(value, bool):
+        return str(value).lower()
     return value if isinstance(value, str) else f"{value:g}"
 
 

@@ -27,6 +27,7 @@ def test_bundled_configs_load(name):
         ("[sensor]\nR_m2 = [0.1]\n", r"\[sensor\] R_m2 = \[0.1\]: expected 2 values"),
         ("[sensor]\nR_m2 = [-0.1, 0.1]\n", r"R_m2 = -0.1: expected a value in \[0.0, 100.0\]"),
         ("[run]\nseed = true\n", r"\[run\] seed = True: expected int"),
+        ("[online]\nline_stop = 'yes'\n", r"\[online\] line_stop = 'yes': expected bool"),
         ("[run\n", r"not valid TOML"),
         ("[baselines.qlerning]\nalpha = 0.5\n", r"unknown table \[baselines.qlerning\] \("),
         ("[baselines.irl]\nmethods = ['irl']\n", r"unknown key \[baselines.irl\] methods \("),
