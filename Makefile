@@ -14,9 +14,10 @@ ADAPT      := pipelines/adapt.toml
 ONCOMING   := pipelines/oncoming.toml
 ONCOMING_VALIDATE := pipelines/oncoming_validate.toml
 ONCOMING_HELD_OUT := pipelines/oncoming_held_out.toml
+ONCOMING_ADAPT := pipelines/oncoming_adapt.toml
 
 .PHONY: run test test-all bench lint networks demos offline online baselines eval report \
-	generalize validate adapt oncoming docs status clean
+	generalize validate adapt oncoming oncoming-adapt docs status clean
 
 # The virtual environment is rebuilt whenever pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -71,6 +72,12 @@ oncoming: $(RL)
 	$(BIN)/aif-sumo report --config $(ONCOMING)
 	$(BIN)/aif-sumo eval --config $(ONCOMING_HELD_OUT)
 	$(BIN)/aif-sumo report --config $(ONCOMING_HELD_OUT)
+
+# The models `make run` trained learning on, each training run separately, against oncoming
+# traffic behind the truck, beside AFP from their offline model: what carries over.
+oncoming-adapt: $(RL)
+	$(BIN)/aif-sumo adapt --config $(ONCOMING_ADAPT)
+	$(BIN)/aif-sumo report --config $(ONCOMING_ADAPT)
 
 # README's and docs/'s results tables, written from results/, and docs/configuration.md from
 # the config's fields (`make test` fails when a committed page disagrees with them).
