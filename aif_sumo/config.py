@@ -223,6 +223,10 @@ class OnlineConfig:
     # sees past the car ahead without leaving its lane, and only then on to the opposite
     # lane's centre (false: straight to the opposite lane's centre)
     line_stop: bool = field(default=False, metadata=_range())
+    # with oncoming_risk "unseen": an oncoming car it has seen stays where the belief moves
+    # it once a vehicle hides it again (false: its cell goes back to the traffic's density);
+    # while seen it counts twice, as the car it sees and in its cell (the cautious side)
+    remember_seen: bool = field(default=False, metadata=_range())
 
 
 @dataclass(frozen=True)

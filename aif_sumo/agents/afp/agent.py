@@ -562,6 +562,9 @@ class AFPAgent(Agent):
         self._seen_front_m = min(fronts, default=np.inf)  # it hides what is behind it
         self._view_m = min(clear_m, self._seen_front_m)
         self.occupancy.update(self._view_m)
+        if self.params.remember_seen:
+            for front in fronts:
+                self.occupancy.seen_car(front)
         self._views = {}  # `views`, this step's
         self._unseen_log = np.concatenate([[0.0], np.cumsum(np.log1p(-self.occupancy.p))])
 

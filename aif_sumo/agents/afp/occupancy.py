@@ -56,6 +56,14 @@ class Occupancy:
         of unseen cars."""
         self.p[self.ahead_m + self.cell_m <= clear_ahead_m] = KNOWN
 
+    def seen_car(self, front_m: float) -> None:
+        """A car delivered with its front `front_m` ahead of the eye: its cell holds a car,
+        and goes on holding it, coming nearer, once the car is out of view again (behind the
+        truck, a car seen from out over the line is not forgotten back in the lane)."""
+        c = int(front_m // self.cell_m)
+        if 0 <= c < len(self.p):
+            self.p[c] = 1.0 - KNOWN
+
     def gain(self, clear_ahead_m: float, reach_m: float) -> float:
         """The information [nats] in seeing the lane to `reach_m` where it sees to
         `clear_ahead_m` now: the entropy of the cells that come into view."""

@@ -512,6 +512,7 @@ def test_on_a_one_way_road_the_oncoming_keys_change_nothing(smoke):
         "phantom_speed_mps": 25.0,
         "unseen_density_per_km": 9.0,
         "line_stop": True,
+        "remember_seen": True,
     }
     scenario = find_scenario("", "single_right")  # novel: it explores and learns
     records = []
