@@ -565,6 +565,8 @@ class AFPAgent(Agent):
         if self.params.remember_seen:
             for front in fronts:
                 self.occupancy.seen_car(front)
+            # a car it believes is there hides what is behind it, seen or not
+            self._seen_front_m = min(self._seen_front_m, self.occupancy.believed_front_m())
         self._views = {}  # `views`, this step's
         self._unseen_log = np.concatenate([[0.0], np.cumsum(np.log1p(-self.occupancy.p))])
 

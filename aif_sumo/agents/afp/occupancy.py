@@ -64,6 +64,12 @@ class Occupancy:
         if 0 <= c < len(self.p):
             self.p[c] = 1.0 - KNOWN
 
+    def believed_front_m(self) -> float:
+        """The near edge of the nearest cell more likely to hold a car than not [m] (inf:
+        none): a car remembered there hides the lane behind it."""
+        held = np.flatnonzero(self.p > 0.5)
+        return float(held[0] * self.cell_m) if len(held) else np.inf
+
     def gain(self, clear_ahead_m: float, reach_m: float) -> float:
         """The information [nats] in seeing the lane to `reach_m` where it sees to
         `clear_ahead_m` now: the entropy of the cells that come into view."""

@@ -49,3 +49,4 @@ def test_a_car_seen_is_remembered_once_hidden_again():
     o.predict(5.0)  # a cell nearer
     assert o.unseen(20.0, 60.0) == pytest.approx(1.0, abs=1e-3)
     assert o.gain(20.0, 60.0) < 0.01  # and looking there again tells next to nothing
+    assert o.believed_front_m() == 55.0  # its cell, a cell nearer: it hides what is behind
