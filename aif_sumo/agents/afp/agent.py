@@ -236,7 +236,7 @@ class AFPAgent(Agent):
         self.last_velocity = (0.0, 0.0)
         self.records: list[StepRecord] = []
         # (decision, row, action) of the pairs that learn the episode's outcome
-        self.novel_pairs: list[tuple[int, int, int]] = []
+        self.outcome_pairs: list[tuple[int, int, int]] = []
         self.terminal_free_energy: float | None = None
         self._unseen = 0  # steps since the sensors last delivered
         self._filtering = False  # the particle filter has its first estimate of the episode
@@ -384,7 +384,7 @@ class AFPAgent(Agent):
         if self.preferring and (self._dispreferred(velocity, now) or self._curious(velocity, now)):
             a, velocity = self.prefer(now)
         if self._by_outcome(now.row):
-            self.novel_pairs.append((len(self.records), now.row, a))
+            self.outcome_pairs.append((len(self.records), now.row, a))
         b, mode = now.belief, "explore" if now.explore else "exploit"
         F = b.free_energy if now.observed else None
         self.records.append(
@@ -728,9 +728,8 @@ class AFPAgent(Agent):
             if self._by_eq8(self.last[0]):
                 self.q.update(*self.last, F, None, p.eta, p.gamma)
             T = len(self.records)
-            for k, row, a in self.novel_pairs:
-                if self._by_outcome(row):
-                    self.q.reinforce(row, a, (1 - F) * p.novel_gamma ** (T - 1 - k), p.novel_eta)
+            for k, row, a in self.outcome_pairs:  # each one in a row `_by_outcome`
+                self.q.reinforce(row, a, (1 - F) * p.novel_gamma ** (T - 1 - k), p.novel_eta)
         if p.incremental_every and self.episodes % p.incremental_every == 0:
             self.learn_configurations()
 

@@ -185,7 +185,7 @@ def test_a_frozen_agent_makes_no_update(smoke):
     assert len(agent.novel) == 0 and not agent.experience.episode
 
 
-def test_learning_agent_records_novel_pairs_and_updates_by_eq8(smoke):
+def test_learning_agent_records_outcome_pairs_and_updates_by_eq8(smoke):
     config, situation = smoke
     params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
@@ -219,11 +219,11 @@ def test_novel_rows_learn_from_how_the_episode_ended(smoke):
     params = AFPParams.from_config(config, 1)
     agent = AFPAgent(AFPModel.from_situation(situation, params.expert_prior), params)
     _feed(agent, _right_side_pass())
-    assert agent.novel_pairs  # it explored in D^+
+    assert agent.outcome_pairs  # it explored in D^+
     won, lost = copy.deepcopy(agent), copy.deepcopy(agent)
     _finish(won, "overtake")
     _finish(lost, "collision")
-    for _, row, a in agent.novel_pairs:
+    for _, row, a in agent.outcome_pairs:
         assert won.q.P[row, a] > lost.q.P[row, a]
     # the expert's rows learn by Eq. 8 only: the outcome trace leaves them alone
     M = situation.first_person.count.size
@@ -257,7 +257,7 @@ def test_with_outcome_rows_every_the_experts_rows_learn_the_outcome_too(smoke):
         _finish(lost, "collision")
         # the last pair learns by Eq. 8 alone by default (its F differs with the outcome)
         others = [r for r in range(M) if r != agent.last[0]]
-        learned = [(row, a) for _, row, a in agent.novel_pairs if row in others]
+        learned = [(row, a) for _, row, a in agent.outcome_pairs if row in others]
         if outcome_rows == "novel":
             assert not learned and np.array_equal(won.q.P[others], lost.q.P[others])
         else:
@@ -329,7 +329,7 @@ def test_each_ablation_takes_out_its_component_alone(smoke):
     # uniform exploration: a^+ ignores what its D^+ row learned
     uniform = _ablated(config, situation, "uniform_exploration")
     _feed(uniform, _right_side_pass())
-    row = uniform.novel_pairs[0][1]
+    row = uniform.outcome_pairs[0][1]
     uniform.q._rows[row] = np.eye(uniform.n_actions)[uniform.n_actions - 1]  # all on one action
     draws = {uniform.sample_action(row, explore=True) for _ in range(50)}
     assert len(draws) > 1
