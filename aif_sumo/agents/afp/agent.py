@@ -41,14 +41,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit
 
-from aif_sumo import observation, sight
+from aif_sumo import observation
 from aif_sumo.agents import compass
 from aif_sumo.agents.afp import abnormality, comfort, free_energy, perception, preference
 from aif_sumo.agents.afp.imitation import Imitation
 from aif_sumo.agents.afp.incremental import Experience, incremental_learning, learned_model
+from aif_sumo.agents.afp.lookout import Lookout
 from aif_sumo.agents.afp.model import AFPModel
 from aif_sumo.agents.afp.novel import NovelSituations
-from aif_sumo.agents.afp.occupancy import Occupancy
 from aif_sumo.agents.afp.params import AFPParams
 from aif_sumo.agents.afp.particle_filter import ParticleFilter, observation_indices
 from aif_sumo.agents.afp.qtable import QTable
@@ -110,10 +110,6 @@ class StepRecord:
 
 
 HOLD = StepRecord(-1, "hold", "start", None, None, None, None)
-# with no object hiding the opposite lane, a view of it this much shorter than the agent
-# believes its eyes reach is the road's (a bend): they reach that far
-UNEXPLAINED_M = 10.0
-UNSEEN_SDS = 2.0  # a car it cannot see comes this many standard deviations faster than most
 # a predicted risk this small breaks no preference (the unseen cars' probabilities are never
 # quite 0; the count of broken steps is a whole number)
 NO_RISK = 0.05
@@ -245,13 +241,8 @@ class AFPAgent(Agent):
         self._stops: np.ndarray | None = None  # and its `preference.lane_stops`
         self._oncoming: tuple | None = None  # and the oncoming car it weighs (`slot`)
         self._ahead: list[VehicleState] = []  # and the objects, as delivered
-        # what it believes of the oncoming cars it cannot see (`occupancy`), and how far it
-        # believes its eyes reach where nothing hides the lane
-        self.occupancy: Occupancy | None = None
-        self._unseen_log = np.zeros(1)
-        self._sight_m = observation.SIGHT_CAP_M
-        self._view_m = self._seen_front_m = np.inf  # this step's view, the car it sees
-        self._views: dict = {}  # `views`, this step's
+        # what it believes of the opposite lane and the oncoming cars it cannot see there
+        self.lookout = Lookout(self.params, self.model.oncoming, self.model.dt_s)
         self.now: Inference | None = None  # None: nothing to act on yet (hold)
         self._bodies: tuple | None = None  # the cars' sizes and margins (`preference.risk`)
         self._accel_s = 0.0  # the last step's acceleration along the road (`comfort`)
@@ -269,7 +260,8 @@ class AFPAgent(Agent):
         self._ahead = [states[o] for o in self.objects]
         self._oncoming = self.slot(me, states)
         if self._oncoming is not None and self.params.oncoming_risk == "unseen":
-            self._believe_unseen(me, states)
+            since_s = self.model.dt_s * (1 + self._unseen)  # the steps since the last delivered
+            self.lookout.look(me, states, self._ahead, self._stops, since_s)
         first = self.nff is None
         if first:
             self._bodies = preference.bodies(me, [states[o] for o in self.objects])
@@ -509,97 +501,11 @@ class AFPAgent(Agent):
             p.escape_horizon_s,
             self.model.dt_s,
             steps,
-            self._unseen_log,
+            self.lookout.unseen_log,
             p.occupancy_cell_m,
-            self.unseen_mps,
-            self._seen_before(velocity, now, steps),
+            self.lookout.unseen_mps,
+            self.lookout.seen_before(velocity, steps),
         )
-
-    @property
-    def unseen_mps(self) -> float:
-        """The speed along the road [m/s] it assumes of a car it cannot see: the fast end of
-        the demonstrations' oncoming traffic (their mean less two standard deviations), or,
-        without any, −phantom_speed_mps."""
-        prior = self.model.oncoming
-        if prior is None:
-            return -self.params.phantom_speed_mps
-        return prior.speed_mps - UNSEEN_SDS * prior.speed_sd_mps
-
-    def _seen_before(self, velocity: tuple[float, float], now: Inference, steps: int):
-        """(steps,): how far along the lane the eye will have seen by the step before each
-        of the next ones (`views`): a car first seen at a step is too late to turn back from
-        then."""
-        if self.occupancy is None:
-            return np.zeros(steps)
-        return np.concatenate([[self._view_m], self.views(velocity, now, steps)[:-1]])
-
-    def _believe_unseen(self, me: VehicleState, states: dict[str, VehicleState]) -> None:
-        """The belief over the unseen oncoming cars, a step on: they come nearer at the
-        closing speed and what the eye sees of the lane, up to the nearest oncoming car it
-        sees (which hides what is behind it), is empty. Where no vehicle explains how short
-        the view is, the road does (a bend): that is how far its eyes reach."""
-        p, prior = self.params, self.model.oncoming
-        if self.occupancy is None:
-            density = p.unseen_density_per_km / 1000 if prior is None else prior.density_per_m
-            self.occupancy = Occupancy.fresh(observation.SIGHT_CAP_M, p.occupancy_cell_m, density)
-        else:  # the steps since the last delivered, at the fast end (nothing seen empty
-            # stays so longer than it may)
-            since_s = self.model.dt_s * (1 + self._unseen)
-            self.occupancy.predict((me.speed_s - self.unseen_mps) * since_s)
-        eye = (me.s + me.length / 2, me.d)
-        lane_d = me.centre_line_m + me.lane_width_m / 2
-        clear_m = observation.sight_m(me)  # what it sees, within the cap (unlimited reads so)
-        explained = sight.clear_ahead_m(eye, lane_d, self._ahead, self._sight_m)
-        if clear_m > self._sight_m:  # it sees further than it thought it could
-            self._sight_m = clear_m
-        elif explained >= self._sight_m and clear_m < explained - UNEXPLAINED_M:
-            self._sight_m = clear_m  # nothing hides the lane: the road does (a bend)
-        fronts = [
-            v.s - v.length / 2 - eye[0]
-            for v in states.values()
-            if v.role == "oncoming" and v.s - v.length / 2 > eye[0]
-        ]
-        self._seen_front_m = min(fronts, default=np.inf)  # it hides what is behind it
-        self._view_m = min(clear_m, self._seen_front_m)
-        self.occupancy.update(self._view_m)
-        if self.params.remember_seen:
-            for front in fronts:
-                self.occupancy.seen_car(front)
-            # a car it believes is there hides what is behind it, seen or not
-            self._seen_front_m = min(self._seen_front_m, self.occupancy.believed_front_m())
-        self._views = {}  # `views`, this step's
-        self._unseen_log = np.concatenate([[0.0], np.cumsum(np.log1p(-self.occupancy.p))])
-
-    def views(self, velocity: tuple[float, float], now: Inference, steps: int) -> np.ndarray:
-        """(steps,): how far along the opposite lane the eye will have seen, holding
-        `velocity`, by each of the next steps: past the objects where they would be
-        (`sight.clear_ahead_m`), in the cells' frame of now (the cars there come nearer as
-        it looks)."""
-        me, dt = now.me, self.model.dt_s
-        key = (round(velocity[0], 1), round(velocity[1], 2), steps)
-        if key in self._views:
-            return self._views[key]
-        closing = velocity[0] - self.unseen_mps
-        lane_d = me.centre_line_m + me.lane_width_m / 2
-        step = abs(velocity[1]) * dt
-        right, left = max(now.stops[0], step), max(now.stops[1], step)
-        reach, out = self._view_m, np.empty(steps)
-        for k in range(1, steps + 1):
-            t = k * dt
-            across = min(max(velocity[1] * t, -right), left)
-            eye = (me.s + me.length / 2 + velocity[0] * t, me.d + across)
-            ahead = [o.moved(o.speed_s * t, o.speed_d * t) for o in self._ahead]
-            sees = sight.clear_ahead_m(eye, lane_d, ahead, self._sight_m) + closing * t
-            reach = max(reach, min(sees, self._seen_front_m))  # not past the car it sees
-            out[k - 1] = reach
-        self._views[key] = out
-        return out
-
-    def information(self, velocity: tuple[float, float], now: Inference) -> float:
-        """The information [nats] holding `velocity` is expected to give over the unseen
-        stretch of the opposite lane within epistemic_horizon_s (`views`)."""
-        steps = max(1, round(self.params.epistemic_horizon_s / self.model.dt_s))
-        return self.occupancy.gain(self._view_m, self.views(velocity, now, steps)[-1])
 
     def _roughness(self, speeds_s, now: Inference) -> np.ndarray:
         """How far each target speed breaks the preference for smooth controls."""
@@ -614,7 +520,7 @@ class AFPAgent(Agent):
 
     def _epistemic(self, now: Inference) -> bool:
         """Whether the epistemic term is weighed this step."""
-        return self.params.epistemic_weight > 0 and self.occupancy is not None and now.observed
+        return self.params.epistemic_weight > 0 and self.lookout.looking and now.observed
 
     def _curious(self, velocity: tuple[float, float], now: Inference) -> bool:
         """Whether a compass direction would inform epistemic_threshold_nats more than
@@ -622,9 +528,9 @@ class AFPAgent(Agent):
         if not self._epistemic(now):
             return False
         p = self.params
-        here = self.information(velocity, now)
+        here = self.lookout.information(velocity)
         best = max(
-            self.information(self._velocity(self.model.n_offline + c, now), now)
+            self.lookout.information(self._velocity(self.model.n_offline + c, now))
             for c in range(len(COMPASS))
         )
         return best - here > p.epistemic_threshold_nats
@@ -644,7 +550,7 @@ class AFPAgent(Agent):
         if self._epistemic(now):  # G = risk − epistemic value − log P(a | row)
             info = {}
             for v in {(round(v[0], 1), round(v[1], 2)) for v in velocities}:
-                info[v] = self.information(v, now)
+                info[v] = self.lookout.information(v)
             cost -= p.epistemic_weight * np.array(
                 [info[(round(v[0], 1), round(v[1], 2))] for v in velocities]
             )

@@ -444,11 +444,12 @@ def test_behind_a_car_on_a_two_way_road_looking_out_informs(smoke):
         )
     now, M = agent.now, agent.model.n_offline
     out, on = (agent._velocity(M + COMPASS.index(c), now) for c in ("W", "N"))
-    p0 = agent.occupancy.prior
+    look = agent.lookout
+    p0 = look.occupancy.prior
     h = -(p0 * np.log(p0) + (1 - p0) * np.log(1 - p0))
-    assert agent.information(out, now) == pytest.approx(90 * h, rel=0.05)
-    assert agent.information(on, now) < 0.1 * agent.information(out, now)
-    assert np.all(agent.occupancy.p[:10] < 1e-3) and agent.occupancy.p[20] == pytest.approx(p0)
+    assert look.information(out) == pytest.approx(90 * h, rel=0.05)
+    assert look.information(on) < 0.1 * look.information(out)
+    assert np.all(look.occupancy.p[:10] < 1e-3) and look.occupancy.p[20] == pytest.approx(p0)
     # by default it weighs no oncoming car: today's agent
     plain = _ablated(config, situation, "none")
     assert plain.params.oncoming_risk == "none" and plain.params.epistemic_weight == 0
