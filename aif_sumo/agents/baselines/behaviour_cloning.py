@@ -32,7 +32,9 @@ from aif_sumo.config import BaselinesConfig, Config
 from aif_sumo.scenario import find_scenario
 from aif_sumo.sim import VehicleState
 
-SCHEMA_VERSION = 3  # 2: the observation ends with the room to the edges; 3: an npz, not JSON
+# 2: the observation ends with the room to the edges; 3: an npz, not JSON; 4: the room of the
+# lanes a pass takes and, on a two-way road, the oncoming car and the sight
+SCHEMA_VERSION = 4
 EXPERT = "expert"  # the expert car's key among a demonstration step's states
 
 

@@ -33,8 +33,9 @@ from aif_sumo.scenario import find_scenario
 from aif_sumo.sensing import episode_sensor
 
 # what the network's input means (`observation.vector`), kept in the model file: 2, the
-# room to each edge in place of the distances to them
-OBSERVATION_VERSION = 2
+# room to each edge in place of the distances to them; 3, the room of the lanes a pass takes
+# and, on a two-way road, the oncoming car and how far the opposite lane is seen
+OBSERVATION_VERSION = 3
 
 
 def _algorithm(method: str):

@@ -38,8 +38,9 @@ SPEED_EDGES = (6.0, 9.0, 12.0)
 MEET_EDGES_S = (3.0, 6.0, 9.0, 12.0, 16.0)
 SIGHT_EDGES_M = (100.0, 200.0, 300.0)
 # 2: params hold IRL's and SL's settings too; 3: IRL's gamma, tolerance; 4: the state holds
-# the room on both sides, not the sublane; 5: an npz, not JSON
-SCHEMA_VERSION = 5
+# the room on both sides, not the sublane; 5: an npz, not JSON; 6: the room of the lanes a
+# pass takes and, on a two-way road, the oncoming car's time to meet and the sight
+SCHEMA_VERSION = 6
 
 
 def discretise(
