@@ -227,6 +227,12 @@ class OnlineConfig:
     # it once a vehicle hides it again (false: its cell goes back to the traffic's density);
     # while seen it counts twice, as the car it sees and in its cell (the cautious side)
     remember_seen: bool = field(default=False, metadata=_range())
+    # the agent also prefers to see what the expert saw (`AFPAgent.unlike_expert`): where an
+    # action's predicted positions at the preference horizon lie outside expert_units
+    # standard deviations of every expert configuration, each action is weighed by half its
+    # least squared distance to them, times expert_weight [nats] (0: no such preference)
+    expert_weight: float = field(default=0.0, metadata=_range(0.0, 1e3))
+    expert_units: float = field(default=3.0, metadata=_range(0.5, 100.0))
 
 
 @dataclass(frozen=True)

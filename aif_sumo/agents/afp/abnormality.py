@@ -35,7 +35,7 @@ def typicality(Z: np.ndarray, mean: np.ndarray, cov_inv: np.ndarray, dims=None) 
     """(M,) χ² tail probability of Z: (D,) under each configuration N(mean[m], cov[m]), on
     the dimensions `dims` of Z (all of them when None)."""
     dims = np.arange(len(Z)) if dims is None else dims
-    d2 = _mahalanobis2(Z, dims, mean, cov_inv)
+    d2 = mahalanobis2(Z, dims, mean, cov_inv)
     if len(dims) % 2:
         return chdtrc(len(dims), d2)
     return _chi2_tail_even(len(dims), d2)  # every step, over every configuration: compiled
@@ -55,7 +55,7 @@ def _chi2_tail_even(k: int, x: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def _mahalanobis2(Z, dims, mean, cov_inv):
+def mahalanobis2(Z, dims, mean, cov_inv):
     M, D = mean.shape
     out = np.zeros(M)
     for m in range(M):

@@ -146,6 +146,10 @@ class AFPAgent(Agent):
             observation_indices(n), model.scale, params.novel_radius, model.mean[model.n_offline :]
         )
         self.experience = Experience()
+        # what the expert saw (expert_weight): its configurations over positions and speeds
+        self._expert = preference.expert_prior(
+            model.mean[:M], model.cov[:M], n, params.floor(n), params.speed_step_mps
+        )
         self.episodes = 0
         self._nff_gains: list[np.ndarray] = []  # shared by every episode's NFFs
         p = params
@@ -258,10 +262,10 @@ class AFPAgent(Agent):
         self._closing = preference.relative_velocities(me, [states[o] for o in self.objects])
         self._stops = preference.lane_stops(me, self.params.line_stop)
         self._ahead = [states[o] for o in self.objects]
-        self._oncoming = self.slot(me, states)
-        if self._oncoming is not None and self.params.oncoming_risk == "unseen":
+        if self.params.oncoming_risk == "unseen" and observation.two_way(me):
             since_s = self.model.dt_s * (1 + self._unseen)  # the steps since the last delivered
             self.lookout.look(me, states, self._ahead, self._stops, since_s)
+        self._oncoming = self.slot(me, states)
         first = self.nff is None
         if first:
             self._bodies = preference.bodies(me, [states[o] for o in self.objects])
@@ -453,14 +457,19 @@ class AFPAgent(Agent):
 
     def slot(self, me: VehicleState, states: dict[str, VehicleState]) -> tuple | None:
         """The oncoming car the preference weighs ([online] oncoming_risk): the nearest seen
-        and not yet past (`observation.nearest_oncoming`), or, "phantom", none seen, one just
+        and not yet past (`observation.nearest_oncoming`; remember_seen, the nearest seen or
+        remembered where a vehicle now hides it: `Lookout.remembered`), or, "phantom", none
+        seen, one just
         beyond what the learner sees of the opposite lane (its front `clear_ahead_m` ahead of
         the learner's), the learner's size, coming at phantom_speed_mps; None on a one-way
         road or when it weighs none."""
         p = self.params
         if p.oncoming_risk == "none" or not observation.two_way(me):
             return None
-        o = observation.nearest_oncoming(me, [v for v in states.values() if v.role == "oncoming"])
+        cars = [v for v in states.values() if v.role == "oncoming"]
+        if p.remember_seen and p.oncoming_risk == "unseen":
+            cars = self.lookout.remembered
+        o = observation.nearest_oncoming(me, cars)
         if o is not None:
             on = (o.s - me.s, o.d - me.d, o.speed_s, o.speed_d)
             length, width = o.length, o.width
@@ -516,7 +525,26 @@ class AFPAgent(Agent):
     def _dispreferred(self, velocity: tuple[float, float], now: Inference) -> bool:
         if self.params.comfort_weight and self._roughness([velocity[0]], now)[0] > 0:
             return True
+        if self.params.expert_weight and self.unlike_expert([velocity], now)[0] > 0:
+            return True
         return self._risk(velocity, now) > NO_RISK
+
+    def unlike_expert(self, velocities, now: Inference) -> np.ndarray:
+        """(V,): how far what each velocity is predicted to show at the preference horizon
+        (the objects moving as delivered, its move across ending at `now.stops`) lies outside
+        what the expert saw (`preference.ExpertPrior`): half the squared distance beyond
+        expert_units standard deviations to the nearest of the expert's configurations, 0
+        within [nats]."""
+        me, p = now.me, self.params
+        scale = observation.REFERENCE_LANE_M / me.lane_width_m
+        out = np.empty(len(velocities))
+        for j, velocity in enumerate(velocities):
+            z = preference.predicted(
+                now.seen, me, velocity, now.stops, p.preference_horizon_s, self.model.dt_s, scale
+            )
+            d2 = abnormality.mahalanobis2(z, *self._expert).min()
+            out[j] = max(d2 - p.expert_units**2, 0.0) / 2
+        return out
 
     def _epistemic(self, now: Inference) -> bool:
         """Whether the epistemic term is weighed this step."""
@@ -547,6 +575,8 @@ class AFPAgent(Agent):
         cost = p.preference_weight * risks
         if p.comfort_weight:
             cost += p.comfort_weight * self._roughness([v[0] for v in velocities], now)
+        if p.expert_weight:
+            cost += p.expert_weight * self.unlike_expert(velocities, now)
         if self._epistemic(now):  # G = risk − epistemic value − log P(a | row)
             info = {}
             for v in {(round(v[0], 1), round(v[1], 2)) for v in velocities}:

@@ -40,6 +40,9 @@ class Lookout:
         self._stops = np.zeros(2)
         self._ahead: list[VehicleState] = []
         self._views: dict = {}  # `views`, this step's
+        # remember_seen: the oncoming cars seen and not yet past, hidden ones where they
+        # would be at the velocity they were last seen at
+        self.remembered: list[VehicleState] = []
 
     @property
     def looking(self) -> bool:
@@ -82,21 +85,37 @@ class Lookout:
             self.sight_m = clear_m
         elif explained >= self.sight_m and clear_m < explained - UNEXPLAINED_M:
             self.sight_m = clear_m  # nothing hides the lane: the road does (a bend)
-        fronts = [
-            v.s - v.length / 2 - eye[0]
-            for v in states.values()
-            if v.role == "oncoming" and v.s - v.length / 2 > eye[0]
-        ]
+        seen = [v for v in states.values() if v.role == "oncoming"]
+        fronts = [v.s - v.length / 2 - eye[0] for v in seen if v.s - v.length / 2 > eye[0]]
         self.seen_front_m = min(fronts, default=np.inf)  # it hides what is behind it
         self.view_m = min(clear_m, self.seen_front_m)
         self.occupancy.update(self.view_m)
         if p.remember_seen:
-            for front in fronts:
-                self.occupancy.seen_car(front)
+            self.remembered = seen + self._still_hidden(me, seen, since_s)
             # a car it believes is there hides what is behind it, seen or not
-            self.seen_front_m = min(self.seen_front_m, self.occupancy.believed_front_m())
+            for v in self.remembered:
+                if v.s - v.length / 2 > eye[0]:
+                    self.seen_front_m = min(self.seen_front_m, v.s - v.length / 2 - eye[0])
         self._views = {}
         self.unseen_log = np.concatenate([[0.0], np.cumsum(np.log1p(-self.occupancy.p))])
+
+    def _still_hidden(
+        self, me: VehicleState, seen: list[VehicleState], since_s: float
+    ) -> list[VehicleState]:
+        """The cars remembered and not delivered now, `since_s` on at the velocity they were
+        seen at: those not yet past the learner and not where its eye sees the lane clear
+        (a car there would be delivered: it has turned off or slowed, and is forgotten)."""
+        eye_s = me.s + me.length / 2
+        delivered = {v.id for v in seen}
+        kept = []
+        for v in self.remembered:
+            if v.id in delivered:
+                continue
+            v = v.moved(v.speed_s * since_s, v.speed_d * since_s)
+            front = v.s - v.length / 2 - eye_s
+            if v.s + v.length / 2 > me.s - me.length / 2 and not 0 < front < self.view_m:
+                kept.append(v)
+        return kept
 
     def views(self, velocity: tuple[float, float], steps: int) -> np.ndarray:
         """(steps,): how far along the opposite lane the eye will have seen, holding

@@ -56,20 +56,6 @@ class Occupancy:
         of unseen cars."""
         self.p[self.ahead_m + self.cell_m <= clear_ahead_m] = KNOWN
 
-    def seen_car(self, front_m: float) -> None:
-        """A car delivered with its front `front_m` ahead of the eye: its cell holds a car,
-        and goes on holding it, coming nearer, once the car is out of view again (behind the
-        truck, a car seen from out over the line is not forgotten back in the lane)."""
-        c = int(front_m // self.cell_m)
-        if 0 <= c < len(self.p):
-            self.p[c] = 1.0 - KNOWN
-
-    def believed_front_m(self) -> float:
-        """The near edge of the nearest cell more likely to hold a car than not [m] (inf:
-        none): a car remembered there hides the lane behind it."""
-        held = np.flatnonzero(self.p > 0.5)
-        return float(held[0] * self.cell_m) if len(held) else np.inf
-
     def gain(self, clear_ahead_m: float, reach_m: float) -> float:
         """The information [nats] in seeing the lane to `reach_m` where it sees to
         `clear_ahead_m` now: the entropy of the cells that come into view."""

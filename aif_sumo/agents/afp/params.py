@@ -55,7 +55,9 @@ class AFPParams:
     risk_predictor: str  # "delivered" or "belief"
     outcome_rows: str  # "novel" or "every"
     line_stop: bool  # a move out stops first at the centre line (`preference.lane_stops`)
-    remember_seen: bool  # an oncoming car seen stays in the belief once hidden
+    remember_seen: bool  # an oncoming car seen stays in the belief once hidden, at its speed
+    expert_weight: float  # 0: no preference for what the expert saw
+    expert_units: float
     # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
     # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice
     action_precision: float = 1.0

@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from aif_sumo import observation
-from aif_sumo.models.first_person import OBJECT_DIMS
+from aif_sumo.models.first_person import EDGE_DIMS, OBJECT_DIMS
 from aif_sumo.sim import VehicleState
 
 
@@ -155,6 +155,47 @@ def risk(
             bad = True
         broken += bad
     return broken
+
+
+def predicted(
+    z_tilde: np.ndarray,
+    me: VehicleState,
+    velocity: tuple[float, float],
+    stops: np.ndarray,
+    t_s: float,
+    dt_s: float,
+    room_scale: float,
+) -> np.ndarray:
+    """z̃ `t_s` on if the learner holds `velocity` from now, as `risk` predicts it: the objects
+    moving at their relative velocities in `z_tilde` (held, as the learner's is: those of
+    now are theirs less the learner's new one), its move across ending `stops` away."""
+    n = (len(z_tilde) - EDGE_DIMS) // OBJECT_DIMS
+    e = OBJECT_DIMS * n
+    step = abs(velocity[1]) * dt_s
+    across = min(max(velocity[1] * t_s, -max(stops[0], step)), max(stops[1], step))
+    z = z_tilde.copy()
+    rel = z[:e].reshape(n, OBJECT_DIMS)
+    rel[:, 2] += me.speed_s - velocity[0]
+    rel[:, 3] += me.speed_d - velocity[1]
+    rel[:, 0] += rel[:, 2] * t_s
+    rel[:, 1] += (z_tilde[3:e:OBJECT_DIMS] + me.speed_d) * t_s - across
+    z[e] += across * room_scale
+    z[e + 1] -= across * room_scale
+    return z
+
+
+def expert_prior(mean, cov, n_objects: int, floor_m: np.ndarray, floor_mps: float) -> tuple:
+    """(dims, mean, cov_inv) of the expert's configurations (M, D) over what a pass is told
+    by: the objects' positions, the room to the edges and the objects' speeds along the road
+    relative to the learner's, each marginal floored (`floor_m` the positions', as the
+    configurations are, `floor_mps` the speeds': SUMO drives them to the centimetre)."""
+    positions = [OBJECT_DIMS * i + k for i in range(n_objects) for k in (0, 1)]
+    edges = [OBJECT_DIMS * n_objects + k for k in range(EDGE_DIMS)]
+    speeds = [OBJECT_DIMS * i + 2 for i in range(n_objects)]
+    dims = np.array(positions + edges + speeds)
+    floor = np.concatenate([floor_m, np.full(n_objects, floor_mps)])
+    marginal = np.asarray(cov)[:, dims][:, :, dims] + np.diag(floor**2)
+    return dims, np.ascontiguousarray(np.asarray(mean)[:, dims]), np.linalg.inv(marginal)
 
 
 def choose(log_p: np.ndarray, cost: np.ndarray) -> int:

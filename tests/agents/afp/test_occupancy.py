@@ -38,15 +38,3 @@ def test_looking_further_is_worth_the_entropy_of_what_comes_into_view():
     o.update(400.0)
     assert o.gain(400.0, 500.0) == pytest.approx(20 * h)  # the rest is still unknown
     assert o.unseen(0.0, 400.0) < 1e-2
-
-
-def test_a_car_seen_is_remembered_once_hidden_again():
-    o = Occupancy.fresh(500.0, 5.0, DENSITY)
-    o.update(61.0)  # out over the line: the lane clear up to the car whose front is at 61 m
-    o.seen_car(61.0)
-    assert o.p[12] == pytest.approx(1 - KNOWN) and np.all(o.p[:12] == KNOWN)
-    o.update(20.0)  # back behind the truck: it no longer sees the car, but it is there
-    o.predict(5.0)  # a cell nearer
-    assert o.unseen(20.0, 60.0) == pytest.approx(1.0, abs=1e-3)
-    assert o.gain(20.0, 60.0) < 0.01  # and looking there again tells next to nothing
-    assert o.believed_front_m() == 55.0  # its cell, a cell nearer: it hides what is behind
