@@ -529,3 +529,65 @@ def test_on_a_one_way_road_the_oncoming_keys_change_nothing(smoke):
     (plain, q_plain), (looking, q_looking) = records
     assert len(plain) > 20 and any(r.mode == "explore" for r in plain)
     assert looking == plain and np.array_equal(q_looking, q_plain)
+
+
+def test_the_expert_preference_weighs_what_the_expert_never_saw(smoke):
+    # expert_weight: an action is weighed by how far what it is predicted to show lies
+    # beyond what the expert saw: not at all where the expert drove, more the further off
+    config, situation = smoke
+    agent = _ablated(config, situation, "none", expert_weight=1.0)
+    _feed(agent, _expert_like(config))
+    now, M = agent.now, agent.model.n_offline
+    faster, slower = (agent._velocity(M + COMPASS.index(c), now) for c in ("N", "S"))
+    as_expert = (now.me.speed_s, now.me.speed_d)
+    assert agent.unlike_expert([as_expert], now)[0] == 0.0
+    # 150 m behind the car at its speed: nowhere the expert was, closing in the least unlike
+    far = [
+        (
+            _vehicle("ego", "learner", 10 + 2 * k, 1.6, 10.0),
+            _vehicle("obj0", "object", 160 + 2 * k, 1.6, 10.0),
+        )
+        for k in range(6)
+    ]
+    _feed(agent, far)
+    now = agent.now
+    faster, hold, slower = agent.unlike_expert([(11.0, 0.0), (10.0, 0.0), (9.0, 0.0)], now)
+    assert 0 < faster < hold < slower
+    assert agent._dispreferred((9.0, 0.0), now)
+    plain = _ablated(config, situation, "none")  # by default it prefers no such thing
+    _feed(plain, far)
+    assert not plain._dispreferred((9.0, 0.0), plain.now)
+
+
+def test_a_car_seen_is_remembered_at_its_speed_once_hidden_and_forgotten_where_seen_gone(smoke):
+    # remember_seen: back behind the car, the oncoming car it saw from out over the line is
+    # where it would be at the speed it was seen at, and the preference weighs it as a car
+    # it sees; once its eye sees the lane clear where the car would be, it is gone
+    config, situation = smoke
+    looks = {"oncoming_risk": "unseen", "escape_horizon_s": 8.0, "remember_seen": True}
+    agent = _ablated(config, situation, "none", **looks)
+    agent.begin("ego", ["obj0"], np.random.default_rng(0))
+    drive = _driver(agent)
+
+    def step(k, sight_m, seen):
+        me = replace(_vehicle("ego", "learner", 2 * k, 1.6, 10.0), centre_line_m=3.2)
+        states = {
+            "ego": replace(me, clear_ahead_m=sight_m),
+            "obj0": _vehicle("obj0", "object", 15 + 2 * k, 1.6, 10.0),
+        }
+        if seen:
+            states["onc0"] = _vehicle("onc0", "oncoming", 200 - 4 * k, 4.8, -20.0)
+        drive(states)
+        return me
+
+    for k in range(2):
+        step(k, 300.0, seen=True)
+    for k in range(2, 4):
+        me = step(k, 50.0, seen=False)  # the car ahead hides it
+    (car,) = agent.lookout.remembered
+    assert car.s == pytest.approx(200 - 4 * 3)  # two steps on at −20 m/s
+    assert agent.now.oncoming[0][0] == pytest.approx(car.s - me.s)
+    assert agent.lookout.seen_front_m < 200  # and hides the lane behind it
+    step(4, 400.0, seen=False)  # the lane seen clear where it would be: gone
+    assert agent.lookout.remembered == []
+    assert agent.now.oncoming[0][0] == 1e9  # none seen: the occupancy holds them all
