@@ -57,7 +57,7 @@ class RunConfig:
     # DQN and PPO)
     continue_from: str = field(default="", metadata=_range())
     # a pipeline config whose learners' settings ([sensor], [offline], [online], [baselines]
-    # and [eval] afp_precision) this run's learners train with, but for the keys set here:
+    # and the frozen AFP's [eval] afp_*) this run's learners train with, but for the keys set here:
     # the same learners, trained from scratch on other roads
     settings_of: str = field(default="", metadata=_range())
 
@@ -223,16 +223,6 @@ class OnlineConfig:
     # sees past the car ahead without leaving its lane, and only then on to the opposite
     # lane's centre (false: straight to the opposite lane's centre)
     line_stop: bool = field(default=False, metadata=_range())
-    # with oncoming_risk "unseen": an oncoming car it has seen stays where the belief moves
-    # it once a vehicle hides it again (false: its cell goes back to the traffic's density);
-    # while seen it counts twice, as the car it sees and in its cell (the cautious side)
-    remember_seen: bool = field(default=False, metadata=_range())
-    # the agent also prefers to see what the expert saw (`AFPAgent.unlike_expert`): where an
-    # action's predicted positions at the preference horizon lie outside expert_units
-    # standard deviations of every expert configuration, each action is weighed by half its
-    # least squared distance to them, times expert_weight [nats] (0: no such preference)
-    expert_weight: float = field(default=0.0, metadata=_range(0.0, 1e3))
-    expert_units: float = field(default=3.0, metadata=_range(0.5, 100.0))
 
 
 @dataclass(frozen=True)
@@ -301,6 +291,17 @@ class EvalConfig:
     # training's draw (it collides), the greedy choice gets stuck behind the objects (it
     # times out); chosen on held-out training seeds (`python -m bench.precision`)
     afp_precision: float = field(default=4.0, metadata=_range(0.0, 1e3))
+    # the frozen AFP agent's own preferences and belief, beyond those it trained with: it
+    # prefers to see what the expert saw (`AFPAgent.unlike_expert`: where what an action is
+    # predicted to show at the preference horizon lies beyond afp_expert_units standard
+    # deviations of every expert configuration, each action weighs half its squared
+    # distance beyond them, times afp_expert_weight [nats]; 0: no such preference), and,
+    # with [online] oncoming_risk "unseen", it remembers an oncoming car it has seen where
+    # it would be at the speed it was seen at, once a vehicle hides it again
+    # (`Lookout.remembered`; false: forgotten, its stretch back at the traffic's density)
+    afp_expert_weight: float = field(default=0.0, metadata=_range(0.0, 1e3))
+    afp_expert_units: float = field(default=3.0, metadata=_range(0.5, 100.0))
+    afp_remember_seen: bool = field(default=False, metadata=_range())
     # the world's sensor at test (`sensing`): noise variances along s and d [m^2], and the
     # share of steps that deliver nothing; unset ([]), each scenario's own (aif.sensor.*,
     # else [sensor] R_m2). What a learner assumes of its sensor stays in its model.
@@ -434,25 +435,27 @@ def load_config(path: str | Path) -> Config:
                     f"{path}: [{name}] is set, but [run] models_of = {models_of!r} "
                     f"plays that run's models: [{name}] is its config's"
                 )
-        if "afp_precision" in raw.get("eval", {}):
-            raise InputError(
-                f"{path}: [eval] afp_precision is set, but [run] models_of = "
-                f"{models_of!r} plays that run's models: it is its config's"
-            )
+        for key in FROZEN_AFP_KEYS:
+            if key in raw.get("eval", {}):
+                raise InputError(
+                    f"{path}: [eval] {key} is set, but [run] models_of = "
+                    f"{models_of!r} plays that run's models: it is its config's"
+                )
         trained = _trained_run(path, "models_of", models_of, built["run"].training_seeds)
         built.update({name: getattr(trained, name) for name in TRAINED_TABLES})
-        # the frozen AFP agent's precision was chosen with its models
+        # the frozen AFP agent's settings were chosen with its models
         built["eval"] = dataclasses.replace(
-            built.get("eval", EvalConfig()), afp_precision=trained.eval.afp_precision
+            built.get("eval", EvalConfig()),
+            **{key: getattr(trained.eval, key) for key in FROZEN_AFP_KEYS},
         )
     if settings_of:
         source = _config_of(path, "settings_of", settings_of)
         for name in SETTINGS_TABLES:
             built[name] = _over(getattr(source, name), built.get(name), raw.get(name, {}))
-        if "afp_precision" not in raw.get("eval", {}):
-            built["eval"] = dataclasses.replace(
-                built.get("eval", EvalConfig()), afp_precision=source.eval.afp_precision
-            )
+        taken = {
+            k: getattr(source.eval, k) for k in FROZEN_AFP_KEYS if k not in raw.get("eval", {})
+        }
+        built["eval"] = dataclasses.replace(built.get("eval", EvalConfig()), **taken)
     continue_from = built["run"].continue_from if "run" in built else ""
     if continue_from:
         if models_of:
@@ -464,10 +467,11 @@ def load_config(path: str | Path) -> Config:
         trained = _trained_run(path, "continue_from", continue_from, built["run"].training_seeds)
         for name in TRAINED_TABLES:
             built[name] = _over(getattr(trained, name), built.get(name), raw.get(name, {}))
-        if "afp_precision" not in raw.get("eval", {}):  # chosen with the models learned on
-            built["eval"] = dataclasses.replace(
-                built.get("eval", EvalConfig()), afp_precision=trained.eval.afp_precision
-            )
+        # the frozen agent's settings were chosen with the models learned on
+        taken = {
+            k: getattr(trained.eval, k) for k in FROZEN_AFP_KEYS if k not in raw.get("eval", {})
+        }
+        built["eval"] = dataclasses.replace(built.get("eval", EvalConfig()), **taken)
     checkpoints = built["adapt"].checkpoints if "adapt" in built else (0,)
     if checkpoints[0] != 0 or list(checkpoints) != sorted(set(checkpoints)):
         raise InputError(
@@ -519,6 +523,8 @@ def _over(trained, here, raw: dict):
 
 
 # what a run's trained models were made with, which a run playing them (models_of) takes over
+# the frozen AFP agent's [eval] settings: its run's, as its trained tables are
+FROZEN_AFP_KEYS = ("afp_precision", "afp_expert_weight", "afp_expert_units", "afp_remember_seen")
 TRAINED_TABLES = ("sensor", "demos", "protocol", "offline", "online", "baselines")
 # the learners' settings, which a run training the same learners on other roads (settings_of)
 # takes over

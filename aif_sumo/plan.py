@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from aif_sumo import methods, scenario
-from aif_sumo.config import Config, load_config
+from aif_sumo.config import FROZEN_AFP_KEYS, Config, load_config
 from aif_sumo.errors import InputError
 from aif_sumo.seeds import episode_seeds
 
@@ -423,7 +423,7 @@ class Plan:
             m = methods.get(name, f"{c.path}: [eval] methods")
             seeds = trained_seeds if m.trained else untrained_seeds
             afp = (m.plays or name) == "afp"
-            own = config_input(c, "eval", ("afp_precision",)) if afp else {}
+            own = config_input(c, "eval", FROZEN_AFP_KEYS) if afp else {}
             code = code_input("aif_sumo.stages.evaluate", *m.code)
             for k in m.training_seeds(c):
                 for s in c.eval.scenarios:

@@ -16,7 +16,7 @@ from pathlib import Path
 from aif_sumo import methods, metrics, replay
 from aif_sumo.agents.afp.agent import AFPAgent
 from aif_sumo.agents.afp.params import AFPParams
-from aif_sumo.config import Config, load_config
+from aif_sumo.config import Config
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
@@ -24,7 +24,6 @@ from aif_sumo.sensing import episode_sensor
 from aif_sumo.sim import Simulation
 from bench.paired import Spread, paired
 
-LOOKING = Path("pipelines") / "oncoming_looking.toml"
 # AFP's settings against oncoming traffic (`config.OnlineConfig`): none of them on, or all
 ONCOMING_KEYS = (
     "oncoming_risk",
@@ -38,6 +37,7 @@ ONCOMING_KEYS = (
     "clearance_spare_s",
     "line_stop",
 )
+FROZEN_KEYS = ("expert_weight", "expert_units", "remember_seen")  # the frozen agent's ([eval])
 
 
 def _loop(sim, scenario, driver, episodes: int, begin=None) -> tuple[int, float]:
@@ -163,27 +163,27 @@ def growth_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
 
 def looking_cost(
     run_dir: Path,
-    looking: Path = LOOKING,
     family: str = "truck",
     episodes: int = 10,
     pairs: int = 5,
 ) -> dict:
     """What looking before it leaps costs per decision: the oncoming tier run's frozen AFP
-    model of training run 0 deciding with the settings of `looking` (the belief over the
-    oncoming cars it cannot see, the way back and the epistemic term) against the same
-    model with none of them (the oncoming keys at their defaults), on the same states of
+    model of training run 0 deciding as the run plays it (its [online] settings against
+    oncoming traffic: the belief over the cars it cannot see, the way back and the epistemic
+    term; its [eval] afp_*: the car remembered, the preference for what the expert saw)
+    against the same model with none of them (at their defaults), on the same states of
     `family` as its sensor delivered them to the looking agent, in turn."""
     config = replay.run_config(run_dir)
     scenario = find_scenario(config.run.scenarios_dir, family)
     n = len(scenario.objects)
-    plain = methods.get("afp").frozen(config, n, 0)
-    looking_params = AFPParams.from_config(load_config(looking), n)
-    defaults = AFPParams.from_config(Config(), n)
-    oncoming = {k: getattr(defaults, k) for k in ONCOMING_KEYS}
-    plain.params = dataclasses.replace(plain.params, **oncoming)
-    seer = AFPAgent(
-        plain.model,
-        dataclasses.replace(plain.params, **{k: getattr(looking_params, k) for k in ONCOMING_KEYS}),
+    seer = methods.get("afp").frozen(config, n, 0)
+    defaults = AFPParams.from_config(Config(), n).frozen(Config())
+    plain = AFPAgent(
+        seer.model,
+        dataclasses.replace(
+            seer.params,
+            **{k: getattr(defaults, k) for k in (*ONCOMING_KEYS, *FROZEN_KEYS)},
+        ),
         frozen=True,
     )
     p = _decision_rates(config, scenario, seer, plain, episodes, pairs)

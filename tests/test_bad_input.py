@@ -328,6 +328,13 @@ ROWS = {
         None,
         r"c.toml: \[online\] is set, but \[run\] models_of = .* plays that run's models",
     ),
+    "a frozen AFP's setting beside models_of": (
+        "eval",
+        None,
+        f"models_of = '{ROOT / 'pipelines' / 'smoke.toml'}'\n[eval]\nafp_expert_weight = 1.0\n",
+        None,
+        r"c.toml: \[eval\] afp_expert_weight is set, but \[run\] models_of = .* plays that run's",
+    ),
     "a continue_from file that does not exist": (
         "online",
         None,

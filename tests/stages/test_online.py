@@ -151,9 +151,7 @@ def test_afp_learns_the_pass_the_expert_never_showed_within_a_small_budget(tmp_p
         return outcomes.count("overtake") / len(outcomes)
 
     untrained = offline_models(config.run_dir)[1]
-    params = dataclasses.replace(
-        AFPParams.from_config(config, 1), action_precision=config.eval.afp_precision
-    )
+    params = AFPParams.from_config(config, 1).frozen(config)
     before = safe_share(
         AFPAgent(AFPModel.from_situation(untrained, params.imitation_prior), params, frozen=True)
     )

@@ -165,11 +165,9 @@ class AFPAgent(Agent):
 
     @classmethod
     def load(cls, path, config: Config, n_objects: int) -> AFPAgent:
-        """The trained agent, frozen, acting on a situation new to it with the test's action
-        precision ([eval] afp_precision)."""
-        params = replace(
-            AFPParams.from_config(config, n_objects), action_precision=config.eval.afp_precision
-        )
+        """The trained agent, frozen, as [eval] afp_* set it (`AFPParams.frozen`): acting on
+        a situation new to it with the test's action precision."""
+        params = AFPParams.from_config(config, n_objects).frozen(config)
         return cls(AFPModel.load(path), params, frozen=True)
 
     @classmethod

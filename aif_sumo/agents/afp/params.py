@@ -55,12 +55,12 @@ class AFPParams:
     risk_predictor: str  # "delivered" or "belief"
     outcome_rows: str  # "novel" or "every"
     line_stop: bool  # a move out stops first at the centre line (`preference.lane_stops`)
-    remember_seen: bool  # an oncoming car seen stays in the belief once hidden, at its speed
-    expert_weight: float  # 0: no preference for what the expert saw
-    expert_units: float
-    # a D^+ row is drawn from as P(a | D^+)^precision, renormalised: 1 while training (the
-    # exploration of Eq. 6); eval sets its own ([eval] afp_precision), nearer the greedy choice
+    # what the frozen agent sets ([eval] afp_*, `frozen`); while training none: a D^+ row is
+    # drawn from as P(a | D^+)^precision, renormalised (1: the exploration of Eq. 6)
     action_precision: float = 1.0
+    expert_weight: float = 0.0  # 0: no preference for what the expert saw
+    expert_units: float = 3.0
+    remember_seen: bool = False  # an oncoming car seen stays in the belief once hidden
 
     @property
     def imitation_prior(self) -> float | None:
@@ -80,6 +80,18 @@ class AFPParams:
             nff_Q_m2=config.offline.nff_Q_m2,
             speed_step_mps=p.speed_step_mps,
             lateral_mps=p.lateral_mps,
+        )
+
+    def frozen(self, config: Config) -> AFPParams:
+        """These settings as the frozen agent plays with them ([eval] afp_*): the test's
+        action precision, the preference for what the expert saw and the remembered car."""
+        e = config.eval
+        return dataclasses.replace(
+            self,
+            action_precision=e.afp_precision,
+            expert_weight=e.afp_expert_weight,
+            expert_units=e.afp_expert_units,
+            remember_seen=e.afp_remember_seen,
         )
 
     def floor(self, n_objects: int) -> np.ndarray:
