@@ -49,3 +49,14 @@ def test_looking_before_it_leaps_is_timed_on_the_same_states():
     assert out["family"] == "truck"
     # the looking agent predicts its views and the unseen cars for every action it weighs
     assert out["cost_looking_over_plain"]["median"] > 1
+
+
+def test_a_frozen_setting_is_typed_as_eval_has_it_and_an_unknown_one_refused():
+    from bench import frozen
+
+    assert frozen.value("afp_remember_seen", "true") is True
+    assert frozen.value("afp_expert_weight", "1") == 1.0
+    with pytest.raises(SystemExit, match="afp_remember_seen yes: expected true or false"):
+        frozen.value("afp_remember_seen", "yes")
+    with pytest.raises(SystemExit, match="rho: expected one of afp_precision"):
+        frozen.value("rho", "0.5")

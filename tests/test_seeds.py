@@ -58,6 +58,4 @@ def test_no_training_or_tuning_code_draws_a_test_seed():
         assert "<not a literal>" not in drawn, f"{_name(path)}: say which split it draws"
         if _name(path) not in MAY_TEST:
             assert "test" not in drawn, f"{_name(path)} draws test seeds"
-    assert _splits_drawn(next(p for p in MODULES if _name(p) == "bench.precision")) == {
-        "validation"
-    }
+    assert _splits_drawn(next(p for p in MODULES if _name(p) == "bench.frozen")) == {"validation"}
