@@ -530,7 +530,7 @@ class AFPAgent(Agent):
     def unlike_expert(self, velocities, now: Inference) -> np.ndarray:
         """(V,): how far what each velocity is predicted to show at the preference horizon
         (the objects moving as delivered, its move across ending at `now.stops`) lies outside
-        what the expert saw (`preference.ExpertPrior`): half the squared distance beyond
+        what the expert saw (`preference.expert_prior`): half the squared distance beyond
         expert_units standard deviations to the nearest of the expert's configurations, 0
         within [nats]."""
         me, p = now.me, self.params
