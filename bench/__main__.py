@@ -75,7 +75,7 @@ def main() -> None:
         if (ONCOMING / "online" / "seed-0" / "afp_single.npz").is_file():
             k = results["afp_looking_cost"] = afp.looking_cost(ONCOMING)
             print(
-                f"AFP's decision looking before it leaps (as {ONCOMING} plays it) against "
+                f"AFP's decision looking before it leaps (as {afp.LOOKING} sets it) against "
                 f"not, on the same {k['family']} states of the oncoming tier, {k['pairs']} "
                 f"pairs: {_spread(k['cost_looking_over_plain'])}x the cost "
                 f"({_spread(k['looking_decisions_per_s'], '.0f')} against "

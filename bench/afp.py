@@ -16,7 +16,7 @@ from pathlib import Path
 from aif_sumo import methods, metrics, replay
 from aif_sumo.agents.afp.agent import AFPAgent
 from aif_sumo.agents.afp.params import AFPParams
-from aif_sumo.config import Config
+from aif_sumo.config import Config, load_config
 from aif_sumo.rollout import run_episode
 from aif_sumo.scenario import find_scenario
 from aif_sumo.seeds import episode_rng, episode_seeds
@@ -24,6 +24,7 @@ from aif_sumo.sensing import episode_sensor
 from aif_sumo.sim import Simulation
 from bench.paired import Spread, paired
 
+LOOKING = Path("pipelines") / "oncoming_looking.toml"
 # AFP's settings against oncoming traffic (`config.OnlineConfig`): none of them on, or all
 ONCOMING_KEYS = (
     "oncoming_risk",
@@ -163,12 +164,13 @@ def growth_cost(run_dir: Path, episodes: int = 30, pairs: int = 5) -> dict:
 
 def looking_cost(
     run_dir: Path,
+    looking: Path = LOOKING,
     family: str = "truck",
     episodes: int = 10,
     pairs: int = 5,
 ) -> dict:
     """What looking before it leaps costs per decision: the oncoming tier run's frozen AFP
-    model of training run 0 deciding as the run plays it (its [online] settings against
+    model of training run 0 deciding as `looking` sets it (its [online] settings against
     oncoming traffic: the belief over the cars it cannot see, the way back and the epistemic
     term; its [eval] afp_*: the car remembered, the preference for what the expert saw)
     against the same model with none of them (at their defaults), on the same states of
@@ -176,14 +178,15 @@ def looking_cost(
     config = replay.run_config(run_dir)
     scenario = find_scenario(config.run.scenarios_dir, family)
     n = len(scenario.objects)
-    seer = methods.get("afp").frozen(config, n, 0)
+    plain = methods.get("afp").frozen(config, n, 0)
+    keys = (*ONCOMING_KEYS, *FROZEN_KEYS)
+    seen = load_config(looking)
+    sets = AFPParams.from_config(seen, n).frozen(seen)
     defaults = AFPParams.from_config(Config(), n).frozen(Config())
-    plain = AFPAgent(
-        seer.model,
-        dataclasses.replace(
-            seer.params,
-            **{k: getattr(defaults, k) for k in (*ONCOMING_KEYS, *FROZEN_KEYS)},
-        ),
+    plain.params = dataclasses.replace(plain.params, **{k: getattr(defaults, k) for k in keys})
+    seer = AFPAgent(
+        plain.model,
+        dataclasses.replace(plain.params, **{k: getattr(sets, k) for k in keys}),
         frozen=True,
     )
     p = _decision_rates(config, scenario, seer, plain, episodes, pairs)

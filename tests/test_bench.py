@@ -45,7 +45,7 @@ def test_the_deep_rl_updates_are_timed_on_the_committed_models():
 def test_looking_before_it_leaps_is_timed_on_the_same_states():
     from bench import afp
 
-    out = afp.looking_cost(ROOT / "results" / "oncoming", episodes=1, pairs=1)
+    out = afp.looking_cost(ROOT / "results" / "oncoming", ROOT / afp.LOOKING, episodes=1, pairs=1)
     assert out["family"] == "truck"
     # the looking agent predicts its views and the unseen cars for every action it weighs
     assert out["cost_looking_over_plain"]["median"] > 1
