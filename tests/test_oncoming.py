@@ -87,6 +87,36 @@ def test_the_oncoming_traffic_of_an_episode_does_not_depend_on_the_episodes_befo
     assert first == again and len(first[0]) > 3
 
 
+def test_the_states_come_in_the_same_order_whatever_the_processs_hash_seed():
+    # the sensor draws its noise per vehicle in the states' order, so an order that moved
+    # with Python's string hashing gave the demonstrations other readings in every process
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import numpy as np\n"
+        "from aif_sumo.rollout import run_episode\n"
+        "from aif_sumo.scenario import find_scenario\n"
+        "from aif_sumo.sim import Simulation\n"
+        f"s = find_scenario({str(ONCOMING)!r}, 'car_dense')\n"
+        "with Simulation(s) as sim:\n"
+        "    e = run_episode(sim, s.sample_start(np.random.default_rng(5), 'expert'))\n"
+        "print([list(states) for _, states in e.steps[:50]])\n"
+    )
+    orders = [
+        subprocess.run(
+            [sys.executable, "-c", script],
+            env={**os.environ, "PYTHONHASHSEED": seed},
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        for seed in ("1", "2")
+    ]
+    assert orders[0] == orders[1] and "oncoming" in orders[0]
+
+
 def test_a_collision_with_an_oncoming_car_is_head_on():
     s = find_scenario(ONCOMING, "car_dense")
     with Simulation(s) as sim:

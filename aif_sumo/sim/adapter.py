@@ -410,7 +410,9 @@ class Simulation:
         }
         if len(states) < len(self._roles):
             self._check_present(set(states))
-        for vid in self._oncoming:  # off the learner's route (beyond its end): not on its road
+        # off the learner's route (beyond its end): not on its road; by id, as a set of strings
+        # iterates in an order each process draws anew (its hash seed)
+        for vid in sorted(self._oncoming):
             if vid in subscribed and (state := self._state(vid, subscribed[vid], "oncoming")):
                 states[vid] = state
         return states
