@@ -535,14 +535,21 @@ class AFPAgent(Agent):
         within [nats]."""
         me, p = now.me, self.params
         scale = observation.REFERENCE_LANE_M / me.lane_width_m
-        out = np.empty(len(velocities))
-        for j, velocity in enumerate(velocities):
-            z = preference.predicted(
-                now.seen, me, velocity, now.stops, p.preference_horizon_s, self.model.dt_s, scale
-            )
-            d2 = abnormality.mahalanobis2(z, *self._expert).min()
-            out[j] = max(d2 - p.expert_units**2, 0.0) / 2
-        return out
+        cost: dict[tuple[float, float], float] = {}  # many actions share a velocity
+        for velocity in map(tuple, velocities):
+            if velocity not in cost:
+                z = preference.predicted(
+                    now.seen,
+                    me,
+                    velocity,
+                    now.stops,
+                    p.preference_horizon_s,
+                    self.model.dt_s,
+                    scale,
+                )
+                d2 = abnormality.mahalanobis2(z, *self._expert).min()
+                cost[velocity] = max(d2 - p.expert_units**2, 0.0) / 2
+        return np.array([cost[tuple(v)] for v in velocities])
 
     def _epistemic(self, now: Inference) -> bool:
         """Whether the epistemic term is weighed this step."""
