@@ -112,10 +112,14 @@ def test_a_key_that_moved_to_the_protocol_says_where(tmp_path):
 
 
 def test_a_run_takes_another_runs_learner_settings_with_its_own_keys_over_them(tmp_path):
-    # the oncoming tier's learners train as the paper run's do (settings_of), none tuned for it
+    # the oncoming tier's learners train as the paper run's do (settings_of), but for AFP's
+    # settings against oncoming traffic, chosen on the tier's validation seeds
     paper, tier = (load_config(ROOT / "pipelines" / f"{n}.toml") for n in ("paper", "oncoming"))
-    for table in ("sensor", "offline", "online", "baselines"):
+    for table in ("sensor", "offline", "baselines"):
         assert getattr(tier, table) == getattr(paper, table), table
+    looking = {"oncoming_risk", "escape_horizon_s", "epistemic_weight", "outcome_rows"}
+    own = {k: getattr(tier.online, k) for k in looking}
+    assert tier.online == dataclasses.replace(paper.online, **own)
     assert tier.eval.afp_precision == paper.eval.afp_precision
     assert tier.protocol.scenarios != paper.protocol.scenarios  # its own roads and budget
     path = tmp_path / "c.toml"
@@ -136,28 +140,25 @@ def test_a_run_takes_another_runs_learner_settings_with_its_own_keys_over_them(t
         load_config(path)
 
 
-def test_the_frozen_afps_settings_are_its_runs_and_the_agent_plays_with_them(tmp_path):
-    # [eval] afp_*: a run playing another's models plays them as that run chose
+def test_the_frozen_afps_settings_are_its_runs_and_the_agent_plays_with_them():
+    # [eval] afp_*: a run playing the tier's models plays them as the tier chose
     from aif_sumo.agents.afp.params import AFPParams
 
-    trained, played = tmp_path / "trained.toml", tmp_path / "played.toml"
-    trained.write_text(
-        '[online]\noncoming_risk = "unseen"\nescape_horizon_s = 8.0\n'
-        "[eval]\nafp_expert_weight = 1.0\nafp_remember_seen = true\n"
+    tier, validate = (
+        load_config(ROOT / "pipelines" / f"{n}.toml") for n in ("oncoming", "oncoming_validate")
     )
-    played.write_text(f'[run]\nmodels_of = "{trained}"\n')
-    tier, validate = load_config(trained), load_config(played)
     keys = ("afp_precision", "afp_expert_weight", "afp_expert_units", "afp_remember_seen")
     assert [getattr(validate.eval, k) for k in keys] == [getattr(tier.eval, k) for k in keys]
+    assert tier.eval.afp_expert_weight > 0 and tier.eval.afp_remember_seen
     training = AFPParams.from_config(tier, 1)
     assert (training.expert_weight, training.remember_seen, training.action_precision) == (
         0.0,
         False,
         1.0,
     )
-    frozen = training.frozen(validate)
-    assert (frozen.expert_weight, frozen.remember_seen, frozen.action_precision) == (
-        1.0,
+    played = training.frozen(tier)
+    assert (played.expert_weight, played.remember_seen, played.action_precision) == (
+        tier.eval.afp_expert_weight,
         True,
         tier.eval.afp_precision,
     )
